@@ -1,0 +1,17 @@
+#pragma once
+
+namespace apsis {
+
+// Earth's gravitational parameter (EGM96/WGS-84 value used by the paper's ERRATA check).
+inline constexpr double kMuEarthKm3PerS2 = 398600.4418;
+// Standard gravity, exact by definition (CGPM 1901), converts specific impulse to exhaust speed.
+inline constexpr double kStandardGravityMps2 = 9.80665;
+// Equatorial radius (WGS-84); radii below kMinimumOrbitRadiusKm are rejected as sub-orbital.
+inline constexpr double kEarthEquatorialRadiusKm = 6378.137;
+inline constexpr double kMinimumOrbitRadiusKm = kEarthEquatorialRadiusKm + 100.0;
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kDegPerRad = 180.0 / kPi;
+inline constexpr double kRadPerDeg = kPi / 180.0;
+
+}  // namespace apsis

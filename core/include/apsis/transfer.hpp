@@ -1,0 +1,166 @@
+#pragma once
+
+// Spencer & Culp's near-optimal continuous-thrust transfer between circular orbits:
+// raise apogee, coast, plane change about apogee, recircularize (see docs in README and
+// tests/data/README.md for every reading of the paper that this implements).
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "apsis/equinoctial.hpp"
+#include "apsis/error.hpp"
+
+namespace apsis {
+
+// Specific impulse used when the caller gives none. The paper never states one (ERRATA 3);
+// 1000 s reproduces Table 1's first-burn column to about 1 m/s at every level, so it is the
+// value that makes this planner comparable with the paper. tests/core/planner_test.cpp shows
+// how much the low-thrust rows depend on it.
+inline constexpr double kDefaultSpecificImpulseS = 1000.0;
+// Eccentricity at which recircularization stops (ERRATA 10: the paper's column matches 0.01).
+inline constexpr double kPaperFinalEccentricity = 0.01;
+// The paper's recircularization coast rule: coast while r/rp is below this, inbound.
+inline constexpr double kPaperCoastRadiusRatio = 1.01;
+
+// Documented input ranges (validated by validate()).
+inline constexpr double kMinThrustToMassNPerKg = 1e-3;
+inline constexpr double kMaxThrustToMassNPerKg = 1e6;
+inline constexpr double kMaxOrbitRadiusKm = 1.0e6;
+inline constexpr double kMinSpecificImpulseS = 1.0;
+inline constexpr double kMaxSpecificImpulseS = 1.0e5;
+inline constexpr double kMinFinalEccentricity = 1e-4;
+inline constexpr double kMaxFinalEccentricity = 0.5;
+inline constexpr std::int64_t kMaxHistorySamples = 200000;
+
+struct CircularOrbit {
+  double radius_km = 0.0;
+  double inclination_deg = 0.0;
+};
+
+// Where the first burn is placed on the initial orbit (ERRATA 7).
+enum class FirstBurnPlacement {
+  kApsidesOnNodes,      // transfer orbit's apogee on the line of nodes (default)
+  kEndAtNodeCrossing,   // the paper's literal text: the first burn ends at an equatorial crossing
+};
+
+struct PlannerOptions {
+  FirstBurnPlacement first_burn_placement = FirstBurnPlacement::kApsidesOnNodes;
+  double coast_radius_ratio = kPaperCoastRadiusRatio;
+  // Eccentricity below which the paper's coast rule can no longer finish; past it the
+  // remaining eccentricity is removed by trim arcs around apogee.
+  double recircularization_switch_eccentricity = kPaperFinalEccentricity;
+  // Largest half-width of one plane-change window, in eccentric anomaly from apogee. More
+  // windows (revolutions) are used when one window this wide cannot remove the inclination.
+  double plane_change_max_half_window_deg = 60.0;
+  // Half-width of the trim windows about apogee, in eccentric anomaly.
+  double trim_half_window_deg = 90.0;
+  // Integrator tolerances (Dormand–Prince 5(4), per component: abs + rel·|x|).
+  double integrator_abs_tol = 1e-11;
+  double integrator_rel_tol = 1e-11;
+  // Tolerance on the final inclination reached by the plane-change iteration.
+  double inclination_tolerance_deg = 1e-6;
+  int max_plane_change_iterations = 60;
+  int max_arcs = 20000;
+  double max_revolutions = 20000.0;
+};
+
+struct TransferRequest {
+  CircularOrbit initial_orbit{7000.0, 28.5};
+  CircularOrbit target_orbit{42241.0, 0.0};
+  double thrust_to_mass_n_per_kg = 1.0;
+  double specific_impulse_s = kDefaultSpecificImpulseS;
+  double final_eccentricity_tolerance = kPaperFinalEccentricity;
+  // When set, the element history is sampled every history_step_s seconds.
+  std::optional<double> history_step_s;
+  PlannerOptions options;
+};
+
+enum class ArcKind { kRaiseApogee, kCoast, kPlaneChange, kRecircularize };
+enum class Phase { kFirstBurn, kPlaneChange, kRecircularization, kTrim };
+
+const char* to_string(ArcKind kind);
+const char* to_string(Phase phase);
+
+struct ArcState {
+  Equinoctial elements;
+  double mass_ratio = 1.0;
+};
+
+struct Arc {
+  ArcKind kind = ArcKind::kCoast;
+  Phase phase = Phase::kFirstBurn;
+  double start_time_s = 0.0;
+  double duration_s = 0.0;
+  double delta_v_mps = 0.0;  // effective Δv, eq. 38 corrected: c·ln(η_start/η_end)
+  ArcState start;
+  ArcState end;
+};
+
+struct PhaseDeltaV {
+  double first_burn_mps = 0.0;
+  double plane_change_mps = 0.0;
+  double recircularization_mps = 0.0;  // includes trim arcs
+  double total_mps = 0.0;
+};
+
+struct OrbitSummary {
+  double semi_major_axis_km = 0.0;
+  double eccentricity = 0.0;
+  double inclination_deg = 0.0;
+  double apogee_radius_km = 0.0;
+  double perigee_radius_km = 0.0;
+};
+OrbitSummary summarize(const Equinoctial& el);
+
+struct HistorySample {
+  double t_s = 0.0;
+  Equinoctial elements;
+  double eccentricity = 0.0;
+  double inclination_deg = 0.0;
+  double radius_km = 0.0;
+  double apogee_radius_km = 0.0;
+  double perigee_radius_km = 0.0;
+  double mass_ratio = 1.0;
+  bool thrusting = false;
+  double yaw_rad = 0.0;    // α of eqs. 6-8 (from the f axis), 0 while coasting
+  double pitch_rad = 0.0;  // β of eqs. 6-8, 0 while coasting
+  int arc_index = 0;
+};
+
+// How the plane-change burn windows came out of the iteration (ERRATA 9).
+struct PlaneChangeSolution {
+  int windows = 0;
+  double half_window_deg = 0.0;        // eccentric anomaly from apogee
+  double centre_offset_deg = 0.0;      // common shift of the window centres
+  double speed_threshold_mps = 0.0;    // burn while slower than this (equivalent of the window)
+  int iterations = 0;
+};
+
+struct TransferPlan {
+  std::vector<Arc> arcs;
+  PhaseDeltaV effective_delta_v;
+  PhaseDeltaV impulsive_delta_v;
+  double transfer_time_s = 0.0;
+  OrbitSummary final_orbit;
+  Equinoctial final_elements;
+  double final_mass_ratio = 1.0;
+  PlaneChangeSolution plane_change;
+  std::vector<HistorySample> history;
+};
+
+// Called often while integrating; returning true stops the plan with ErrorCode::kCancelled.
+using CancelCheck = std::function<bool()>;
+
+// Checks every input against the documented ranges; returns every violation found.
+std::vector<FieldViolation> validate(const TransferRequest& request);
+
+Expected<TransferPlan> plan_transfer(const TransferRequest& request,
+                                     const CancelCheck& cancelled = {});
+
+// The "3 Impulse Approx." of eqs. 31, 34, 32: Hohmann burns between the two circles with the
+// whole plane change at the transfer orbit's apogee.
+PhaseDeltaV impulsive_reference(const CircularOrbit& initial, const CircularOrbit& target);
+
+}  // namespace apsis

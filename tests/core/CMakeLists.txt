@@ -1,0 +1,3 @@
+apsis_add_test(apsis_core_dynamics_test SOURCES dynamics_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_planner_test SOURCES planner_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_table1_test SOURCES table1_test.cpp LIBS apsis::core)
