@@ -1,0 +1,388 @@
+#include "apsis/fit.hpp"
+
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "apsis/constants.hpp"
+
+namespace apsis {
+
+const char* to_string(FitBasis basis) {
+  switch (basis) {
+    case FitBasis::kFourier:
+      return "fourier";
+    case FitBasis::kChebyshev:
+      return "chebyshev";
+    case FitBasis::kLine:
+      return "line";
+  }
+  return "unknown";
+}
+
+bool is_valid_count(FitBasis basis, int count) {
+  switch (basis) {
+    case FitBasis::kFourier:
+      return count >= 1 && count % 2 == 1;
+    case FitBasis::kChebyshev:
+      return count >= 1;
+    case FitBasis::kLine:
+      return count == 2;
+  }
+  return false;
+}
+
+namespace {
+
+// Phase θ = 2π(t − t0)/period of the Fourier basis.
+double fourier_phase(double t0_s, double period_s, double t_s) {
+  return 2.0 * kPi * (t_s - t0_s) / period_s;
+}
+
+// Chebyshev abscissa x ∈ [−1, 1] on the arc.
+double cheb_x(double t0_s, double t1_s, double t_s) {
+  return (2.0 * t_s - t0_s - t1_s) / (t1_s - t0_s);
+}
+
+// Fills row = [1/2, cos θ … cos Hθ, sin θ … sin Hθ] by the rotation recurrence (error ~ n·ε).
+template <typename Row>
+void fourier_row(double theta, int harmonics, Row&& row) {
+  row(0) = 0.5;
+  const double c1 = std::cos(theta);
+  const double s1 = std::sin(theta);
+  double c = 1.0;
+  double s = 0.0;
+  for (int n = 1; n <= harmonics; ++n) {
+    // Every 32 harmonics restart from the library functions to bound the recurrence drift.
+    if (n % 32 == 0) {
+      c = std::cos(n * theta);
+      s = std::sin(n * theta);
+    } else {
+      const double cn = c * c1 - s * s1;
+      s = s * c1 + c * s1;
+      c = cn;
+    }
+    row(n) = c;
+    row(harmonics + n) = s;
+  }
+}
+
+template <typename Row>
+void chebyshev_row(double x, int count, Row&& row) {
+  row(0) = 1.0;
+  if (count > 1) row(1) = x;
+  for (int j = 2; j < count; ++j) row(j) = 2.0 * x * row(j - 1) - row(j - 2);
+}
+
+Eigen::MatrixXd design_matrix(FitBasis basis, int count, double t0_s, double t1_s, double period_s,
+                              const Eigen::Ref<const Eigen::VectorXd>& t) {
+  const Eigen::Index n = t.size();
+  Eigen::MatrixXd a(n, count);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    switch (basis) {
+      case FitBasis::kFourier:
+        fourier_row(fourier_phase(t0_s, period_s, t(r)), (count - 1) / 2, a.row(r));
+        break;
+      case FitBasis::kChebyshev:
+        chebyshev_row(cheb_x(t0_s, t1_s, t(r)), count, a.row(r));
+        break;
+      case FitBasis::kLine:
+        a(r, 0) = 1.0;
+        a(r, 1) = cheb_x(t0_s, t1_s, t(r));
+        break;
+    }
+  }
+  return a;
+}
+
+bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::all_of(v.data(), v.data() + v.size(), [](double x) { return std::isfinite(x); });
+}
+
+// Largest count the samples and the caps allow for this basis.
+int largest_count(FitBasis basis, std::int64_t samples, int requested_cap) {
+  std::int64_t cap =
+      std::min<std::int64_t>({samples, kMaxFitCoefficients, requested_cap,
+                              kMaxFitDesignEntries / std::max<std::int64_t>(samples, 1)});
+  if (basis == FitBasis::kLine) return cap >= 2 ? 2 : 0;
+  if (basis == FitBasis::kFourier && cap % 2 == 0) --cap;
+  return static_cast<int>(std::max<std::int64_t>(cap, 0));
+}
+
+// One least-squares fit at a given (valid, affordable) count.
+FitResult fit_count(const Eigen::Ref<const Eigen::VectorXd>& t,
+                    const Eigen::Ref<const Eigen::VectorXd>& y, const FitOptions& options,
+                    int count) {
+  FitResult fit;
+  fit.basis = options.basis;
+  fit.t0_s = t(0);
+  fit.t1_s = t(t.size() - 1);
+  fit.period_s = options.basis == FitBasis::kFourier
+                     ? options.fourier_period_factor * (fit.t1_s - fit.t0_s)
+                     : 0.0;
+  fit.samples = static_cast<int>(t.size());
+  const Eigen::MatrixXd a =
+      design_matrix(options.basis, count, fit.t0_s, fit.t1_s, fit.period_s, t);
+
+  if (options.solver == LeastSquaresSolver::kBdcSvd) {
+    Eigen::BDCSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    fit.coefficients = svd.solve(y);
+    fit.rank = static_cast<int>(svd.rank());
+    const auto& sv = svd.singularValues();
+    const double smin = sv(sv.size() - 1);
+    fit.condition_number = smin > 0.0 ? sv(0) / smin : std::numeric_limits<double>::infinity();
+    fit.condition_source = ConditionSource::kSingularValues;
+  } else {
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+    fit.coefficients = qr.solve(y);
+    fit.rank = static_cast<int>(qr.rank());
+    const auto r = qr.matrixR().diagonal().cwiseAbs();
+    const double rmin = r(r.size() - 1);
+    fit.condition_number = rmin > 0.0 ? r(0) / rmin : std::numeric_limits<double>::infinity();
+    fit.condition_source = ConditionSource::kQrDiagonal;
+  }
+  if (options.basis == FitBasis::kLine) {
+    // Report the slope per second instead of per unit of x.
+    fit.coefficients(1) *= 2.0 / (fit.t1_s - fit.t0_s);
+  }
+  const Eigen::VectorXd residual =
+      a * (options.basis == FitBasis::kLine
+               ? Eigen::VectorXd(Eigen::Vector2d(fit.coefficients(0),
+                                                 fit.coefficients(1) * 0.5 * (fit.t1_s - fit.t0_s)))
+               : fit.coefficients) -
+      y;
+  fit.max_residual = residual.cwiseAbs().maxCoeff();
+  fit.rms_residual = std::sqrt(residual.squaredNorm() / static_cast<double>(residual.size()));
+  return fit;
+}
+
+// Size index s ↔ count: Fourier 1 + 2s, Chebyshev s + 1, line 2.
+int count_of_size(FitBasis basis, int s) {
+  switch (basis) {
+    case FitBasis::kFourier:
+      return 1 + 2 * s;
+    case FitBasis::kChebyshev:
+      return s + 1;
+    case FitBasis::kLine:
+      return 2;
+  }
+  return 1;
+}
+int size_of_count(FitBasis basis, int count) {
+  switch (basis) {
+    case FitBasis::kFourier:
+      return (count - 1) / 2;
+    case FitBasis::kChebyshev:
+      return count - 1;
+    case FitBasis::kLine:
+      return 0;
+  }
+  return 0;
+}
+
+Expected<FitResult> fit_tolerance(const Eigen::Ref<const Eigen::VectorXd>& t,
+                                  const Eigen::Ref<const Eigen::VectorXd>& y,
+                                  const FitOptions& options) {
+  const double tol = *options.max_residual;
+  const int max_count = largest_count(options.basis, t.size(), options.max_coefficients);
+  const int max_size = size_of_count(options.basis, max_count);
+  int trials = 0;
+  std::optional<FitResult> best;  // smallest max residual seen
+  auto trial = [&](int s) {
+    ++trials;
+    FitResult f = fit_count(t, y, options, count_of_size(options.basis, s));
+    if (!best || f.max_residual < best->max_residual) best = f;
+    return f;
+  };
+  // Doubling: s = 0, 1, 2, 4, … until the tolerance is met or max_size has been tried.
+  int lo = -1;  // largest size known to fail
+  std::optional<FitResult> hit;
+  int hi = 0;
+  for (int s = 0;; s = (s == 0 ? 1 : 2 * s)) {
+    s = std::min(s, max_size);
+    FitResult f = trial(s);
+    if (f.max_residual <= tol) {
+      hit = std::move(f);
+      hi = s;
+      break;
+    }
+    lo = s;
+    if (s == max_size || trials >= kMaxToleranceTrials) break;
+  }
+  if (!hit) {
+    return Error{ErrorCode::kNotConverged,
+                 "max_residual: " + std::to_string(tol) + " not reached with up to " +
+                     std::to_string(count_of_size(options.basis, max_size)) +
+                     " coefficients (limited by samples and caps); best max residual " +
+                     std::to_string(best->max_residual) + " at " + std::to_string(best->count()) +
+                     " coefficients",
+                 {}};
+  }
+  // Bisection on (lo, hi]: lo fails, hi meets.
+  while (hi - lo > 1 && trials < kMaxToleranceTrials) {
+    const int mid = lo + (hi - lo) / 2;
+    FitResult f = trial(mid);
+    if (f.max_residual <= tol) {
+      hit = std::move(f);
+      hi = mid;
+    } else {
+      lo = mid;
+    }
+  }
+  hit->trials = trials;
+  return *std::move(hit);
+}
+
+}  // namespace
+
+std::vector<FieldViolation> validate_fit(const Eigen::Ref<const Eigen::VectorXd>& times_s,
+                                         const Eigen::Ref<const Eigen::VectorXd>& values,
+                                         const FitOptions& options) {
+  std::vector<FieldViolation> v;
+  auto add = [&v](std::string field, std::string what) {
+    v.push_back(FieldViolation{std::move(field), std::move(what)});
+  };
+  const std::int64_t n = times_s.size();
+  if (values.size() != n) {
+    add("values",
+        "has " + std::to_string(values.size()) + " entries but times_s has " + std::to_string(n));
+  }
+  if (n < kMinFitSamples) {
+    add("samples", "at least " + std::to_string(kMinFitSamples) + " samples are needed, got " +
+                       std::to_string(n));
+  }
+  if (n > kMaxFitSamples) {
+    add("samples", "at most " + std::to_string(kMaxFitSamples) + " samples are accepted, got " +
+                       std::to_string(n));
+  }
+  if (!all_finite(times_s)) add("times_s", "must all be finite");
+  if (!all_finite(values)) add("values", "must all be finite");
+  for (Eigen::Index j = 1; j < times_s.size(); ++j) {
+    if (!(times_s(j) > times_s(j - 1))) {
+      add("times_s", "must be strictly increasing (index " + std::to_string(j) + ")");
+      break;
+    }
+  }
+  if (options.coefficients.has_value() == options.max_residual.has_value()) {
+    add("coefficients", "give exactly one of coefficients or max_residual");
+  }
+  if (options.coefficients) {
+    const int c = *options.coefficients;
+    if (!is_valid_count(options.basis, c)) {
+      add("coefficients",
+          options.basis == FitBasis::kFourier
+              ? "a Fourier count is odd, 1 + 2 × harmonics, got " + std::to_string(c)
+          : options.basis == FitBasis::kLine
+              ? "a line has exactly 2 coefficients, got " + std::to_string(c)
+              : "must be at least 1, got " + std::to_string(c));
+    } else if (c > kMaxFitCoefficients) {
+      add("coefficients", "at most " + std::to_string(kMaxFitCoefficients) + " are accepted, got " +
+                              std::to_string(c));
+    } else if (c > n) {
+      add("coefficients", std::to_string(c) + " coefficients need at least as many samples, got " +
+                              std::to_string(n));
+    } else if (std::int64_t{c} * n > kMaxFitDesignEntries) {
+      add("coefficients", std::to_string(c) + " coefficients × " + std::to_string(n) +
+                              " samples exceeds the design-matrix cap of " +
+                              std::to_string(kMaxFitDesignEntries) + " entries");
+    }
+  }
+  if (options.max_residual) {
+    const double tol = *options.max_residual;
+    if (!std::isfinite(tol) || tol <= 0.0) add("max_residual", "must be finite and > 0");
+    if (options.max_coefficients < 1) add("max_coefficients", "must be at least 1");
+  }
+  if (options.basis == FitBasis::kFourier &&
+      !(options.fourier_period_factor >= 1.0 &&
+        options.fourier_period_factor <= kMaxFourierPeriodFactor)) {
+    add("fourier_period_factor", "must be in [1, " + std::to_string(kMaxFourierPeriodFactor) + "]");
+  }
+  return v;
+}
+
+Expected<FitResult> fit_history(const Eigen::Ref<const Eigen::VectorXd>& times_s,
+                                const Eigen::Ref<const Eigen::VectorXd>& values,
+                                const FitOptions& options) {
+  std::vector<FieldViolation> v = validate_fit(times_s, values, options);
+  if (!v.empty()) {
+    std::string message = v.front().field + ": " + v.front().description;
+    return Error{ErrorCode::kInvalidArgument, std::move(message), std::move(v)};
+  }
+  if (options.max_residual) return fit_tolerance(times_s, values, options);
+  return fit_count(times_s, values, options, *options.coefficients);
+}
+
+double evaluate_basis(FitBasis basis, const Eigen::Ref<const Eigen::VectorXd>& c, double t0_s,
+                      double t1_s, double period_s, double t_s) {
+  const int m = static_cast<int>(c.size());
+  if (m == 0) return 0.0;
+  switch (basis) {
+    case FitBasis::kFourier: {
+      const int h = (m - 1) / 2;
+      Eigen::RowVectorXd row(m);
+      fourier_row(fourier_phase(t0_s, period_s, t_s), h, row);
+      return row.dot(c);
+    }
+    case FitBasis::kChebyshev: {
+      // Clenshaw: b_k = c_k + 2x b_{k+1} − b_{k+2}; f = c_0 + x b_1 − b_2.
+      const double x = cheb_x(t0_s, t1_s, t_s);
+      double b1 = 0.0;
+      double b2 = 0.0;
+      for (int k = m - 1; k >= 1; --k) {
+        const double b = c(k) + 2.0 * x * b1 - b2;
+        b2 = b1;
+        b1 = b;
+      }
+      return c(0) + x * b1 - b2;
+    }
+    case FitBasis::kLine:
+      return c(0) + (m > 1 ? c(1) * (t_s - 0.5 * (t0_s + t1_s)) : 0.0);
+  }
+  return 0.0;
+}
+
+double evaluate_basis_rate(FitBasis basis, const Eigen::Ref<const Eigen::VectorXd>& c, double t0_s,
+                           double t1_s, double period_s, double t_s) {
+  const int m = static_cast<int>(c.size());
+  if (m <= 1) return 0.0;
+  switch (basis) {
+    case FitBasis::kFourier: {
+      const int h = (m - 1) / 2;
+      const double omega = 2.0 * kPi / period_s;
+      Eigen::RowVectorXd row(m);
+      fourier_row(fourier_phase(t0_s, period_s, t_s), h, row);
+      double sum = 0.0;
+      for (int n = 1; n <= h; ++n) sum += n * (-c(n) * row(h + n) + c(h + n) * row(n));
+      return omega * sum;
+    }
+    case FitBasis::kChebyshev: {
+      // d/dx Σ c_j T_j = Σ j c_j U_{j−1}(x); Clenshaw for the U series (U_1 = 2x): f = b_0.
+      const double x = cheb_x(t0_s, t1_s, t_s);
+      double b1 = 0.0;
+      double b2 = 0.0;
+      for (int k = m - 1; k >= 1; --k) {
+        const double b = k * c(k) + 2.0 * x * b1 - b2;
+        b2 = b1;
+        b1 = b;
+      }
+      return b1 * 2.0 / (t1_s - t0_s);
+    }
+    case FitBasis::kLine:
+      return c(1);
+  }
+  return 0.0;
+}
+
+double FitResult::value(double t_s) const {
+  return evaluate_basis(basis, coefficients, t0_s, t1_s, period_s, t_s);
+}
+
+double FitResult::rate_per_s(double t_s) const {
+  return evaluate_basis_rate(basis, coefficients, t0_s, t1_s, period_s, t_s);
+}
+
+}  // namespace apsis
