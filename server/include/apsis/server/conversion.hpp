@@ -1,0 +1,33 @@
+#pragma once
+
+// Conversion between the apsis.v1 messages and core's types. No validation here beyond what
+// a conversion needs (unknown enum values); see validation.hpp.
+
+#include <string>
+#include <vector>
+
+#include "apsis/transfer.hpp"
+#include "apsis/v1/transfer_planner.pb.h"
+
+namespace apsis::server {
+
+// The thrust levels of Table 1, used when a sweep request lists none (N/kg).
+inline constexpr double kPaperThrustLevelsNPerKg[] = {1e5, 1e4, 1e3, 100.0, 10.0, 1.0, 0.1, 0.01};
+
+// The core request for a plan, with issue 3's defaults applied: an absent orbit is the paper's,
+// specific_impulse_s 0 and final_eccentricity_tolerance 0 are core's defaults, history_step_s 0
+// is no history. Values that are merely out of range are passed on for core's validate().
+TransferRequest to_core(const v1::PlanTransferRequest& request);
+
+// The core request shared by every level of a sweep; thrust_to_mass_n_per_kg is left at core's
+// default and is set per level by the caller.
+TransferRequest to_core_base(const v1::SweepThrustLevelsRequest& request);
+
+// The sweep's levels: the request's, or the paper's when it lists none.
+std::vector<double> thrust_levels(const v1::SweepThrustLevelsRequest& request);
+
+// Fills `out` from a core plan; `served_by` names this server instance.
+void to_proto(const TransferPlan& plan, const std::string& served_by,
+              v1::PlanTransferResponse* out);
+
+}  // namespace apsis::server

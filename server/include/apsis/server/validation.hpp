@@ -1,0 +1,35 @@
+#pragma once
+
+// Validation of apsis.v1 requests before any work: core's validate() for every physical input
+// (its field names are already the proto's dotted paths), plus the service's own limits.
+
+#include <cstdint>
+#include <vector>
+
+#include "apsis/error.hpp"
+#include "apsis/transfer.hpp"
+#include "apsis/v1/transfer_planner.pb.h"
+
+namespace apsis::server {
+
+// Most thrust levels one SweepThrustLevels call may ask for.
+inline constexpr int kMaxThrustLevelsPerSweep = 64;
+// Most history samples one plan may carry (core's limit).
+inline constexpr std::int64_t kMaxHistorySamplesPerPlan = kMaxHistorySamples;
+
+// A lower bound on the transfer time of any plan for `request`, for rejecting history steps
+// that would give more samples than allowed before computing anything. Derivation: the
+// effective delta-v of any transfer between the two circles is at least the least impulsive
+// coplanar cost, min(Hohmann, bi-parabolic); burning delta-v at constant thrust and exhaust
+// speed c from T/m0 = a0 takes (c/a0)(1 - exp(-dv/c)) of burn time, which is no more than
+// the transfer time. Requires a request that passes validate().
+double min_transfer_time_s(const TransferRequest& request);
+
+// Every violation in a PlanTransfer request (empty = valid).
+std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request);
+
+// Every violation in a SweepThrustLevels request (empty = valid). A bad level is named with
+// its index, e.g. "thrust_to_mass_n_per_kg[3]".
+std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& request);
+
+}  // namespace apsis::server

@@ -1,0 +1,109 @@
+#include "apsis/server/validation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "apsis/constants.hpp"
+#include "apsis/server/conversion.hpp"
+
+namespace apsis::server {
+namespace {
+
+constexpr const char* kThrustField = "thrust_to_mass_n_per_kg";
+constexpr const char* kHistoryStepField = "history_step_s";
+constexpr double kMetersPerKm = 1000.0;
+
+std::string format_number(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", value);
+  return buffer;
+}
+
+template <typename Message>
+void check_placement(const Message& message, std::vector<FieldViolation>* out) {
+  if (!v1::FirstBurnPlacement_IsValid(message.first_burn_placement())) {
+    out->push_back({"first_burn_placement",
+                    "unknown value " + std::to_string(message.first_burn_placement())});
+  }
+}
+
+// Samples a history at `step_s` would hold for a transfer of at least `time_s`.
+double min_history_samples(double time_s, double step_s) { return std::floor(time_s / step_s) + 1; }
+
+std::string too_many_samples(double samples, double step_s) {
+  return "a step of " + format_number(step_s) + " s gives at least " + format_number(samples) +
+         " samples; at most " + std::to_string(kMaxHistorySamplesPerPlan) + " are allowed";
+}
+
+}  // namespace
+
+double min_transfer_time_s(const TransferRequest& request) {
+  const double r1_km = request.initial_orbit.radius_km;
+  const double r2_km = request.target_orbit.radius_km;
+  const double v1_kmps = std::sqrt(kMuEarthKm3PerS2 / r1_km);
+  const double v2_kmps = std::sqrt(kMuEarthKm3PerS2 / r2_km);
+  const double hohmann_kmps = v1_kmps * (std::sqrt(2.0 * r2_km / (r1_km + r2_km)) - 1.0) +
+                              v2_kmps * (1.0 - std::sqrt(2.0 * r1_km / (r1_km + r2_km)));
+  const double biparabolic_kmps = (std::sqrt(2.0) - 1.0) * (v1_kmps + v2_kmps);
+  const double min_delta_v_mps = std::min(hohmann_kmps, biparabolic_kmps) * kMetersPerKm;
+  const double exhaust_speed_mps = request.specific_impulse_s * kStandardGravityMps2;
+  return exhaust_speed_mps / request.thrust_to_mass_n_per_kg *
+         -std::expm1(-min_delta_v_mps / exhaust_speed_mps);
+}
+
+std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request) {
+  std::vector<FieldViolation> violations;
+  check_placement(request, &violations);
+  const TransferRequest core = to_core(request);
+  for (FieldViolation& v : validate(core)) violations.push_back(std::move(v));
+  if (violations.empty() && core.history_step_s.has_value()) {
+    const double samples = min_history_samples(min_transfer_time_s(core), *core.history_step_s);
+    if (samples > static_cast<double>(kMaxHistorySamplesPerPlan)) {
+      violations.push_back({kHistoryStepField, too_many_samples(samples, *core.history_step_s)});
+    }
+  }
+  return violations;
+}
+
+std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& request) {
+  std::vector<FieldViolation> violations;
+  check_placement(request, &violations);
+  TransferRequest base = to_core_base(request);
+  for (FieldViolation& v : validate(base)) {
+    if (v.field != kThrustField) violations.push_back(std::move(v));
+  }
+  const int level_count = request.thrust_to_mass_n_per_kg_size();
+  if (level_count > kMaxThrustLevelsPerSweep) {
+    violations.push_back({kThrustField, std::to_string(level_count) + " levels; at most " +
+                                            std::to_string(kMaxThrustLevelsPerSweep) +
+                                            " per sweep"});
+    return violations;
+  }
+  const std::vector<double> levels = thrust_levels(request);
+  std::vector<FieldViolation> level_violations;
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    TransferRequest level = base;
+    level.thrust_to_mass_n_per_kg = levels[i];
+    for (FieldViolation& v : validate(level)) {
+      if (v.field == kThrustField) {
+        level_violations.push_back(
+            {std::string(kThrustField) + "[" + std::to_string(i) + "]", std::move(v.description)});
+      }
+    }
+  }
+  for (FieldViolation& v : level_violations) violations.push_back(std::move(v));
+  if (violations.empty() && base.history_step_s.has_value()) {
+    // The lowest thrust level has the longest transfer and so the most samples.
+    base.thrust_to_mass_n_per_kg = *std::min_element(levels.begin(), levels.end());
+    const double samples = min_history_samples(min_transfer_time_s(base), *base.history_step_s);
+    if (samples > static_cast<double>(kMaxHistorySamplesPerPlan)) {
+      violations.push_back(
+          {kHistoryStepField, too_many_samples(samples, *base.history_step_s) + " (at level " +
+                                  format_number(base.thrust_to_mass_n_per_kg) + " N/kg)"});
+    }
+  }
+  return violations;
+}
+
+}  // namespace apsis::server
