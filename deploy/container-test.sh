@@ -10,10 +10,14 @@
 #    and waits, bounded, for the image's HEALTHCHECK (`apsis health`) to pass;
 # 3. runs `apsis sweep` against it with the host's client build;
 # 4. checks that the server process inside runs as a non-root user;
-# 5. starts a sweep, sends SIGTERM while it is in flight, and checks that the call still
+# 5. starts two more servers and checks that one sweep over the three (round-robin channel)
+#    is computed by all of them;
+# 6. runs the Kubernetes sweep Job's slicing script (k8s/sweep/job.yaml) for each index
+#    against the three servers, and checks that the slices cover every level exactly once;
+# 7. starts a sweep, sends SIGTERM while it is in flight, and checks that the call still
 #    completes with every level and that the container exits 0;
-# 6. prints the image size and the time of each step.
-# Every wait is bounded; the container is removed on any exit.
+# 8. prints the image size and the time of each step.
+# Every wait is bounded; the containers are removed on any exit.
 #
 # Environment:
 #   APSIS_CLIENT       host `apsis` client (default: HOST_BUILD_DIR/client/apsis, else found
@@ -66,17 +70,19 @@ echo "container-test: host client $client"
 
 work="$(mktemp -d /tmp/apsis-container-test.XXXXXX)"
 container="apsis-test-$$"
+containers=()
 client_pid=""
 cleanup() {
   local rc=$?
   if [[ -n "$client_pid" ]]; then kill "$client_pid" 2>/dev/null || true; fi
-  if pod container exists "$container" 2>/dev/null; then
+  for c in "${containers[@]}"; do
+    pod container exists "$c" 2>/dev/null || continue
     if [[ $rc -ne 0 ]]; then
-      echo "---- server log (last 30 lines)" >&2
-      pod logs "$container" 2>&1 | tail -n 30 >&2 || true
+      echo "---- $c log (last 20 lines)" >&2
+      pod logs "$c" 2>&1 | tail -n 20 >&2 || true
     fi
-    pod rm -f -t 0 "$container" >/dev/null 2>&1 || true
-  fi
+    pod rm -f -t 0 "$c" >/dev/null 2>&1 || true
+  done
   rm -rf "$work"
   exit $rc
 }
@@ -107,11 +113,21 @@ healthcheck="$(pod image inspect --format '{{.HealthCheck}}' "$image" 2>/dev/nul
 
 # ---- 2. start and wait for the health check -------------------------------------------------------
 step "start + health"
-pod run -d --name "$container" "${ulimits[@]}" --read-only --cap-drop ALL \
-  --security-opt no-new-privileges -p 127.0.0.1::50051 "$image" >/dev/null
-port="$(pod port "$container" 50051/tcp | sed -n 's/.*:\([0-9][0-9]*\)$/\1/p' | head -n1)"
-[[ -n "$port" ]] || fail "no published port for 50051"
-addr="127.0.0.1:$port"
+# start_server NAME: runs the image read-only, unprivileged, on a free loopback port; sets
+# server_addr to its HOST:PORT. No systemd here to run the HEALTHCHECK on a timer
+# (--health-interval disable): the test runs it itself with `podman healthcheck run`.
+start_server() {
+  pod run -d --name "$1" "${ulimits[@]}" --read-only --cap-drop ALL \
+    --security-opt no-new-privileges --health-interval disable -p 127.0.0.1::50051 \
+    "$image" >/dev/null
+  containers+=("$1")
+  local port
+  port="$(pod port "$1" 50051/tcp | sed -n 's/.*:\([0-9][0-9]*\)$/\1/p' | head -n1)"
+  [[ -n "$port" ]] || fail "no published port for 50051 of $1"
+  server_addr="127.0.0.1:$port"
+}
+start_server "$container"
+addr="$server_addr"
 echo "container-test: server published on $addr"
 healthy=0
 deadline=$((SECONDS + health_timeout_s))
@@ -147,7 +163,51 @@ done
 comm="$(pod exec "$container" cat /proc/1/comm)"
 [[ "$comm" == apsis-server* ]] || fail "pid 1 is '$comm', not apsis-server"
 
-# ---- 5. SIGTERM with a call in flight -----------------------------------------------------------------
+# ---- 5. scale-out: three servers, one sweep over the round-robin channel ---------------------------
+step "scale-out (3 servers)"
+addrs="$addr"
+for i in 2 3; do
+  start_server "$container-$i"
+  addrs+=",$server_addr"
+done
+for a in ${addrs//,/ }; do
+  deadline=$((SECONDS + health_timeout_s))
+  until timeout 10 "$client" --server "$a" --timeout 2 health >/dev/null 2>&1; do
+    ((SECONDS < deadline)) || fail "server $a not healthy within ${health_timeout_s} s"
+    sleep 0.2 # poll interval of a bounded wait
+  done
+done
+scale_levels="${APSIS_SCALE_LEVELS:-100000,30000,10000,3000,1000,300,100,30,10}"
+timeout "$call_timeout_s" "$client" --server "$addrs" --timeout "$call_timeout_s" --format json \
+  sweep --thrust-levels "$scale_levels" >"$work/scale.jsonl" ||
+  fail "sweep over $addrs failed"
+servers_used="$(grep -o '"served_by": *"[^"]*"' "$work/scale.jsonl" | sort -u | grep -c .)"
+echo "container-test: $(grep -c . "$work/scale.jsonl") levels computed by $servers_used distinct servers"
+((servers_used == 3)) || fail "the sweep reached $servers_used of 3 servers"
+
+# ---- 6. the Kubernetes sweep Job's slicing script, run here against the three servers --------------
+step "sweep Job slices"
+job_script="$work/job-slice.sh"
+python3 -c 'import sys, yaml
+job = yaml.safe_load(open(sys.argv[1]))
+sys.stdout.write(job["spec"]["template"]["spec"]["containers"][0]["args"][0])' \
+  "$here/k8s/sweep/job.yaml" >"$job_script"
+slices=3
+for ((i = 0; i < slices; i++)); do
+  PATH="$(dirname "$client"):$PATH" APSIS_SERVER="$addrs" APSIS_SWEEP_SLICES=$slices \
+    APSIS_SWEEP_FAN_OUT=3 APSIS_SWEEP_THRUST_LEVELS="$scale_levels" JOB_COMPLETION_INDEX=$i \
+    timeout "$call_timeout_s" sh "$job_script" >"$work/slice-$i.csv" 2>"$work/slice-$i.err" ||
+    { cat "$work/slice-$i.err" >&2; fail "Job slice $i failed"; }
+  sed -n 1p "$work/slice-$i.err"
+done
+# Every level exactly once over all slices (column 2 of the CSV rows; headers skipped).
+got="$(cat "$work"/slice-*.csv | grep -v '^level_index' | cut -d, -f2 | sort -g | tr '\n' ',')"
+want="$(tr ',' '\n' <<<"$scale_levels" | sort -g | tr '\n' ',')"
+[[ "$got" == "$want" ]] || fail "Job slices covered levels [$got], expected [$want]"
+echo "container-test: $slices Job slices covered all $(tr ',' '\n' <<<"$scale_levels" | grep -c .) levels once"
+for c in "$container-2" "$container-3"; do pod rm -f -t 0 "$c" >/dev/null; done
+
+# ---- 7. SIGTERM with a call in flight -----------------------------------------------------------------
 step "SIGTERM drain"
 # Slow levels first in the stream: the call is still in flight after the first row arrives.
 inflight_levels="${APSIS_INFLIGHT_LEVELS:-1,0.5,0.2,0.1}"

@@ -2,8 +2,9 @@
 #
 # Each of the `completions` pods takes the strided slice of APSIS_SWEEP_THRUST_LEVELS that
 # belongs to its JOB_COMPLETION_INDEX (levels i, i+N, i+2N, ... for N = APSIS_SWEEP_SLICES), so
-# the slow low-thrust levels are spread over every slice, and runs `apsis sweep` on it against
-# the headless Service: the client balances the slice's calls round-robin over all server pods.
+# the slow low-thrust levels are spread over every slice, and runs `apsis sweep --fan-out` on it
+# against the headless Service: the client resolves every server pod (dns:///) and spreads the
+# slice's PlanTransfer calls round-robin over them.
 # Every pod prints its rows as CSV; collect them with
 #   kubectl logs -l job-name=apsis-sweep --tail=-1 --prefix
 # Keep APSIS_SWEEP_SLICES equal to spec.completions.
@@ -50,6 +51,9 @@ spec:
               value: dns:///apsis.$(POD_NAMESPACE).svc.cluster.local:50051
             - name: APSIS_SWEEP_SLICES
               value: "8"
+            # Concurrent PlanTransfer calls per slice, round-robin over the server pods.
+            - name: APSIS_SWEEP_FAN_OUT
+              value: "4"
             # Thrust-to-mass levels (N/kg): four per decade over the paper's seven decades.
             - name: APSIS_SWEEP_THRUST_LEVELS
               value: >-
@@ -69,7 +73,8 @@ spec:
               done
               echo "slice $JOB_COMPLETION_INDEX/$APSIS_SWEEP_SLICES: $slice" >&2
               [ -n "$slice" ] || exit 0
-              exec apsis --format csv --timeout 1800 sweep --thrust-levels "$slice"
+              exec apsis --format csv --timeout 1800 sweep --fan-out "$APSIS_SWEEP_FAN_OUT" \
+                --thrust-levels "$slice"
           resources:
             requests:
               cpu: 50m
