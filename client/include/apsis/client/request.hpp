@@ -1,0 +1,40 @@
+#pragma once
+
+// The transfer inputs of `apsis plan` / `apsis sweep`, as given on the command line, and the
+// apsis.v1 requests built from them.
+
+#include <optional>
+#include <vector>
+
+#include "apsis/v1/transfer_planner.pb.h"
+
+namespace apsis::client {
+
+// Every field is optional: what the user leaves out is left to the server's defaults.
+struct TransferInputs {
+  std::optional<double> initial_radius_km;
+  std::optional<double> initial_inclination_deg;
+  std::optional<double> target_radius_km;
+  std::optional<double> target_inclination_deg;
+  std::optional<double> specific_impulse_s;
+  std::optional<double> final_eccentricity_tolerance;
+  std::optional<double> history_step_s;
+  std::optional<apsis::v1::FirstBurnPlacement> first_burn_placement;
+};
+
+// An orbit with only one of its two values given gets the paper's value for the other.
+apsis::v1::PlanTransferRequest make_plan_request(const TransferInputs& inputs,
+                                                 double thrust_to_mass_n_per_kg);
+
+// Empty `thrust_levels_n_per_kg` asks for the paper's eight levels.
+apsis::v1::SweepThrustLevelsRequest make_sweep_request(
+    const TransferInputs& inputs, const std::vector<double>& thrust_levels_n_per_kg);
+
+// The thrust levels a sweep request stands for (the paper's eight when it lists none).
+std::vector<double> sweep_levels(const apsis::v1::SweepThrustLevelsRequest& sweep);
+
+// The PlanTransfer request for one level of a sweep (used to fan a sweep out over many calls).
+apsis::v1::PlanTransferRequest plan_request_for_level(
+    const apsis::v1::SweepThrustLevelsRequest& sweep, double thrust_to_mass_n_per_kg);
+
+}  // namespace apsis::client

@@ -1,0 +1,268 @@
+// apsis: the command-line client of the Apsis transfer-planning service.
+//
+//   apsis [--server ADDR] [--timeout SECONDS] [--format table|json|csv] plan|sweep|health ...
+//
+// Exit codes: see kExitCodesHelp below (and client/README.md).
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "apsis/client/channel.hpp"
+#include "apsis/client/client.hpp"
+#include "apsis/client/exit_code.hpp"
+#include "apsis/client/format.hpp"
+#include "apsis/client/progress.hpp"
+#include "apsis/client/request.hpp"
+#include "apsis/client/status_report.hpp"
+
+namespace {
+
+using apsis::client::ExitCode;
+using apsis::client::to_int;
+namespace v1 = apsis::v1;
+
+constexpr const char* kDefaultServer = "127.0.0.1:50051";
+// `health` must answer promptly even without --timeout (it is a container health check).
+constexpr std::chrono::milliseconds kDefaultHealthTimeout{5000};
+
+constexpr const char* kExitCodesHelp =
+    "Exit codes: 0 success; 1 other failure; 2 usage error (bad option or --server);\n"
+    "  3 INVALID_ARGUMENT (an input was rejected; the message names the field);\n"
+    "  4 UNAVAILABLE (server unreachable or shutting down); 5 DEADLINE_EXCEEDED (--timeout);\n"
+    "  6 health: server not SERVING; 7 RESOURCE_EXHAUSTED (server busy, retry later);\n"
+    "  8 FAILED_PRECONDITION / OUT_OF_RANGE (the planner could not finish).\n"
+    "--server ADDR: HOST:PORT, dns:///HOST:PORT, or a comma-separated list HOST:PORT,HOST:PORT\n"
+    "  (calls are spread round-robin over every address); also from $APSIS_SERVER.";
+
+struct GlobalOptions {
+  std::string server = kDefaultServer;
+  std::optional<double> timeout_s;
+  std::string format = "table";
+};
+
+void add_double(CLI::App* app, const std::string& name, std::optional<double>& target,
+                const std::string& help) {
+  app->add_option_function<double>(
+         name, [&target](const double& value) { target = value; }, help)
+      ->type_name("NUMBER");
+}
+
+void add_transfer_options(CLI::App* app, apsis::client::TransferInputs& in,
+                          std::string& placement) {
+  add_double(app, "--initial-radius-km", in.initial_radius_km,
+             "Initial circular orbit radius (default: the paper's 7000 km)");
+  add_double(app, "--initial-inclination-deg", in.initial_inclination_deg,
+             "Initial orbit inclination (default: the paper's 28.5 deg)");
+  add_double(app, "--target-radius-km", in.target_radius_km,
+             "Target circular orbit radius (default: the paper's 42241 km)");
+  add_double(app, "--target-inclination-deg", in.target_inclination_deg,
+             "Target orbit inclination (default: the paper's 0 deg)");
+  add_double(app, "--isp", in.specific_impulse_s,
+             "Specific impulse in seconds (default: the server's, 1000 s)");
+  add_double(app, "--final-eccentricity", in.final_eccentricity_tolerance,
+             "Eccentricity at which recircularization stops (default: the paper's 0.01)");
+  add_double(app, "--history-step-s", in.history_step_s,
+             "Also return the element history sampled every this many seconds");
+  app->add_option("--first-burn-placement", placement,
+                  "Where the first burn is placed: apsides-on-nodes (default) or "
+                  "end-at-node-crossing (the paper's literal text)")
+      ->check(CLI::IsMember({"apsides-on-nodes", "end-at-node-crossing"}));
+}
+
+void apply_placement(const std::string& placement, apsis::client::TransferInputs& in) {
+  if (placement == "apsides-on-nodes") {
+    in.first_burn_placement = v1::FIRST_BURN_PLACEMENT_APSIDES_ON_NODES;
+  } else if (placement == "end-at-node-crossing") {
+    in.first_burn_placement = v1::FIRST_BURN_PLACEMENT_END_AT_NODE_CROSSING;
+  }
+}
+
+int fail(const grpc::Status& status, const std::string& server) {
+  std::cerr << "apsis: " << apsis::client::describe_failure(status, server) << "\n";
+  return to_int(apsis::client::exit_code_for(status.error_code()));
+}
+
+int run_plan(apsis::client::Client& client, const v1::PlanTransferRequest& request,
+             apsis::client::OutputFormat format, const std::string& server) {
+  v1::PlanTransferResponse response;
+  const grpc::Status status = client.plan(request, &response);
+  if (!status.ok()) return fail(status, server);
+  switch (format) {
+    case apsis::client::OutputFormat::kTable:
+      std::cout << apsis::client::plan_table(response);
+      break;
+    case apsis::client::OutputFormat::kJson:
+      std::cout << apsis::client::to_json_line(response);
+      break;
+    case apsis::client::OutputFormat::kCsv:
+      std::cout << (response.history_size() > 0 ? apsis::client::plan_history_csv(response)
+                                                : apsis::client::plan_arcs_csv(response));
+      break;
+  }
+  std::cout << std::flush;
+  return to_int(ExitCode::kOk);
+}
+
+struct SweepSettings {
+  apsis::client::OutputFormat format = apsis::client::OutputFormat::kTable;
+  apsis::client::SweepTableOptions table;
+  int concurrent_calls = 1;  // 1: one SweepThrustLevels stream; more: PlanTransfer per level
+};
+
+int run_sweep(apsis::client::Client& client, const v1::SweepThrustLevelsRequest& request,
+              const SweepSettings& settings, const std::string& server) {
+  using apsis::client::OutputFormat;
+  const auto level_count = apsis::client::sweep_levels(request).size();
+  apsis::client::SweepProgress progress(std::cerr, level_count, isatty(STDERR_FILENO) == 1);
+  std::vector<v1::SweepThrustLevelsResponse> levels;
+  if (settings.format == OutputFormat::kCsv) {
+    std::cout << apsis::client::sweep_csv_header(settings.table) << std::flush;
+  }
+  const auto sink = [&](const v1::SweepThrustLevelsResponse& level) {
+    progress.hide();
+    switch (settings.format) {
+      case OutputFormat::kTable:
+        levels.push_back(level);
+        break;
+      case OutputFormat::kJson:
+        std::cout << apsis::client::to_json_line(level) << std::flush;
+        break;
+      case OutputFormat::kCsv:
+        std::cout << apsis::client::sweep_csv_row(level, settings.table) << std::flush;
+        break;
+    }
+    progress.level_done(level);
+  };
+  const grpc::Status status = settings.concurrent_calls > 1
+                                  ? client.sweep_fan_out(request, settings.concurrent_calls, sink)
+                                  : client.sweep(request, sink);
+  progress.finish();
+  if (!status.ok()) return fail(status, server);
+  if (settings.format == OutputFormat::kTable) {
+    std::cout << apsis::client::sweep_table(levels, settings.table) << std::flush;
+  }
+  return to_int(ExitCode::kOk);
+}
+
+int run_health(apsis::client::Client& client, const std::string& service,
+               apsis::client::OutputFormat format, const std::string& server) {
+  grpc::health::v1::HealthCheckResponse response;
+  const grpc::Status status = client.health(service, &response);
+  if (!status.ok()) return fail(status, server);
+  if (format == apsis::client::OutputFormat::kJson) {
+    std::cout << apsis::client::to_json_line(response);
+  } else {
+    std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status())
+              << "\n";
+  }
+  std::cout << std::flush;
+  return response.status() == grpc::health::v1::HealthCheckResponse::SERVING
+             ? to_int(ExitCode::kOk)
+             : to_int(ExitCode::kNotServing);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "apsis: plans near-optimal continuous-thrust transfers between circular orbits\n"
+      "(Spencer & Culp) with an Apsis server."};
+  app.footer(kExitCodesHelp);
+  app.require_subcommand(1);
+  app.fallthrough();
+
+  GlobalOptions global;
+  app.add_option("--server", global.server,
+                 "Server address: HOST:PORT, dns:///HOST:PORT or a comma-separated list")
+      ->envname("APSIS_SERVER")
+      ->capture_default_str();
+  add_double(&app, "--timeout", global.timeout_s, "Deadline for the whole command, in seconds");
+  app.add_option("--format", global.format, "Output format: table, json or csv")
+      ->check(CLI::IsMember({"table", "json", "csv"}))
+      ->capture_default_str();
+
+  apsis::client::TransferInputs inputs;
+  std::string placement;
+
+  auto* plan = app.add_subcommand("plan", "Plan one transfer");
+  double thrust_to_mass_n_per_kg = 0.0;
+  plan->add_option("--thrust-to-mass", thrust_to_mass_n_per_kg,
+                   "Initial thrust-to-mass ratio T/m0 in N/kg")
+      ->required();
+  add_transfer_options(plan, inputs, placement);
+
+  auto* sweep = app.add_subcommand("sweep", "Plan the transfer at many thrust levels (Table 1)");
+  std::vector<double> thrust_levels;
+  sweep
+      ->add_option("--thrust-levels", thrust_levels,
+                   "Comma-separated T/m0 levels in N/kg (default: the paper's eight, 1e5 to 0.01)")
+      ->delimiter(',');
+  SweepSettings sweep_settings;
+  sweep->add_flag("--compare-paper", sweep_settings.table.compare_paper,
+                  "Print the paper's Table 1 values and our difference from them");
+  std::optional<int> fan_out;
+  sweep
+      ->add_option_function<int>(
+          "--fan-out", [&fan_out](const int& n) { fan_out = n; },
+          "Spread the sweep over N concurrent PlanTransfer calls on the round-robin channel "
+          "(1 = one streaming SweepThrustLevels call; default: the number of server addresses)")
+      ->check(CLI::Range(1, 256))
+      ->type_name("N");
+  add_transfer_options(sweep, inputs, placement);
+
+  auto* health = app.add_subcommand(
+      "health", "Ask the server's grpc.health.v1 service; exit 0 only when SERVING");
+  std::string health_service;
+  health->add_option("--service", health_service,
+                     "Service to ask about (default: the whole server)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? to_int(ExitCode::kOk) : to_int(ExitCode::kUsage);
+  }
+
+  try {
+    if (global.timeout_s && !(std::isfinite(*global.timeout_s) && *global.timeout_s > 0.0)) {
+      throw apsis::client::UsageError("--timeout must be a positive number of seconds");
+    }
+    apply_placement(placement, inputs);
+    const auto format = apsis::client::parse_output_format(global.format);
+    const auto target = apsis::client::parse_server(global.server);
+
+    apsis::client::CallOptions call_options;
+    if (global.timeout_s) {
+      call_options.timeout =
+          std::chrono::milliseconds(static_cast<long long>(std::ceil(*global.timeout_s * 1000.0)));
+    } else if (*health) {
+      call_options.timeout = kDefaultHealthTimeout;
+    }
+    apsis::client::Client client(apsis::client::make_channel(target), call_options);
+
+    if (*plan) {
+      return run_plan(client, apsis::client::make_plan_request(inputs, thrust_to_mass_n_per_kg),
+                      format, global.server);
+    }
+    if (*sweep) {
+      sweep_settings.format = format;
+      sweep_settings.concurrent_calls = fan_out.value_or(apsis::client::count_backends(target));
+      return run_sweep(client, apsis::client::make_sweep_request(inputs, thrust_levels),
+                       sweep_settings, global.server);
+    }
+    return run_health(client, health_service, format, global.server);
+  } catch (const apsis::client::UsageError& e) {
+    std::cerr << "apsis: " << e.what() << "\n";
+    return to_int(ExitCode::kUsage);
+  } catch (const std::exception& e) {
+    std::cerr << "apsis: " << e.what() << "\n";
+    return to_int(ExitCode::kOther);
+  }
+}

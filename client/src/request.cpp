@@ -1,0 +1,73 @@
+#include "apsis/client/request.hpp"
+
+#include "apsis/client/paper.hpp"
+
+namespace apsis::client {
+namespace {
+
+void set_orbit(const std::optional<double>& radius_km, const std::optional<double>& inclination_deg,
+               const PaperOrbit& paper, apsis::v1::CircularOrbit* orbit) {
+  orbit->set_radius_km(radius_km.value_or(paper.radius_km));
+  orbit->set_inclination_deg(inclination_deg.value_or(paper.inclination_deg));
+}
+
+// The fields PlanTransferRequest and SweepThrustLevelsRequest share.
+template <typename Request>
+void fill_common(const TransferInputs& in, Request* request) {
+  if (in.initial_radius_km || in.initial_inclination_deg) {
+    set_orbit(in.initial_radius_km, in.initial_inclination_deg, kPaperInitialOrbit,
+              request->mutable_initial_orbit());
+  }
+  if (in.target_radius_km || in.target_inclination_deg) {
+    set_orbit(in.target_radius_km, in.target_inclination_deg, kPaperTargetOrbit,
+              request->mutable_target_orbit());
+  }
+  if (in.specific_impulse_s) request->set_specific_impulse_s(*in.specific_impulse_s);
+  if (in.final_eccentricity_tolerance) {
+    request->set_final_eccentricity_tolerance(*in.final_eccentricity_tolerance);
+  }
+  if (in.history_step_s) request->set_history_step_s(*in.history_step_s);
+  if (in.first_burn_placement) request->set_first_burn_placement(*in.first_burn_placement);
+}
+
+}  // namespace
+
+apsis::v1::PlanTransferRequest make_plan_request(const TransferInputs& inputs,
+                                                 double thrust_to_mass_n_per_kg) {
+  apsis::v1::PlanTransferRequest request;
+  fill_common(inputs, &request);
+  request.set_thrust_to_mass_n_per_kg(thrust_to_mass_n_per_kg);
+  return request;
+}
+
+apsis::v1::SweepThrustLevelsRequest make_sweep_request(
+    const TransferInputs& inputs, const std::vector<double>& thrust_levels_n_per_kg) {
+  apsis::v1::SweepThrustLevelsRequest request;
+  fill_common(inputs, &request);
+  for (double level : thrust_levels_n_per_kg) request.add_thrust_to_mass_n_per_kg(level);
+  return request;
+}
+
+std::vector<double> sweep_levels(const apsis::v1::SweepThrustLevelsRequest& sweep) {
+  std::vector<double> levels(sweep.thrust_to_mass_n_per_kg().begin(),
+                             sweep.thrust_to_mass_n_per_kg().end());
+  if (levels.empty()) {
+    for (const auto& row : kPaperTable1) levels.push_back(row.thrust_to_mass_n_per_kg);
+  }
+  return levels;
+}
+
+apsis::v1::PlanTransferRequest plan_request_for_level(
+    const apsis::v1::SweepThrustLevelsRequest& sweep, double thrust_to_mass_n_per_kg) {
+  apsis::v1::PlanTransferRequest request;
+  if (sweep.has_initial_orbit()) *request.mutable_initial_orbit() = sweep.initial_orbit();
+  if (sweep.has_target_orbit()) *request.mutable_target_orbit() = sweep.target_orbit();
+  request.set_thrust_to_mass_n_per_kg(thrust_to_mass_n_per_kg);
+  request.set_specific_impulse_s(sweep.specific_impulse_s());
+  request.set_final_eccentricity_tolerance(sweep.final_eccentricity_tolerance());
+  request.set_history_step_s(sweep.history_step_s());
+  request.set_first_burn_placement(sweep.first_burn_placement());
+  return request;
+}
+
+}  // namespace apsis::client
