@@ -71,6 +71,32 @@ void fourier_row(double theta, int harmonics, Row&& row) {
   }
 }
 
+// Σ over the series [a0, a1..aH, b1..bH] at phase θ without allocating: the value
+// a0/2 + Σ a_n cos nθ + b_n sin nθ, or (derivative) Σ n(−a_n sin nθ + b_n cos nθ) per unit θ.
+double fourier_sum(const Eigen::Ref<const Eigen::VectorXd>& coefficients, double theta,
+                   bool derivative) {
+  const int harmonics = static_cast<int>(coefficients.size() - 1) / 2;
+  const double c1 = std::cos(theta);
+  const double s1 = std::sin(theta);
+  double c = 1.0;
+  double s = 0.0;
+  double sum = derivative ? 0.0 : 0.5 * coefficients(0);
+  for (int n = 1; n <= harmonics; ++n) {
+    if (n % 32 == 0) {  // the same restart as fourier_row
+      c = std::cos(n * theta);
+      s = std::sin(n * theta);
+    } else {
+      const double cn = c * c1 - s * s1;
+      s = s * c1 + c * s1;
+      c = cn;
+    }
+    const double an = coefficients(n);
+    const double bn = coefficients(harmonics + n);
+    sum += derivative ? n * (bn * c - an * s) : an * c + bn * s;
+  }
+  return sum;
+}
+
 template <typename Row>
 void chebyshev_row(double x, int count, Row&& row) {
   row(0) = 1.0;
@@ -321,12 +347,8 @@ double evaluate_basis(FitBasis basis, const Eigen::Ref<const Eigen::VectorXd>& c
   const int m = static_cast<int>(c.size());
   if (m == 0) return 0.0;
   switch (basis) {
-    case FitBasis::kFourier: {
-      const int h = (m - 1) / 2;
-      Eigen::RowVectorXd row(m);
-      fourier_row(fourier_phase(t0_s, period_s, t_s), h, row);
-      return row.dot(c);
-    }
+    case FitBasis::kFourier:
+      return fourier_sum(c, fourier_phase(t0_s, period_s, t_s), false);
     case FitBasis::kChebyshev: {
       // Clenshaw: b_k = c_k + 2x b_{k+1} − b_{k+2}; f = c_0 + x b_1 − b_2.
       const double x = cheb_x(t0_s, t1_s, t_s);
@@ -350,15 +372,8 @@ double evaluate_basis_rate(FitBasis basis, const Eigen::Ref<const Eigen::VectorX
   const int m = static_cast<int>(c.size());
   if (m <= 1) return 0.0;
   switch (basis) {
-    case FitBasis::kFourier: {
-      const int h = (m - 1) / 2;
-      const double omega = 2.0 * kPi / period_s;
-      Eigen::RowVectorXd row(m);
-      fourier_row(fourier_phase(t0_s, period_s, t_s), h, row);
-      double sum = 0.0;
-      for (int n = 1; n <= h; ++n) sum += n * (-c(n) * row(h + n) + c(h + n) * row(n));
-      return omega * sum;
-    }
+    case FitBasis::kFourier:
+      return 2.0 * kPi / period_s * fourier_sum(c, fourier_phase(t0_s, period_s, t_s), true);
     case FitBasis::kChebyshev: {
       // d/dx Σ c_j T_j = Σ j c_j U_{j−1}(x); Clenshaw for the U series (U_1 = 2x): f = b_0.
       const double x = cheb_x(t0_s, t1_s, t_s);

@@ -1,0 +1,169 @@
+#pragma once
+
+// Fourier-driven guidance: the control angles re-expressed from fitted histories (paper eqs. 13
+// and 17, re-derived with the thrust-acceleration factor, ERRATA 14), and the replay that flies
+// the planned arc schedule with those angles and measures how far it lands from the plan.
+//
+// Eccentricity (eqs. 6-10, 12-13). With u = (cos α cos β, sin α cos β, sin β) in f, g, w and
+// a_T = (T/m0)/η the thrust acceleration,
+//   de/dt = a_T [ (A cos α + B sin α) cos β + D sin β ],
+//   A = (h M21 + k M31)/e,  B = (h M22 + k M32)/e,  D = (h M23 + k M33)/e.
+// Given β and a commanded ė (the fit's rate), α solves A cos α + B sin α = C with
+//   C = (ė/a_T − D sin β)/cos β;  with R = √(A² + B²), φ = atan2(B, A): α = φ ± acos(C/R).
+// The root nearer a reference yaw is taken (the planned yaw at that time: the root the original
+// control law flew). |C| > R has no solution: α = φ (C > 0) or φ + π (C < 0), the extremal
+// rate, counted as saturated. e → 0 (the direction (h, k)/e is undefined), R → 0 or cos β → 0
+// are singular: the reference yaw is flown and the sample is counted as singular.
+//
+// Inclination (eqs. 14-17). With s = tan(i/2) = √(p² + q²), ṗ = a_T M43 sin β, q̇ = a_T M53 sin β:
+//   di/dt = 2(p ṗ + q q̇)/(s(1 + s²)) = a_T W sin β,  W = 2(p M43 + q M53)/(s(1 + s²)),
+// so sin β = (di/dt)/(a_T W) — eq. 17 with the factor a_T restored (its tan(i/2) sec²(i/2)/2 is
+// s(1 + s²)/2). |sin β| > 1 is saturated (β = ±π/2); i → 0 (the node, hence the sign of W, is
+// undefined) or W → 0 (spacecraft 90° from the line of nodes, where normal thrust only turns the
+// node) are singular: the reference pitch is flown.
+
+#include <optional>
+#include <vector>
+
+#include "apsis/dynamics.hpp"
+#include "apsis/fit.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis {
+
+enum class AngleStatus {
+  kSolved,     // the commanded rate is met exactly
+  kSaturated,  // |commanded| beyond what the thrust can give: the extremal angle is flown
+  kSingular,   // the rate does not depend on the angle (or its direction is undefined)
+};
+const char* to_string(AngleStatus status);
+
+// Below this eccentricity the direction (h, k)/e is taken as undefined (eq. 13 singular).
+inline constexpr double kGuidanceSingularEccentricity = 1e-12;
+// Below this inclination the line of nodes is taken as undefined (eq. 17 singular).
+inline constexpr double kGuidanceSingularInclinationRad = 1e-12;
+// Relative size under which the angle's lever arm (R against the in-plane rows of M, W against
+// the out-of-plane rows) is taken as zero.
+inline constexpr double kGuidanceSingularLeverRatio = 1e-9;
+
+struct AngleSolution {
+  double angle_rad = 0.0;
+  AngleStatus status = AngleStatus::kSolved;
+  // The most the angle can give: a_T·R·cos β + a_T·D sin β for ė (at C = ±R), a_T·|W| for di/dt.
+  double max_rate_per_s = 0.0;
+};
+
+// Eq. 13: the yaw giving de/dt = e_rate_per_s at the given pitch. `m` is gauss_matrix(el, F).
+AngleSolution yaw_for_eccentricity_rate(const Equinoctial& el, const GaussMatrix& m,
+                                        double pitch_rad, double e_rate_per_s,
+                                        double thrust_accel_kmps2, double reference_yaw_rad);
+
+// Eq. 17: the pitch giving di/dt = i_rate_rad_per_s (β ∈ [−π/2, π/2]; the in-plane part of the
+// thrust follows the yaw the caller flies).
+AngleSolution pitch_for_inclination_rate(const Equinoctial& el, const GaussMatrix& m,
+                                         double i_rate_rad_per_s, double thrust_accel_kmps2,
+                                         double reference_pitch_rad);
+
+// de/dt (eq. 10) and di/dt (eq. 15) of an element-rate vector (a, h, k, p, q, λ).
+double eccentricity_rate(const Equinoctial& el, const Eigen::Matrix<double, 6, 1>& rates);
+double inclination_rate(const Equinoctial& el, const Eigen::Matrix<double, 6, 1>& rates);
+
+// u = (cos α cos β, sin α cos β, sin β) of eqs. 6-8.
+Vector3 thrust_direction(double yaw_rad, double pitch_rad);
+
+// ---- Fitting a plan's histories ---------------------------------------------------------------
+
+enum class FitQuantity {
+  kEccentricity,    // e(t), first burn and recircularization (incl. trim) arcs
+  kInclinationDeg,  // i(t) in degrees, plane-change arcs
+};
+const char* to_string(FitQuantity quantity);
+
+// Fit settings per phase; an unset phase is not fitted (and is replayed on the planned angles).
+struct TransferFitOptions {
+  std::optional<FitOptions> first_burn;         // ArcKind::kRaiseApogee arcs
+  std::optional<FitOptions> plane_change;       // ArcKind::kPlaneChange arcs
+  std::optional<FitOptions> recircularization;  // ArcKind::kRecircularize arcs (incl. trim)
+};
+// The paper's counts, Fourier on every phase: 317 (first burn), 81 (plane change), 563 (recirc).
+inline constexpr int kPaperFirstBurnCoefficients = 317;
+inline constexpr int kPaperPlaneChangeCoefficients = 81;
+inline constexpr int kPaperRecircularizationCoefficients = 563;
+TransferFitOptions paper_fit_options();
+
+struct ArcSamples {
+  Eigen::VectorXd t_s;
+  Eigen::VectorXd values;  // e, or i in degrees
+};
+// The samples of one burn arc: its exact start and end states (from the Arc) with the history
+// samples of that arc in between. kInvalidArgument (field "arc_index") for a coast or bad index.
+Expected<ArcSamples> arc_samples(const TransferPlan& plan, int arc_index, FitQuantity quantity);
+
+struct ArcFit {
+  int arc_index = 0;
+  ArcKind kind = ArcKind::kRaiseApogee;
+  Phase phase = Phase::kFirstBurn;
+  FitQuantity quantity = FitQuantity::kEccentricity;
+  FitResult fit;
+};
+
+// Fits every burn arc of the selected phases. Needs the plan's history (history_step_s): field
+// "history" when it is empty. Errors of one arc's fit name "<phase>.<field>" (e.g.
+// "plane_change.coefficients") and the arc in the description.
+Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
+                                           const TransferFitOptions& options);
+
+// ---- Replay -----------------------------------------------------------------------------------
+
+struct ReplayOptions {
+  TransferFitOptions fits = paper_fit_options();
+  // Dormand–Prince 5(4) tolerances, per component abs + rel·|x|.
+  double abs_tol = 1e-10;
+  double rel_tol = 1e-10;
+};
+
+struct ArcReplay {
+  int arc_index = 0;
+  ArcKind kind = ArcKind::kCoast;
+  Phase phase = Phase::kFirstBurn;
+  bool fourier_driven = false;  // false: flown on the planned angles, interpolated in time
+  ArcState planned_end;
+  ArcState replayed_end;
+  // Accepted integrator steps, and how many of them started saturated or singular.
+  int steps = 0;
+  int saturated_steps = 0;
+  int singular_steps = 0;
+  double saturated_time_s = 0.0;
+  double singular_time_s = 0.0;
+};
+
+struct ReplayResult {
+  std::vector<ArcFit> fits;
+  std::vector<ArcReplay> arcs;
+  OrbitSummary planned_final;
+  OrbitSummary replayed_final;
+  double final_semi_major_axis_error_km = 0.0;  // replayed − planned
+  double final_semi_major_axis_relative_error = 0.0;
+  double final_eccentricity_error = 0.0;
+  double final_inclination_error_deg = 0.0;
+  double planned_delta_v_mps = 0.0;
+  double replayed_delta_v_mps = 0.0;
+  double delta_v_error_mps = 0.0;
+  // The replay flies the planned schedule, so arc timing and transfer time match by construction
+  // (transfer_time_error_s == 0); the burn time, hence Δv, can differ only through rounding.
+  double transfer_time_error_s = 0.0;
+  int steps = 0;
+  int saturated_steps = 0;
+  int singular_steps = 0;
+};
+
+// Flies plan.arcs in order from the plan's start state with the same dynamics (eq. 1 with
+// T/m = (T/m0)/η, eq. 5): coasts analytically (only λ moves), burns by dopri5 with the angles
+// from the fits of the selected phases (eq. 13 yaw given the planned pitch on e arcs, eq. 17
+// pitch with the planned yaw on i arcs) or, for unselected phases, the planned angles
+// interpolated linearly from the history. The plan needs its history (history_step_s).
+Expected<ReplayResult> replay_transfer(const TransferRequest& request, const TransferPlan& plan,
+                                       const ReplayOptions& options,
+                                       const CancelCheck& cancelled = {});
+
+}  // namespace apsis

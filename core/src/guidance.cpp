@@ -1,0 +1,219 @@
+#include "apsis/guidance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "apsis/constants.hpp"
+
+namespace apsis {
+
+const char* to_string(AngleStatus status) {
+  switch (status) {
+    case AngleStatus::kSolved:
+      return "solved";
+    case AngleStatus::kSaturated:
+      return "saturated";
+    case AngleStatus::kSingular:
+      return "singular";
+  }
+  return "unknown";
+}
+
+const char* to_string(FitQuantity quantity) {
+  switch (quantity) {
+    case FitQuantity::kEccentricity:
+      return "eccentricity";
+    case FitQuantity::kInclinationDeg:
+      return "inclination_deg";
+  }
+  return "unknown";
+}
+
+Vector3 thrust_direction(double yaw_rad, double pitch_rad) {
+  const double cb = std::cos(pitch_rad);
+  return {std::cos(yaw_rad) * cb, std::sin(yaw_rad) * cb, std::sin(pitch_rad)};
+}
+
+AngleSolution yaw_for_eccentricity_rate(const Equinoctial& el, const GaussMatrix& m,
+                                        double pitch_rad, double e_rate_per_s,
+                                        double thrust_accel_kmps2, double reference_yaw_rad) {
+  const double e = eccentricity(el);
+  const double cb = std::cos(pitch_rad);
+  const double sb = std::sin(pitch_rad);
+  AngleSolution out{reference_yaw_rad, AngleStatus::kSingular, 0.0};
+  if (e < kGuidanceSingularEccentricity) return out;
+  const double a_coef = (el.h * m(1, 0) + el.k * m(2, 0)) / e;
+  const double b_coef = (el.h * m(1, 1) + el.k * m(2, 1)) / e;
+  const double d_coef = (el.h * m(1, 2) + el.k * m(2, 2)) / e;
+  const double r = std::hypot(a_coef, b_coef);
+  const double lever_scale = m.block<2, 2>(1, 0).norm();
+  out.max_rate_per_s = thrust_accel_kmps2 * (r * std::abs(cb) + d_coef * sb);
+  if (r <= kGuidanceSingularLeverRatio * lever_scale ||
+      std::abs(cb) < kGuidanceSingularLeverRatio || !(thrust_accel_kmps2 > 0.0)) {
+    return out;
+  }
+  const double c = (e_rate_per_s / thrust_accel_kmps2 - d_coef * sb) / cb;
+  const double phi = std::atan2(b_coef, a_coef);
+  const double ratio = c / r;
+  double alpha = 0.0;
+  if (ratio >= 1.0 || ratio <= -1.0) {
+    alpha = ratio >= 1.0 ? phi : phi + kPi;
+    out.status = std::abs(ratio) == 1.0 ? AngleStatus::kSolved : AngleStatus::kSaturated;
+  } else {
+    const double spread = std::acos(ratio);
+    const double plus = phi + spread;
+    const double minus = phi - spread;
+    alpha =
+        std::abs(wrap_pi(plus - reference_yaw_rad)) <= std::abs(wrap_pi(minus - reference_yaw_rad))
+            ? plus
+            : minus;
+    out.status = AngleStatus::kSolved;
+  }
+  // Returned next to the reference (no 2π jump against a continuous reference yaw).
+  out.angle_rad = reference_yaw_rad + wrap_pi(alpha - reference_yaw_rad);
+  return out;
+}
+
+AngleSolution pitch_for_inclination_rate(const Equinoctial& el, const GaussMatrix& m,
+                                         double i_rate_rad_per_s, double thrust_accel_kmps2,
+                                         double reference_pitch_rad) {
+  const double s = std::hypot(el.p, el.q);
+  const double one_plus_s2 = 1.0 + s * s;
+  AngleSolution out{reference_pitch_rad, AngleStatus::kSingular, 0.0};
+  if (2.0 * std::atan(s) < kGuidanceSingularInclinationRad) return out;
+  const double w = 2.0 * (el.p * m(3, 2) + el.q * m(4, 2)) / (s * one_plus_s2);
+  const double lever_scale = 2.0 * std::hypot(m(3, 2), m(4, 2)) / one_plus_s2;
+  out.max_rate_per_s = thrust_accel_kmps2 * std::abs(w);
+  if (std::abs(w) <= kGuidanceSingularLeverRatio * lever_scale || !(thrust_accel_kmps2 > 0.0)) {
+    return out;
+  }
+  const double sin_beta = i_rate_rad_per_s / (thrust_accel_kmps2 * w);
+  if (std::abs(sin_beta) > 1.0) {
+    out.angle_rad = std::copysign(kPi / 2.0, sin_beta);
+    out.status = AngleStatus::kSaturated;
+  } else {
+    out.angle_rad = std::asin(sin_beta);
+    out.status = AngleStatus::kSolved;
+  }
+  return out;
+}
+
+double eccentricity_rate(const Equinoctial& el, const Eigen::Matrix<double, 6, 1>& rates) {
+  const double e = eccentricity(el);
+  if (e == 0.0) return std::hypot(rates(1), rates(2));
+  return (el.h * rates(1) + el.k * rates(2)) / e;
+}
+
+double inclination_rate(const Equinoctial& el, const Eigen::Matrix<double, 6, 1>& rates) {
+  const double s = std::hypot(el.p, el.q);
+  if (s == 0.0) return 2.0 * std::hypot(rates(3), rates(4));
+  return 2.0 * (el.p * rates(3) + el.q * rates(4)) / (s * (1.0 + s * s));
+}
+
+// ---- Fitting a plan's histories ---------------------------------------------------------------
+
+TransferFitOptions paper_fit_options() {
+  auto fourier = [](int count) {
+    FitOptions o;
+    o.basis = FitBasis::kFourier;
+    o.coefficients = count;
+    return o;
+  };
+  return {fourier(kPaperFirstBurnCoefficients), fourier(kPaperPlaneChangeCoefficients),
+          fourier(kPaperRecircularizationCoefficients)};
+}
+
+namespace {
+
+// Samples this close to an arc end are the end itself (the recorder's grid can hit it).
+constexpr double kSameTimeS = 1e-6;
+
+double quantity_of(const Equinoctial& el, FitQuantity quantity) {
+  return quantity == FitQuantity::kEccentricity ? eccentricity(el)
+                                                : inclination_rad(el) * kDegPerRad;
+}
+
+struct PhaseSelection {
+  const std::optional<FitOptions>* options;
+  const char* name;
+  FitQuantity quantity;
+};
+
+std::optional<PhaseSelection> selection_for(const TransferFitOptions& o, ArcKind kind) {
+  switch (kind) {
+    case ArcKind::kRaiseApogee:
+      return PhaseSelection{&o.first_burn, "first_burn", FitQuantity::kEccentricity};
+    case ArcKind::kPlaneChange:
+      return PhaseSelection{&o.plane_change, "plane_change", FitQuantity::kInclinationDeg};
+    case ArcKind::kRecircularize:
+      return PhaseSelection{&o.recircularization, "recircularization", FitQuantity::kEccentricity};
+    case ArcKind::kCoast:
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Expected<ArcSamples> arc_samples(const TransferPlan& plan, int arc_index, FitQuantity quantity) {
+  if (arc_index < 0 || arc_index >= static_cast<int>(plan.arcs.size())) {
+    return invalid_argument("arc_index", "no arc " + std::to_string(arc_index) + " in the plan");
+  }
+  const Arc& arc = plan.arcs[static_cast<std::size_t>(arc_index)];
+  if (arc.kind == ArcKind::kCoast) {
+    return invalid_argument("arc_index", "arc " + std::to_string(arc_index) + " is a coast");
+  }
+  const double t0 = arc.start_time_s;
+  const double t1 = arc.start_time_s + arc.duration_s;
+  auto first = std::lower_bound(plan.history.begin(), plan.history.end(), t0 + kSameTimeS,
+                                [](const HistorySample& s, double t) { return s.t_s < t; });
+  std::vector<double> t{t0};
+  std::vector<double> y{quantity_of(arc.start.elements, quantity)};
+  for (auto it = first; it != plan.history.end() && it->t_s < t1 - kSameTimeS; ++it) {
+    if (it->arc_index != arc_index) continue;
+    t.push_back(it->t_s);
+    y.push_back(quantity == FitQuantity::kEccentricity ? it->eccentricity : it->inclination_deg);
+  }
+  if (t1 > t0 + kSameTimeS) {
+    t.push_back(t1);
+    y.push_back(quantity_of(arc.end.elements, quantity));
+  }
+  ArcSamples out;
+  out.t_s = Eigen::Map<const Eigen::VectorXd>(t.data(), static_cast<Eigen::Index>(t.size()));
+  out.values = Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size()));
+  return out;
+}
+
+Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
+                                           const TransferFitOptions& options) {
+  std::vector<ArcFit> fits;
+  for (std::size_t j = 0; j < plan.arcs.size(); ++j) {
+    const Arc& arc = plan.arcs[j];
+    const auto sel = selection_for(options, arc.kind);
+    if (!sel || !sel->options->has_value()) continue;
+    if (plan.history.empty()) {
+      return invalid_argument("history", "the plan has no history; plan with history_step_s set");
+    }
+    const int index = static_cast<int>(j);
+    auto samples = arc_samples(plan, index, sel->quantity);
+    if (!samples) return samples.error();
+    auto fit = fit_history(samples->t_s, samples->values, **sel->options);
+    if (!fit) {
+      Error e = fit.error();
+      const std::string where = " (arc " + std::to_string(index) + ", " +
+                                std::to_string(samples->t_s.size()) + " samples)";
+      for (auto& v : e.violations) {
+        v.field = std::string(sel->name) + "." + v.field;
+        v.description += where;
+      }
+      e.message = std::string(sel->name) + ": " + e.message + where;
+      return e;
+    }
+    fits.push_back(ArcFit{index, arc.kind, arc.phase, sel->quantity, *std::move(fit)});
+  }
+  return fits;
+}
+
+}  // namespace apsis

@@ -1,0 +1,194 @@
+#include "apsis/guidance.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "apsis/constants.hpp"
+
+namespace apsis {
+namespace {
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+// 1 N/kg in km/s².
+constexpr double kAccelKmps2 = 1e-3;
+// A rate reproduced through eq. 13/17 carries the rounding of M·u and of the solve: a few tens
+// of ε relative to the largest rate the angle can give.
+constexpr double kRateRelTol = 64.0 * kEps;
+
+Equinoctial random_state(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> a(7000.0, 42000.0);
+  std::uniform_real_distribution<double> e(1e-3, 0.7);
+  std::uniform_real_distribution<double> inc(1.0 * kRadPerDeg, 40.0 * kRadPerDeg);
+  std::uniform_real_distribution<double> ang(-kPi, kPi);
+  const double ecc = e(rng);
+  const double lp = ang(rng);
+  const double node = ang(rng);
+  const double t = std::tan(inc(rng) / 2.0);
+  return {a(rng),  ecc * std::sin(lp), ecc * std::cos(lp), t * std::sin(node), t * std::cos(node),
+          ang(rng)};
+}
+
+struct Rates {
+  double e_rate;
+  double i_rate;
+};
+Rates rates_of(const Equinoctial& el, double yaw, double pitch, double accel) {
+  const auto r = element_rates(el, thrust_direction(yaw, pitch), accel);
+  return {eccentricity_rate(el, r), inclination_rate(el, r)};
+}
+
+TEST(GuidanceYaw, Eq13SolutionReproducesTheCommandedEccentricityRate) {
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> ang(-kPi, kPi);
+  std::uniform_real_distribution<double> pitch(-1.0, 1.0);
+  int compared_angles = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Equinoctial el = random_state(rng);
+    const double yaw_true = ang(rng);
+    const double beta = pitch(rng);
+    const double e_rate = rates_of(el, yaw_true, beta, kAccelKmps2).e_rate;
+    const GaussMatrix m = gauss_matrix(el, eccentric_longitude_rad(el));
+    // Reference: the true yaw nudged, as the planned yaw is near the root the law flew.
+    const auto sol = yaw_for_eccentricity_rate(el, m, beta, e_rate, kAccelKmps2, yaw_true + 1e-4);
+    ASSERT_EQ(sol.status, AngleStatus::kSolved) << trial;
+    const double achieved = rates_of(el, sol.angle_rad, beta, kAccelKmps2).e_rate;
+    EXPECT_NEAR(achieved, e_rate, kRateRelTol * std::abs(sol.max_rate_per_s) + 1e-300) << trial;
+    // The angle itself is recovered except near the double root (where dė/dα → 0 and both
+    // roots merge): there an ε error in ė moves α by ~√ε. Away from it (roots ≥ 0.02 rad apart,
+    // 200 × the nudge) |Δα| ≈ |Δė|/|dė/dα| ≤ kRateRelTol · R/slope ≤ 100 · kRateRelTol.
+    const double e = eccentricity(el);
+    const double a_coef = (el.h * m(1, 0) + el.k * m(2, 0)) / e;
+    const double b_coef = (el.h * m(1, 1) + el.k * m(2, 1)) / e;
+    const double slope = std::abs(-a_coef * std::sin(yaw_true) + b_coef * std::cos(yaw_true));
+    if (slope > 1e-2 * std::hypot(a_coef, b_coef)) {
+      ++compared_angles;
+      EXPECT_NEAR(wrap_pi(sol.angle_rad - yaw_true), 0.0, 100.0 * kRateRelTol) << trial;
+    }
+  }
+  EXPECT_GT(compared_angles, 1900);
+}
+
+TEST(GuidanceYaw, RootClosestToTheReferenceIsChosen) {
+  std::mt19937_64 rng(1);
+  const Equinoctial el = random_state(rng);
+  const GaussMatrix m = gauss_matrix(el, eccentric_longitude_rad(el));
+  const double e_rate = 0.3 * rates_of(el, 0.0, 0.0, kAccelKmps2).e_rate;
+  const auto a = yaw_for_eccentricity_rate(el, m, 0.0, e_rate, kAccelKmps2, 0.0);
+  // Reference on the far side: the mirror root about φ.
+  const double e = eccentricity(el);
+  const double phi =
+      std::atan2((el.h * m(1, 1) + el.k * m(2, 1)) / e, (el.h * m(1, 0) + el.k * m(2, 0)) / e);
+  const double mirror = 2.0 * phi - a.angle_rad;
+  const auto b = yaw_for_eccentricity_rate(el, m, 0.0, e_rate, kAccelKmps2, mirror + 0.01);
+  EXPECT_NEAR(wrap_pi(b.angle_rad - mirror), 0.0, 1e-9);
+  EXPECT_NEAR(rates_of(el, b.angle_rad, 0.0, kAccelKmps2).e_rate, e_rate,
+              1e-12 * std::abs(e_rate) + 1e-18);
+}
+
+TEST(GuidanceYaw, UnreachableRateSaturatesAtTheExtremalYaw) {
+  std::mt19937_64 rng(2);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Equinoctial el = random_state(rng);
+    const GaussMatrix m = gauss_matrix(el, eccentric_longitude_rad(el));
+    const auto probe = yaw_for_eccentricity_rate(el, m, 0.2, 0.0, kAccelKmps2, 0.0);
+    for (double sign : {1.0, -1.0}) {
+      const auto sol = yaw_for_eccentricity_rate(el, m, 0.2, sign * 10.0 * probe.max_rate_per_s,
+                                                 kAccelKmps2, 0.0);
+      ASSERT_EQ(sol.status, AngleStatus::kSaturated);
+      const double achieved = rates_of(el, sol.angle_rad, 0.2, kAccelKmps2).e_rate;
+      // No yaw does better in the commanded direction.
+      for (double yaw = -kPi; yaw < kPi; yaw += 0.01) {
+        EXPECT_GE(sign * achieved + 1e-15, sign * rates_of(el, yaw, 0.2, kAccelKmps2).e_rate);
+      }
+    }
+  }
+}
+
+TEST(GuidanceYaw, CircularOrbitAndNormalThrustAreSingular) {
+  Equinoctial circular{7000.0, 0.0, 0.0, 0.1, 0.2, 0.3};
+  const GaussMatrix m = gauss_matrix(circular, eccentric_longitude_rad(circular));
+  const auto sol = yaw_for_eccentricity_rate(circular, m, 0.0, 1e-6, kAccelKmps2, 0.7);
+  EXPECT_EQ(sol.status, AngleStatus::kSingular);
+  EXPECT_EQ(sol.angle_rad, 0.7);
+  std::mt19937_64 rng(3);
+  const Equinoctial el = random_state(rng);
+  const GaussMatrix m2 = gauss_matrix(el, eccentric_longitude_rad(el));
+  const auto normal = yaw_for_eccentricity_rate(el, m2, kPi / 2.0, 0.0, kAccelKmps2, -0.4);
+  EXPECT_EQ(normal.status, AngleStatus::kSingular);
+  EXPECT_EQ(normal.angle_rad, -0.4);
+}
+
+TEST(GuidancePitch, Eq17SolutionReproducesTheCommandedInclinationRate) {
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> ang(-kPi, kPi);
+  std::uniform_real_distribution<double> pitch(-1.5, 1.5);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Equinoctial el = random_state(rng);
+    const double yaw = ang(rng);
+    const double beta_true = pitch(rng);
+    const double i_rate = rates_of(el, yaw, beta_true, kAccelKmps2).i_rate;
+    const GaussMatrix m = gauss_matrix(el, eccentric_longitude_rad(el));
+    const auto sol = pitch_for_inclination_rate(el, m, i_rate, kAccelKmps2, 0.0);
+    if (sol.status == AngleStatus::kSingular) continue;  // 90° from the node: checked below
+    ASSERT_EQ(sol.status, AngleStatus::kSolved) << trial;
+    EXPECT_NEAR(rates_of(el, yaw, sol.angle_rad, kAccelKmps2).i_rate, i_rate,
+                kRateRelTol * sol.max_rate_per_s)
+        << trial;
+    // asin is well conditioned away from ±π/2: |Δβ| ≤ |Δ sin β| / cos β, and Δ sin β carries the
+    // rounding of the rate on both sides of the comparison (up to ~150 ε seen): 4 × kRateRelTol.
+    EXPECT_NEAR(sol.angle_rad, beta_true, 4.0 * kRateRelTol / std::cos(beta_true)) << trial;
+  }
+}
+
+TEST(GuidancePitch, PrintedEq17TimesTheThrustAccelerationGivesTheSameSine) {
+  // Eq. 17 as printed: sin β = i̇ tan(i/2) sec²(i/2) / (2(p M43 + q M53)); ERRATA 14 divides by a_T.
+  std::mt19937_64 rng(8);
+  const Equinoctial el = random_state(rng);
+  const GaussMatrix m = gauss_matrix(el, eccentric_longitude_rad(el));
+  const double i = inclination_rad(el);
+  const double i_rate = 0.5 * rates_of(el, 0.0, kPi / 2.0, kAccelKmps2).i_rate;
+  const double printed = i_rate * std::tan(i / 2.0) / std::pow(std::cos(i / 2.0), 2) /
+                         (2.0 * (el.p * m(3, 2) + el.q * m(4, 2)));
+  const auto sol = pitch_for_inclination_rate(el, m, i_rate, kAccelKmps2, 0.0);
+  EXPECT_NEAR(std::sin(sol.angle_rad), printed / kAccelKmps2, 1e-13);
+  EXPECT_NEAR(std::sin(sol.angle_rad), 0.5, 1e-13);
+}
+
+TEST(GuidancePitch, UnreachableRateSaturatesToNormalThrust) {
+  std::mt19937_64 rng(9);
+  const Equinoctial el = random_state(rng);
+  const GaussMatrix m = gauss_matrix(el, eccentric_longitude_rad(el));
+  const double max_rate = std::abs(rates_of(el, 0.0, kPi / 2.0, kAccelKmps2).i_rate);
+  const auto up = pitch_for_inclination_rate(el, m, 3.0 * max_rate, kAccelKmps2, 0.0);
+  const auto down = pitch_for_inclination_rate(el, m, -3.0 * max_rate, kAccelKmps2, 0.0);
+  EXPECT_EQ(up.status, AngleStatus::kSaturated);
+  EXPECT_EQ(down.status, AngleStatus::kSaturated);
+  EXPECT_NEAR(up.max_rate_per_s, max_rate, 1e-12 * max_rate);
+  EXPECT_NEAR(rates_of(el, 0.0, up.angle_rad, kAccelKmps2).i_rate, max_rate, 1e-12 * max_rate);
+  EXPECT_NEAR(rates_of(el, 0.0, down.angle_rad, kAccelKmps2).i_rate, -max_rate, 1e-12 * max_rate);
+}
+
+TEST(GuidancePitch, ZeroInclinationAndNinetyDegreesFromTheNodeAreSingular) {
+  const Equinoctial equatorial{42164.0, 0.01, 0.0, 0.0, 0.0, 1.0};
+  const GaussMatrix m = gauss_matrix(equatorial, eccentric_longitude_rad(equatorial));
+  const auto sol = pitch_for_inclination_rate(equatorial, m, -1e-6, kAccelKmps2, 1.2);
+  EXPECT_EQ(sol.status, AngleStatus::kSingular);
+  EXPECT_EQ(sol.angle_rad, 1.2);
+  // Circular orbit, position (X, Y) ∝ (p, −q): p·Y + q·X = 0, normal thrust only turns the node.
+  Equinoctial el{24000.0, 0.0, 0.0, 0.2, 0.3, 0.0};
+  el.lambda_rad = std::atan2(-el.q, el.p);
+  const GaussMatrix m2 = gauss_matrix(el, eccentric_longitude_rad(el));
+  EXPECT_EQ(pitch_for_inclination_rate(el, m2, -1e-6, kAccelKmps2, 0.0).status,
+            AngleStatus::kSingular);
+  // …while at the node, (X, Y) ∝ (q, p), normal thrust changes i at the full rate.
+  el.lambda_rad = std::atan2(el.p, el.q);
+  const GaussMatrix m3 = gauss_matrix(el, eccentric_longitude_rad(el));
+  EXPECT_EQ(pitch_for_inclination_rate(el, m3, -1e-7, kAccelKmps2, 0.0).status,
+            AngleStatus::kSolved);
+}
+
+}  // namespace
+}  // namespace apsis
