@@ -4,6 +4,7 @@
 // Cartesian conversions, and the Gauss variational equations in equinoctial form (eq. 1).
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "apsis/equinoctial.hpp"
 

@@ -53,7 +53,8 @@ class Expected {
 
 inline Error invalid_argument(std::string field, std::string description) {
   std::string message = field + ": " + description;
-  return Error{ErrorCode::kInvalidArgument, std::move(message),
+  return Error{ErrorCode::kInvalidArgument,
+               std::move(message),
                {FieldViolation{std::move(field), std::move(description)}}};
 }
 

@@ -41,8 +41,8 @@ struct CircularOrbit {
 
 // Where the first burn is placed on the initial orbit (ERRATA 7).
 enum class FirstBurnPlacement {
-  kApsidesOnNodes,      // transfer orbit's apogee on the line of nodes (default)
-  kEndAtNodeCrossing,   // the paper's literal text: the first burn ends at an equatorial crossing
+  kApsidesOnNodes,     // transfer orbit's apogee on the line of nodes (default)
+  kEndAtNodeCrossing,  // the paper's literal text: the first burn ends at an equatorial crossing
 };
 
 struct PlannerOptions {
@@ -132,9 +132,9 @@ struct HistorySample {
 // How the plane-change burn windows came out of the iteration (ERRATA 9).
 struct PlaneChangeSolution {
   int windows = 0;
-  double half_window_deg = 0.0;        // eccentric anomaly from apogee
-  double centre_offset_deg = 0.0;      // common shift of the window centres
-  double speed_threshold_mps = 0.0;    // burn while slower than this (equivalent of the window)
+  double half_window_deg = 0.0;      // eccentric anomaly from apogee
+  double centre_offset_deg = 0.0;    // common shift of the window centres
+  double speed_threshold_mps = 0.0;  // burn while slower than this (equivalent of the window)
   int iterations = 0;
 };
 

@@ -1,0 +1,133 @@
+#include "apsis/dynamics.hpp"
+
+#include <cmath>
+
+#include "apsis/constants.hpp"
+
+namespace apsis {
+
+EquinoctialFrame equinoctial_frame(double p, double q) {
+  const double scale = 1.0 / (1.0 + p * p + q * q);
+  EquinoctialFrame frame;
+  frame.f = scale * Vector3(1.0 - p * p + q * q, 2.0 * p * q, -2.0 * p);
+  frame.g = scale * Vector3(2.0 * p * q, 1.0 + p * p - q * q, 2.0 * q);
+  frame.w = scale * Vector3(2.0 * p, -2.0 * q, 1.0 - p * p - q * q);
+  return frame;
+}
+
+InPlaneState in_plane_state(const Equinoctial& el, double eccentric_longitude_rad) {
+  const double a = el.a_km;
+  const double h = el.h;
+  const double k = el.k;
+  const double big_g = std::sqrt(1.0 - h * h - k * k);
+  const double beta = 1.0 / (1.0 + big_g);
+  const double n = mean_motion_rad_per_s(a);
+  const double cf = std::cos(eccentric_longitude_rad);
+  const double sf = std::sin(eccentric_longitude_rad);
+  const double r = a * (1.0 - k * cf - h * sf);
+  InPlaneState s{};
+  s.x_km = a * ((1.0 - h * h * beta) * cf + h * k * beta * sf - k);
+  s.y_km = a * (h * k * beta * cf + (1.0 - k * k * beta) * sf - h);
+  s.xdot_kmps = (a * a * n / r) * (h * k * beta * cf - (1.0 - h * h * beta) * sf);
+  // ERRATA 1: the appendix omits β on the last term.
+  s.ydot_kmps = (a * a * n / r) * ((1.0 - k * k * beta) * cf - h * k * beta * sf);
+  return s;
+}
+
+CartesianState to_cartesian(const Equinoctial& el) {
+  const double f_ecc = eccentric_longitude_rad(el);
+  const InPlaneState s = in_plane_state(el, f_ecc);
+  const EquinoctialFrame frame = equinoctial_frame(el.p, el.q);
+  return {s.x_km * frame.f + s.y_km * frame.g, s.xdot_kmps * frame.f + s.ydot_kmps * frame.g};
+}
+
+Equinoctial to_equinoctial(const CartesianState& state) {
+  const Vector3& r = state.r_km;
+  const Vector3& v = state.v_kmps;
+  const double mu = kMuEarthKm3PerS2;
+  const Vector3 ang = r.cross(v);
+  const Vector3 w = ang.normalized();
+  Equinoctial el;
+  el.p = w.x() / (1.0 + w.z());
+  el.q = -w.y() / (1.0 + w.z());
+  const double rn = r.norm();
+  el.a_km = 1.0 / (2.0 / rn - v.squaredNorm() / mu);
+  const EquinoctialFrame frame = equinoctial_frame(el.p, el.q);
+  const Vector3 ecc = v.cross(ang) / mu - r / rn;
+  el.k = ecc.dot(frame.f);
+  el.h = ecc.dot(frame.g);
+  const double x = r.dot(frame.f);
+  const double y = r.dot(frame.g);
+  const double big_g = std::sqrt(1.0 - el.h * el.h - el.k * el.k);
+  const double beta = 1.0 / (1.0 + big_g);
+  const double ag = el.a_km * big_g;
+  const double cos_f = el.k + ((1.0 - el.k * el.k * beta) * x - el.h * el.k * beta * y) / ag;
+  const double sin_f = el.h + ((1.0 - el.h * el.h * beta) * y - el.h * el.k * beta * x) / ag;
+  const double f_ecc = std::atan2(sin_f, cos_f);
+  el.lambda_rad = mean_longitude_from_eccentric_rad(el.h, el.k, f_ecc);
+  return el;
+}
+
+GaussMatrix gauss_matrix(const Equinoctial& el, double eccentric_longitude_rad) {
+  const double a = el.a_km;
+  const double h = el.h;
+  const double k = el.k;
+  const double p = el.p;
+  const double q = el.q;
+  const double big_g = std::sqrt(1.0 - h * h - k * k);
+  const double beta = 1.0 / (1.0 + big_g);
+  const double n = mean_motion_rad_per_s(a);
+  const double cf = std::cos(eccentric_longitude_rad);
+  const double sf = std::sin(eccentric_longitude_rad);
+  const double r = a * (1.0 - k * cf - h * sf);
+  const double big_k = 1.0 + p * p + q * q;
+  const InPlaneState s = in_plane_state(el, eccentric_longitude_rad);
+  const double x = s.x_km;
+  const double y = s.y_km;
+
+  // Partials of the in-plane position with respect to h and k at fixed λ (appendix).
+  const double hk_term = h * cf - k * sf;
+  const double b3 = beta * beta * beta / (1.0 - beta);
+  const double ar = a / r;
+  const double dx_dh = a * (-hk_term * (beta + h * h * b3) - ar * cf * (h * beta - sf));
+  const double dx_dk = -a * (hk_term * h * k * b3 + 1.0 + ar * sf * (sf - h * beta));
+  const double dy_dh = a * (hk_term * h * k * b3 - 1.0 + ar * cf * (k * beta - cf));
+  const double dy_dk = a * (hk_term * (beta + k * k * b3) + ar * sf * (cf - k * beta));
+
+  const double na2 = n * a * a;
+  const double g_na2 = big_g / na2;
+  const double out_of_plane = (q * y - p * x) / (big_g * na2);
+
+  GaussMatrix m = GaussMatrix::Zero();
+  m(0, 0) = 2.0 * s.xdot_kmps / (n * n * a);
+  m(0, 1) = 2.0 * s.ydot_kmps / (n * n * a);
+  m(1, 0) = g_na2 * (dx_dk - h * beta * s.xdot_kmps / n);
+  m(1, 1) = g_na2 * (dy_dk - h * beta * s.ydot_kmps / n);
+  m(1, 2) = k * out_of_plane;
+  m(2, 0) = -g_na2 * (dx_dh + k * beta * s.xdot_kmps / n);
+  m(2, 1) = -g_na2 * (dy_dh + k * beta * s.ydot_kmps / n);
+  m(2, 2) = -h * out_of_plane;
+  m(3, 2) = big_k * y / (2.0 * big_g * na2);
+  m(4, 2) = big_k * x / (2.0 * big_g * na2);
+  m(5, 0) = (-2.0 * x + big_g * (h * beta * dx_dh + k * beta * dx_dk)) / na2;
+  m(5, 1) = (-2.0 * y + big_g * (h * beta * dy_dh + k * beta * dy_dk)) / na2;
+  m(5, 2) = out_of_plane;
+  return m;
+}
+
+Eigen::Matrix<double, 6, 1> element_rates(const Equinoctial& el,
+                                          const Eigen::Ref<const Vector3>& u_fgw,
+                                          double thrust_accel_kmps2) {
+  const double f_ecc = eccentric_longitude_rad(el);
+  Eigen::Matrix<double, 6, 1> rates = thrust_accel_kmps2 * (gauss_matrix(el, f_ecc) * u_fgw);
+  rates(5) += mean_motion_rad_per_s(el.a_km);
+  return rates;
+}
+
+LocalFrame local_frame_fgw(double true_longitude_rad) {
+  const double c = std::cos(true_longitude_rad);
+  const double s = std::sin(true_longitude_rad);
+  return {Vector3(c, s, 0.0), Vector3(-s, c, 0.0), Vector3(0.0, 0.0, 1.0)};
+}
+
+}  // namespace apsis

@@ -1,0 +1,253 @@
+#include "propagator.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <boost/math/tools/toms748_solve.hpp>
+#include <boost/numeric/odeint.hpp>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "apsis/constants.hpp"
+
+namespace apsis::detail {
+
+namespace odeint = boost::numeric::odeint;
+
+Equinoctial elements_of(const StateVector& x) { return {x[0], x[1], x[2], x[3], x[4], x[5]}; }
+
+StateVector make_state(const Equinoctial& el, double mass_ratio) {
+  return {el.a_km, el.h, el.k, el.p, el.q, el.lambda_rad, mass_ratio};
+}
+
+double Propulsion::delta_v_mps(double eta0, double eta1) const {
+  return -1000.0 * exhaust_speed_kmps * std::log1p((eta1 - eta0) / eta0);
+}
+
+OrbitPoint orbit_point(const StateVector& x) {
+  const Equinoctial el = elements_of(x);
+  return {el, eccentric_longitude_rad(el), x[6]};
+}
+
+namespace {
+
+// Event sampling: a switching function is evaluated at least this many times per orbit so that
+// no pair of crossings of a once-per-revolution function falls between two samples.
+constexpr double kEventSamplesPerRevolution = 16.0;
+// Event times are located to this relative (and absolute, in s) precision.
+constexpr double kEventTimeRelTol = 1e-14;
+constexpr double kEventTimeAbsTolS = 1e-12;
+constexpr std::uintmax_t kEventMaxIterations = 200;
+// How often (in integrator steps) the cancellation hook is polled.
+constexpr int kCancelPollSteps = 16;
+
+struct Rhs {
+  const Propulsion& propulsion;
+  const SteeringLaw* steering;  // null while coasting
+
+  void operator()(const StateVector& x, StateVector& dxdt, double /*t*/) const {
+    const OrbitPoint pt = orbit_point(x);
+    const double n = mean_motion_rad_per_s(pt.el.a_km);
+    dxdt.fill(0.0);
+    dxdt[5] = n;
+    if (steering == nullptr) return;
+    const Vector3 u = (*steering)(pt);
+    const Eigen::Matrix<double, 6, 1> rates = propulsion.accel_kmps2(pt.mass_ratio) *
+                                              (gauss_matrix(pt.el, pt.eccentric_longitude_rad) * u);
+    for (int i = 0; i < 6; ++i) dxdt[static_cast<std::size_t>(i)] += rates(i);
+    dxdt[6] = propulsion.mass_ratio_rate_per_s();
+  }
+};
+
+bool crosses(Crossing c, double g0, double g1) {
+  return c == Crossing::kRising ? (g0 < 0.0 && g1 >= 0.0) : (g0 > 0.0 && g1 <= 0.0);
+}
+
+Arc make_arc(const PhaseSpec& spec, bool firing, double t0, const StateVector& x0, double t1,
+             const StateVector& x1, const Propulsion& propulsion) {
+  Arc arc;
+  arc.kind = firing ? spec.burn_kind : ArcKind::kCoast;
+  arc.phase = spec.phase;
+  arc.start_time_s = t0;
+  arc.duration_s = t1 - t0;
+  arc.delta_v_mps = firing ? propulsion.delta_v_mps(x0[6], x1[6]) : 0.0;
+  arc.start = {elements_of(x0), x0[6]};
+  arc.end = {elements_of(x1), x1[6]};
+  return arc;
+}
+
+}  // namespace
+
+void HistoryRecorder::push(double t, const StateVector& x, const SteeringLaw* law, int arc_index) {
+  const OrbitPoint pt = orbit_point(x);
+  HistorySample s;
+  s.t_s = t;
+  s.elements = pt.el;
+  s.eccentricity = eccentricity(pt.el);
+  s.inclination_deg = inclination_rad(pt.el) * kDegPerRad;
+  s.radius_km = radius_km(pt.el, pt.eccentric_longitude_rad);
+  s.apogee_radius_km = apogee_radius_km(pt.el);
+  s.perigee_radius_km = perigee_radius_km(pt.el);
+  s.mass_ratio = pt.mass_ratio;
+  s.thrusting = law != nullptr;
+  if (law != nullptr) {
+    const Vector3 u = (*law)(pt);
+    s.yaw_rad = std::atan2(u.y(), u.x());
+    s.pitch_rad = std::asin(std::clamp(u.z(), -1.0, 1.0));
+  }
+  s.arc_index = arc_offset_ + arc_index;
+  out_.push_back(s);
+}
+
+bool HistoryRecorder::record(double t0_s, double t1_s, bool last,
+                             const std::function<StateVector(double)>& state_at,
+                             const SteeringLaw* law, int arc_index) {
+  for (;;) {
+    const double t = static_cast<double>(next_index_) * step_s_;
+    if (t < t0_s) {  // a grid time that fell exactly on an earlier boundary
+      ++next_index_;
+      continue;
+    }
+    if (t > t1_s || (t == t1_s && !last)) return true;
+    if (static_cast<std::int64_t>(out_.size()) >= kMaxHistorySamples) return false;
+    push(t, state_at(t), law, arc_index);
+    ++next_index_;
+  }
+}
+
+Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, double t0_s,
+                             const Propulsion& propulsion, const IntegratorSettings& settings,
+                             const CancelCheck& cancelled, HistoryRecorder* recorder) {
+  using Stepper = odeint::runge_kutta_dopri5<StateVector>;
+  auto stepper = odeint::make_dense_output(settings.abs_tol, settings.rel_tol, Stepper());
+
+  PhaseRun run{x0, t0_s, {}};
+  bool firing = spec.fire_at_start;
+  int burns_stopped = 0;
+  const double lambda_start = x0[5];
+  int steps = 0;
+
+  for (;;) {
+    if (static_cast<int>(run.arcs.size()) >= settings.max_arcs) {
+      return Error{ErrorCode::kBudgetExceeded,
+                   std::string("phase ") + to_string(spec.phase) + " needed more than " +
+                       std::to_string(settings.max_arcs) + " arcs",
+                   {}};
+    }
+    const SteeringLaw* law = firing ? &spec.steering : nullptr;
+    const Rhs rhs{propulsion, law};
+    // The detectors watched on this arc; the terminal one (if any) is last.
+    std::vector<const EventDetector*> detectors;
+    for (const EventDetector& ev : firing ? spec.stop_firing : spec.start_firing) {
+      detectors.push_back(&ev);
+    }
+    const std::size_t n_switch = detectors.size();
+    if (spec.end) detectors.push_back(&*spec.end);
+
+    const OrbitPoint start_pt = orbit_point(run.x);
+    const double period = orbital_period_s(start_pt.el.a_km);
+    double dt0 = period / 100.0;
+    if (firing) {
+      const double r = radius_km(start_pt.el, start_pt.eccentric_longitude_rad);
+      const double v = speed_kmps(start_pt.el.a_km, r);
+      dt0 = 1e-3 * std::min(period, v / propulsion.accel_kmps2(run.x[6]));
+    }
+    stepper.initialize(run.x, run.t_s, dt0);
+
+    const double arc_t0 = run.t_s;
+    const StateVector arc_x0 = run.x;
+    std::vector<double> g_prev;
+    for (const EventDetector* ev : detectors) g_prev.push_back(ev->g(start_pt));
+
+    struct Hit {
+      double t;
+      bool is_end;
+    };
+    std::optional<Hit> hit;
+    while (!hit) {
+      if (++steps % kCancelPollSteps == 0 && cancelled && cancelled()) {
+        return Error{ErrorCode::kCancelled, "cancelled while integrating", {}};
+      }
+      const auto [ta, tb] = stepper.do_step(rhs);
+      StateVector xs;
+      auto state_at = [&](double t) {
+        stepper.calc_state(t, xs);
+        return xs;
+      };
+      const double sample_dt =
+          orbital_period_s(stepper.current_state()[0]) / kEventSamplesPerRevolution;
+      const int n_sub = std::max(1, static_cast<int>(std::ceil((tb - ta) / sample_dt)));
+      double t_prev = ta;
+      for (int j = 1; j <= n_sub && !hit; ++j) {
+        const double t_j = (j == n_sub) ? tb : ta + (tb - ta) * j / n_sub;
+        const OrbitPoint pt = orbit_point(j == n_sub ? stepper.current_state() : state_at(t_j));
+        auto locate = [&](const EventDetector& ev, double g0, double g1) -> std::optional<double> {
+          if (!crosses(ev.crossing, g0, g1)) return std::nullopt;
+          auto g_of_t = [&](double t) { return ev.g(orbit_point(state_at(t))); };
+          std::uintmax_t iterations = kEventMaxIterations;
+          auto tol = [](double a, double b) {
+            return std::abs(b - a) <=
+                   kEventTimeRelTol * std::max(std::abs(a), std::abs(b)) + kEventTimeAbsTolS;
+          };
+          const auto [lo, hi] =
+              boost::math::tools::toms748_solve(g_of_t, t_prev, t_j, g0, g1, tol, iterations);
+          // The far end of the bracket: the next arc starts just past the crossing.
+          (void)lo;
+          const double t_root = hi;
+          if (ev.armed && !ev.armed(orbit_point(state_at(t_root)))) return std::nullopt;
+          return t_root;
+        };
+        // The earliest crossing among all detectors in this sub-interval.
+        for (std::size_t d = 0; d < detectors.size(); ++d) {
+          const double g = detectors[d]->g(pt);
+          const std::optional<double> t_root = locate(*detectors[d], g_prev[d], g);
+          g_prev[d] = g;
+          if (t_root && (!hit || *t_root < hit->t)) hit = Hit{*t_root, d >= n_switch};
+        }
+        t_prev = t_j;
+      }
+      const double t_stop = hit ? hit->t : tb;
+      if (recorder != nullptr &&
+          !recorder->record(ta, t_stop, false, state_at, law, static_cast<int>(run.arcs.size()))) {
+        return invalid_argument("history_step_s", "more than " +
+                                                      std::to_string(kMaxHistorySamples) +
+                                                      " history samples; use a larger step");
+      }
+      if (hit) {
+        run.x = state_at(hit->t);
+        run.t_s = hit->t;
+      } else {
+        run.x = stepper.current_state();
+        run.t_s = tb;
+        if ((run.x[5] - lambda_start) / (2.0 * kPi) > settings.max_revolutions) {
+          return Error{ErrorCode::kBudgetExceeded,
+                       std::string("phase ") + to_string(spec.phase) + " did not end within " +
+                           std::to_string(settings.max_revolutions) + " revolutions",
+                       {}};
+        }
+      }
+    }
+
+    run.arcs.push_back(make_arc(spec, firing, arc_t0, arc_x0, run.t_s, run.x, propulsion));
+    spdlog::trace("{} {} arc {}: t {:.6f} -> {:.6f} s, e {:.6f}, ra {:.3f} km, rp {:.3f} km",
+                  to_string(spec.phase), firing ? "burn" : "coast", run.arcs.size(), arc_t0,
+                  run.t_s, eccentricity(elements_of(run.x)), apogee_radius_km(elements_of(run.x)),
+                  perigee_radius_km(elements_of(run.x)));
+    if (firing && !hit->is_end) ++burns_stopped;
+    const bool done =
+        hit->is_end || (spec.end_after_burns && burns_stopped >= *spec.end_after_burns);
+    if (done) {
+      if (recorder != nullptr) {
+        const StateVector x_end = run.x;
+        recorder->record(
+            run.t_s, run.t_s, true, [&](double) { return x_end; }, law,
+            static_cast<int>(run.arcs.size()) - 1);
+      }
+      return run;
+    }
+    firing = !firing;
+  }
+}
+
+}  // namespace apsis::detail

@@ -1,0 +1,105 @@
+#pragma once
+
+// The propagation engine shared by every phase of every strategy: Dormand–Prince 5(4) with
+// dense output (Boost.Odeint) on the equinoctial elements plus mass ratio, a steering law
+// (what the thrust does), and event detectors (when it starts and stops firing, when the phase
+// ends) located by TOMS 748 on the dense output. Coasting is "not firing", not another path.
+
+#include <array>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "apsis/dynamics.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis::detail {
+
+// a_km, h, k, p, q, lambda_rad, mass_ratio η = m/m0.
+using StateVector = std::array<double, 7>;
+
+Equinoctial elements_of(const StateVector& x);
+StateVector make_state(const Equinoctial& el, double mass_ratio);
+
+struct Propulsion {
+  double thrust_to_mass_kmps2 = 0.0;  // T/m0
+  double exhaust_speed_kmps = 0.0;    // c = Isp·g0
+
+  double accel_kmps2(double mass_ratio) const { return thrust_to_mass_kmps2 / mass_ratio; }
+  // dη/dt while firing (eq. 5).
+  double mass_ratio_rate_per_s() const { return -thrust_to_mass_kmps2 / exhaust_speed_kmps; }
+  // Effective Δv of a burn from η0 to η1: eq. 38 with its typos corrected (ERRATA 2). With
+  // η1 − η0 = −(T/m0)τ/c (eq. 36) it reduces to the rocket equation c·ln(η0/η1) = ∫ T/m dt.
+  double delta_v_mps(double eta0, double eta1) const;
+};
+
+// The osculating state as the laws and detectors see it.
+struct OrbitPoint {
+  Equinoctial el;
+  double eccentric_longitude_rad;
+  double mass_ratio;
+};
+OrbitPoint orbit_point(const StateVector& x);
+
+// Thrust direction as a unit vector in the f, g, w frame.
+using SteeringLaw = std::function<Vector3(const OrbitPoint&)>;
+
+enum class Crossing { kRising, kFalling };
+
+// A switching function g(x): the event is a zero crossing in the given direction, taken only
+// where `armed` (if set) holds at the crossing.
+struct EventDetector {
+  std::function<double(const OrbitPoint&)> g;
+  Crossing crossing = Crossing::kRising;
+  std::function<bool(const OrbitPoint&)> armed;
+};
+
+// One phase of a strategy: a steering law plus its triggers and its end.
+struct PhaseSpec {
+  Phase phase = Phase::kFirstBurn;
+  ArcKind burn_kind = ArcKind::kRaiseApogee;
+  SteeringLaw steering;
+  bool fire_at_start = true;
+  std::vector<EventDetector> start_firing;  // watched while coasting: any one starts a burn
+  std::vector<EventDetector> stop_firing;   // watched while firing: any one stops it
+  std::optional<EventDetector> end;         // watched always; ends the phase
+  std::optional<int> end_after_burns;       // the phase ends when this many burns have stopped
+};
+
+struct IntegratorSettings {
+  double abs_tol = 1e-11;
+  double rel_tol = 1e-11;
+  int max_arcs = 20000;
+  double max_revolutions = 20000.0;
+};
+
+// Receives the state on a uniform time grid (for the element history).
+class HistoryRecorder {
+ public:
+  HistoryRecorder(double step_s, std::vector<HistorySample>& out) : step_s_(step_s), out_(out) {}
+  // Records every grid time in [t0, t1) (and t1 itself when `last`).
+  // Returns false when the sample cap (kMaxHistorySamples) would be exceeded.
+  bool record(double t0_s, double t1_s, bool last,
+              const std::function<StateVector(double)>& state_at, const SteeringLaw* law,
+              int arc_index);
+  void set_arc_offset(int offset) { arc_offset_ = offset; }
+
+ private:
+  void push(double t, const StateVector& x, const SteeringLaw* law, int arc_index);
+  double step_s_;
+  std::vector<HistorySample>& out_;
+  std::int64_t next_index_ = 0;
+  int arc_offset_ = 0;
+};
+
+struct PhaseRun {
+  StateVector x;
+  double t_s = 0.0;
+  std::vector<Arc> arcs;
+};
+
+Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, double t0_s,
+                             const Propulsion& propulsion, const IntegratorSettings& settings,
+                             const CancelCheck& cancelled, HistoryRecorder* recorder);
+
+}  // namespace apsis::detail
