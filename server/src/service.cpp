@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <mutex>
@@ -167,7 +168,7 @@ grpc::Status failure_status(const Outcome& outcome, StopCause cause, const std::
 }
 
 std::string level_name(std::size_t index, double thrust_to_mass_n_per_kg) {
-  char buffer[64];
+  char buffer[128];
   std::snprintf(buffer, sizeof buffer, "thrust_to_mass_n_per_kg[%zu] = %g N/kg", index,
                 thrust_to_mass_n_per_kg);
   return buffer;

@@ -1,1 +1,14 @@
-# Owned by the service work (issue 3).
+# Service tests: in-process servers on port 0 (no fixed ports, no sleeps as synchronisation).
+find_package(gRPC CONFIG REQUIRED)
+add_library(apsis_server_test_support STATIC test_support.cpp)
+target_link_libraries(apsis_server_test_support PUBLIC apsis::server)
+apsis_target_options(apsis_server_test_support)
+
+apsis_add_test(apsis_server_validation_test SOURCES validation_test.cpp
+               LIBS apsis_server_test_support)
+apsis_add_test(apsis_server_service_test SOURCES service_test.cpp
+               LIBS apsis_server_test_support)
+apsis_add_test(apsis_server_reflection_test SOURCES reflection_test.cpp
+               LIBS apsis_server_test_support gRPC::grpc++_reflection GTest::gmock)
+apsis_add_test(apsis_server_core_test SOURCES core_service_test.cpp
+               LIBS apsis_server_test_support)

@@ -1,0 +1,207 @@
+// Every validation rule, through a real gRPC call: INVALID_ARGUMENT, a google.rpc.BadRequest
+// naming the field by its dotted path, and no computation started.
+
+#include "apsis/server/validation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+
+#include "apsis/constants.hpp"
+#include "test_support.hpp"
+
+namespace apsis::server::testing {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+struct PlanCase {
+  std::string name;
+  std::function<void(v1::PlanTransferRequest&)> mutate;
+  std::string field;
+};
+
+std::ostream& operator<<(std::ostream& os, const PlanCase& c) { return os << c.name; }
+
+class PlanValidation : public ::testing::TestWithParam<PlanCase> {};
+
+TEST_P(PlanValidation, RejectsWithBadRequestNamingTheFieldAndComputesNothing) {
+  RecordingPlanner planner;
+  ServiceOptions options;
+  options.planner = planner.planner();
+  TestServer t(std::move(options));
+
+  v1::PlanTransferRequest request = paper_plan_request(1.0);
+  GetParam().mutate(request);
+  grpc::ClientContext context;
+  v1::PlanTransferResponse response;
+  const grpc::Status status = t.stub->PlanTransfer(&context, request, &response);
+
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+  EXPECT_EQ(bad_request_fields(status), std::vector<std::string>{GetParam().field});
+  EXPECT_NE(status.error_message().find(GetParam().field), std::string::npos);
+  EXPECT_TRUE(planner.requests().empty());
+}
+
+void set_initial(v1::PlanTransferRequest& r, double radius_km, double inclination_deg) {
+  r.mutable_initial_orbit()->set_radius_km(radius_km);
+  r.mutable_initial_orbit()->set_inclination_deg(inclination_deg);
+}
+void set_target(v1::PlanTransferRequest& r, double radius_km, double inclination_deg) {
+  r.mutable_target_orbit()->set_radius_km(radius_km);
+  r.mutable_target_orbit()->set_inclination_deg(inclination_deg);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryRule, PlanValidation,
+    ::testing::Values(
+        PlanCase{"ThrustAbsentIsZero", [](auto& r) { r.clear_thrust_to_mass_n_per_kg(); },
+                 "thrust_to_mass_n_per_kg"},
+        PlanCase{"ThrustNegative", [](auto& r) { r.set_thrust_to_mass_n_per_kg(-1.0); },
+                 "thrust_to_mass_n_per_kg"},
+        PlanCase{"ThrustNaN", [](auto& r) { r.set_thrust_to_mass_n_per_kg(kNaN); },
+                 "thrust_to_mass_n_per_kg"},
+        PlanCase{"ThrustInfinite", [](auto& r) { r.set_thrust_to_mass_n_per_kg(kInfinity); },
+                 "thrust_to_mass_n_per_kg"},
+        PlanCase{"ThrustBelowRange",
+                 [](auto& r) { r.set_thrust_to_mass_n_per_kg(kMinThrustToMassNPerKg / 2); },
+                 "thrust_to_mass_n_per_kg"},
+        PlanCase{"ThrustAboveRange",
+                 [](auto& r) { r.set_thrust_to_mass_n_per_kg(kMaxThrustToMassNPerKg * 2); },
+                 "thrust_to_mass_n_per_kg"},
+        PlanCase{"InitialRadiusBelowFloor", [](auto& r) { set_initial(r, 6400.0, 28.5); },
+                 "initial_orbit.radius_km"},
+        PlanCase{"InitialRadiusPresentButZero", [](auto& r) { set_initial(r, 0.0, 28.5); },
+                 "initial_orbit.radius_km"},
+        PlanCase{"InitialRadiusNaN", [](auto& r) { set_initial(r, kNaN, 28.5); },
+                 "initial_orbit.radius_km"},
+        PlanCase{"TargetRadiusAboveMaximum", [](auto& r) { set_target(r, 2e6, 0.0); },
+                 "target_orbit.radius_km"},
+        PlanCase{"TargetNotAboveInitial", [](auto& r) { set_target(r, 7000.0, 0.0); },
+                 "target_orbit.radius_km"},
+        PlanCase{"TargetBelowInitial",
+                 [](auto& r) {
+                   set_initial(r, 42241.0, 0.0);
+                   set_target(r, 7000.0, 0.0);
+                 },
+                 "target_orbit.radius_km"},
+        PlanCase{"InitialInclinationNegative", [](auto& r) { set_initial(r, 7000.0, -1.0); },
+                 "initial_orbit.inclination_deg"},
+        PlanCase{"InitialInclination180", [](auto& r) { set_initial(r, 7000.0, 180.0); },
+                 "initial_orbit.inclination_deg"},
+        PlanCase{"TargetInclinationInfinite", [](auto& r) { set_target(r, 42241.0, kInfinity); },
+                 "target_orbit.inclination_deg"},
+        PlanCase{"SpecificImpulseNegative", [](auto& r) { r.set_specific_impulse_s(-300.0); },
+                 "specific_impulse_s"},
+        PlanCase{"SpecificImpulseAboveRange",
+                 [](auto& r) { r.set_specific_impulse_s(kMaxSpecificImpulseS * 2); },
+                 "specific_impulse_s"},
+        PlanCase{"EccentricityToleranceAboveRange",
+                 [](auto& r) { r.set_final_eccentricity_tolerance(0.9); },
+                 "final_eccentricity_tolerance"},
+        PlanCase{"EccentricityToleranceNaN",
+                 [](auto& r) { r.set_final_eccentricity_tolerance(kNaN); },
+                 "final_eccentricity_tolerance"},
+        PlanCase{"HistoryStepNegative", [](auto& r) { r.set_history_step_s(-1.0); },
+                 "history_step_s"},
+        PlanCase{"HistoryStepNaN", [](auto& r) { r.set_history_step_s(kNaN); }, "history_step_s"},
+        PlanCase{"HistoryStepGivingTooManySamples",
+                 // At 0.01 N/kg the burn alone lasts days: a 1 s step is far over the limit.
+                 [](auto& r) {
+                   r.set_thrust_to_mass_n_per_kg(0.01);
+                   r.set_history_step_s(1.0);
+                 },
+                 "history_step_s"},
+        PlanCase{
+            "FirstBurnPlacementUnknown",
+            [](auto& r) { r.set_first_burn_placement(static_cast<v1::FirstBurnPlacement>(9)); },
+            "first_burn_placement"}),
+    [](const auto& param_info) { return param_info.param.name; });
+
+TEST(PlanValidationReport, ListsEveryViolationOfOneRequest) {
+  v1::PlanTransferRequest request;
+  request.set_thrust_to_mass_n_per_kg(kNaN);
+  request.mutable_initial_orbit()->set_radius_km(100.0);
+  request.set_specific_impulse_s(-1.0);
+  std::vector<std::string> fields;
+  for (const FieldViolation& v : validate_plan(request)) fields.push_back(v.field);
+  EXPECT_EQ(fields, (std::vector<std::string>{"initial_orbit.radius_km", "thrust_to_mass_n_per_kg",
+                                              "specific_impulse_s"}));
+}
+
+TEST(MinTransferTime, IsBelowTheBurnTimeOfTheImpulsiveDeltaVForThePaperTransfer) {
+  TransferRequest request;
+  request.thrust_to_mass_n_per_kg = 0.01;
+  const double exhaust_speed_mps = request.specific_impulse_s * kStandardGravityMps2;
+  // Table 1's impulsive total, 4568 m/s, includes the plane change the bound leaves out.
+  const double impulsive_burn_time_s = exhaust_speed_mps / request.thrust_to_mass_n_per_kg *
+                                       -std::expm1(-4568.0 / exhaust_speed_mps);
+  const double bound_s = min_transfer_time_s(request);
+  EXPECT_GT(bound_s, 0.0);
+  EXPECT_LT(bound_s, impulsive_burn_time_s);
+  // ... but not uselessly so: the coplanar Hohmann cost is 3.9 km/s of the 4.57.
+  EXPECT_GT(bound_s, 0.75 * impulsive_burn_time_s);
+}
+
+class SweepValidation : public ::testing::Test {
+ protected:
+  grpc::Status sweep(const v1::SweepThrustLevelsRequest& request) {
+    ServiceOptions options;
+    options.planner = planner_.planner();
+    TestServer t(std::move(options));
+    grpc::ClientContext context;
+    auto reader = t.stub->SweepThrustLevels(&context, request);
+    v1::SweepThrustLevelsResponse response;
+    while (reader->Read(&response)) ++responses_;
+    return reader->Finish();
+  }
+  RecordingPlanner planner_;
+  int responses_ = 0;
+};
+
+TEST_F(SweepValidation, BadLevelIsNamedWithItsIndex) {
+  v1::SweepThrustLevelsRequest request;
+  for (const double level : {1.0, 10.0, 100.0, -5.0, 0.1, kNaN}) {
+    request.add_thrust_to_mass_n_per_kg(level);
+  }
+  const grpc::Status status = sweep(request);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(bad_request_fields(status),
+            (std::vector<std::string>{"thrust_to_mass_n_per_kg[3]", "thrust_to_mass_n_per_kg[5]"}));
+  EXPECT_EQ(responses_, 0);
+  EXPECT_TRUE(planner_.requests().empty());
+}
+
+TEST_F(SweepValidation, MoreLevelsThanTheLimitAreRejected) {
+  v1::SweepThrustLevelsRequest request;
+  for (int i = 0; i <= kMaxThrustLevelsPerSweep; ++i) request.add_thrust_to_mass_n_per_kg(1.0);
+  const grpc::Status status = sweep(request);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(bad_request_fields(status), std::vector<std::string>{"thrust_to_mass_n_per_kg"});
+  EXPECT_TRUE(planner_.requests().empty());
+}
+
+TEST_F(SweepValidation, SharedInputsUseTheirPlainFieldNames) {
+  v1::SweepThrustLevelsRequest request;
+  request.mutable_target_orbit()->set_radius_km(5000.0);
+  request.set_specific_impulse_s(kNaN);
+  const grpc::Status status = sweep(request);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(bad_request_fields(status),
+            (std::vector<std::string>{"target_orbit.radius_km", "specific_impulse_s"}));
+}
+
+TEST_F(SweepValidation, HistoryStepIsCheckedAgainstTheSlowestLevel) {
+  v1::SweepThrustLevelsRequest request;  // the paper's levels, down to 0.01 N/kg
+  request.set_history_step_s(1.0);
+  const grpc::Status status = sweep(request);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(bad_request_fields(status), std::vector<std::string>{"history_step_s"});
+}
+
+}  // namespace
+}  // namespace apsis::server::testing
