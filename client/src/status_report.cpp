@@ -116,13 +116,18 @@ std::string describe_failure(const grpc::Status& status, std::string_view server
     default:
       break;
   }
-  const auto violations = field_violations(status);
   line += message.empty() ? std::string{"the call failed"} : message;
-  if (!violations.empty()) {
-    line += violations.size() == 1 ? " [field violation: " : " [field violations: ";
-    for (std::size_t i = 0; i < violations.size(); ++i) {
+  // Each violation once: those the server's message already spells out are not repeated.
+  std::vector<std::string> missing;
+  for (const auto& v : field_violations(status)) {
+    std::string text = v.field + ": " + one_line(v.description);
+    if (message.find(text) == std::string::npos) missing.push_back(std::move(text));
+  }
+  if (!missing.empty()) {
+    line += missing.size() == 1 ? " [field violation: " : " [field violations: ";
+    for (std::size_t i = 0; i < missing.size(); ++i) {
       if (i > 0) line += "; ";
-      line += violations[i].field + ": " + one_line(violations[i].description);
+      line += missing[i];
     }
     line += "]";
   }

@@ -1,1 +1,16 @@
-# Owned by the service work (issue 3).
+# Client tests: unit tests of request building, targets, error reports and output formats;
+# end-to-end tests of the real `apsis` and `apsis-server` binaries (and the Python example).
+
+apsis_add_test(apsis_client_unit_test
+  SOURCES format_test.cpp channel_test.cpp status_report_test.cpp request_test.cpp
+  LIBS apsis::client)
+
+apsis_add_test(apsis_client_e2e_test
+  SOURCES e2e_test.cpp process.cpp
+  LIBS apsis::proto)
+target_compile_definitions(apsis_client_e2e_test PRIVATE
+  APSIS_CLIENT_BINARY="$<TARGET_FILE:apsis>"
+  APSIS_SERVER_BINARY="$<TARGET_FILE:apsis-server>"
+  APSIS_PYTHON_EXAMPLE="${PROJECT_SOURCE_DIR}/client/examples/plan_and_sweep.py"
+  APSIS_PYTHON_STUBS_DIR="${APSIS_PYTHON_STUBS_DIR}")
+add_dependencies(apsis_client_e2e_test apsis apsis-server apsis_python_stubs)
