@@ -17,8 +17,9 @@ ARG APSIS_CTEST_ARGS=""
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       ca-certificates cmake ninja-build g++ ccache pkg-config file \
-      libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev grpc-proto libgoogle-common-protos-java \
-      libspdlog-dev libcli11-dev libeigen3-dev libboost-dev libgtest-dev libgmock-dev \
+      libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev grpc-proto \
+      libgoogle-common-protos-java \
+      libspdlog-dev libfmt-dev libcli11-dev libeigen3-dev libboost-dev libgtest-dev libgmock-dev \
       python3 python3-grpcio python3-protobuf \
  && rm -rf /var/lib/apt/lists/*
 

@@ -24,7 +24,7 @@
 #                      in the usual build dirs)
 #   APSIS_IMAGE        tag to build (default localhost/apsis:test)
 #   APSIS_CONTEXT      build context (default: the repository root)
-#   APSIS_CTEST_ARGS   extra ctest arguments for the build stage (default: all tests)
+#   APSIS_IMAGE_CTEST_ARGS  extra ctest arguments for the image build stage (default: all tests)
 #   APSIS_SKIP_BUILD=1 reuse an existing APSIS_IMAGE
 #   APSIS_BUILD_TIMEOUT_S (default 3000), APSIS_HEALTH_TIMEOUT_S (default 60)
 set -euo pipefail
@@ -100,7 +100,7 @@ else
   build_log="$work/build.log"
   if ! timeout "$build_timeout_s" podman --runtime runc build --network host "${ulimits[@]}" \
     --format docker --layers \
-    --build-arg APSIS_JOBS=2 --build-arg "APSIS_CTEST_ARGS=${APSIS_CTEST_ARGS:-}" \
+    --build-arg APSIS_JOBS=2 --build-arg "APSIS_CTEST_ARGS=${APSIS_IMAGE_CTEST_ARGS:-}" \
     -f "$here/Dockerfile" -t "$image" "$context" >"$build_log" 2>&1; then
     tail -n 60 "$build_log" >&2
     fail "image build failed (or exceeded ${build_timeout_s} s)"
@@ -209,8 +209,9 @@ for c in "$container-2" "$container-3"; do pod rm -f -t 0 "$c" >/dev/null; done
 
 # ---- 7. SIGTERM with a call in flight -----------------------------------------------------------------
 step "SIGTERM drain"
-# Slow levels first in the stream: the call is still in flight after the first row arrives.
-inflight_levels="${APSIS_INFLIGHT_LEVELS:-1,0.5,0.2,0.1}"
+# The most expensive level, as many times as one sweep allows (64): SIGTERM is sent as soon as
+# the first row arrives, while the rest are still being computed (about 1.5 s of work here).
+inflight_levels="${APSIS_INFLIGHT_LEVELS:-$(printf '0.01,%.0s' {1..63})0.01}"
 expected_rows="$(tr ',' '\n' <<<"$inflight_levels" | grep -c .)"
 "$client" --server "$addr" --timeout "$call_timeout_s" --format json sweep \
   --thrust-levels "$inflight_levels" >"$work/inflight.jsonl" 2>"$work/inflight.err" &
@@ -219,7 +220,7 @@ deadline=$((SECONDS + call_timeout_s))
 while [[ ! -s "$work/inflight.jsonl" ]]; do
   kill -0 "$client_pid" 2>/dev/null || break
   ((SECONDS < deadline)) || fail "no sweep row within ${call_timeout_s} s"
-  sleep 0.1 # poll interval of a bounded wait
+  sleep 0.02 # poll interval of a bounded wait
 done
 kill -0 "$client_pid" 2>/dev/null ||
   fail "the sweep finished before SIGTERM could be sent mid-call (use slower APSIS_INFLIGHT_LEVELS)"
@@ -237,8 +238,12 @@ rows_after="$(grep -c . "$work/inflight.jsonl")"
 ((rows_after == expected_rows)) || fail "in-flight sweep returned $rows_after of $expected_rows rows"
 exit_code="$(timeout 60 podman --runtime runc wait "$container" || echo timeout)"
 [[ "$exit_code" == 0 ]] || fail "container exit code after SIGTERM: $exit_code (expected 0)"
+# The server's own log: the sweep ended OK after the shutdown began.
+pod logs "$container" >"$work/server.log" 2>&1
+grep -E 'shutting down|SweepThrustLevels|stopped' "$work/server.log" | tail -n 4 | cut -c1-160
+sed -n '/shutting down/,$p' "$work/server.log" | grep -q 'SweepThrustLevels' ||
+  fail "the server log shows no sweep finishing after the shutdown began"
 echo "container-test: in-flight sweep completed ($rows_after rows) and the container exited 0"
-pod logs "$container" 2>&1 | tail -n 5
 
 step "done"
 echo "container-test: image $image size $size_bytes bytes ($((size_bytes / 1024 / 1024)) MiB)"
