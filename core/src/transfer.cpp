@@ -408,9 +408,12 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& request, const Cance
     const Equinoctial& e1 = el1;
     const double r_threshold =
         e1.a_km * (1.0 + eccentricity(e1) * std::cos(windows->half_width_rad));
-    plan.plane_change = {windows->count, windows->half_width_rad * kDegPerRad,
+    plan.plane_change = {windows->count,
+                         windows->half_width_rad * kDegPerRad,
                          windows->centre_offset_rad * kDegPerRad,
-                         1000.0 * speed_kmps(e1.a_km, r_threshold), solved->evaluations};
+                         1000.0 * speed_kmps(e1.a_km, r_threshold),
+                         windows->normal_sign,
+                         solved->evaluations};
   }
 
   auto rest = run_after_first_burn(ctx, after_first, windows, nullptr);

@@ -1,3 +1,6 @@
 apsis_add_test(apsis_core_dynamics_test SOURCES dynamics_test.cpp LIBS apsis::core)
-apsis_add_test(apsis_core_planner_test SOURCES planner_test.cpp LIBS apsis::core)
+
+
 apsis_add_test(apsis_core_table1_test SOURCES table1_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_fit_test SOURCES fit_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_guidance_test SOURCES guidance_test.cpp LIBS apsis::core)

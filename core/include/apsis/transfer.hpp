@@ -135,6 +135,7 @@ struct PlaneChangeSolution {
   double half_window_deg = 0.0;      // eccentric anomaly from apogee
   double centre_offset_deg = 0.0;    // common shift of the window centres
   double speed_threshold_mps = 0.0;  // burn while slower than this (equivalent of the window)
+  double normal_thrust_sign = 0.0;   // thrust along +w (1) or −w (−1); 0 when no plane change
   int iterations = 0;
 };
 
