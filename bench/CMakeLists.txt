@@ -8,3 +8,4 @@ function(apsis_add_bench name)
 endfunction()
 
 apsis_add_bench(apsis_planner_bench SOURCES planner_bench.cpp LIBS apsis::core)
+apsis_add_bench(apsis_fit_bench SOURCES fit_bench.cpp LIBS apsis::core)

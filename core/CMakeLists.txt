@@ -6,6 +6,9 @@ add_library(apsis_core
   src/transfer.cpp
   src/impulsive.cpp
   src/validate.cpp
+  src/fit.cpp
+  src/guidance.cpp
+  src/guidance_replay.cpp
   src/cartesian_replay.cpp
 )
 add_library(apsis::core ALIAS apsis_core)
