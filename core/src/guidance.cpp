@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <utility>
 
@@ -199,7 +200,17 @@ Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
     const int index = static_cast<int>(j);
     auto samples = arc_samples(plan, index, sel->quantity);
     if (!samples) return samples.error();
-    auto fit = fit_history(samples->t_s, samples->values, **sel->options);
+    FitOptions fit_options = **sel->options;
+    const int requested = fit_options.coefficients.value_or(0);
+    if (options.clamp_coefficients_to_samples && fit_options.coefficients) {
+      const auto n = samples->t_s.size();
+      std::int64_t cap = std::min<std::int64_t>({n, kMaxFitCoefficients, kMaxFitDesignEntries / n});
+      if (fit_options.basis == FitBasis::kFourier && cap % 2 == 0) --cap;
+      if (fit_options.basis != FitBasis::kLine && requested > cap) {
+        fit_options.coefficients = static_cast<int>(std::max<std::int64_t>(cap, 1));
+      }
+    }
+    auto fit = fit_history(samples->t_s, samples->values, fit_options);
     if (!fit) {
       Error e = fit.error();
       const std::string where = " (arc " + std::to_string(index) + ", " +
@@ -211,7 +222,7 @@ Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
       e.message = std::string(sel->name) + ": " + e.message + where;
       return e;
     }
-    fits.push_back(ArcFit{index, arc.kind, arc.phase, sel->quantity, *std::move(fit)});
+    fits.push_back(ArcFit{index, arc.kind, arc.phase, sel->quantity, requested, *std::move(fit)});
   }
   return fits;
 }

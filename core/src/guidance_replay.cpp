@@ -21,6 +21,8 @@ using State = std::array<double, 7>;
 
 constexpr int kMaxStepsPerArc = 20'000'000;
 constexpr int kCancelPollSteps = 256;
+// Rejected steps in a row before the tolerances are declared unreachable.
+constexpr int kMaxConsecutiveRejections = 200;
 // Samples this close to an arc end are the end itself (as in arc_samples).
 constexpr double kSameTimeS = 1e-6;
 
@@ -186,7 +188,7 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
       if (r.steps % kCancelPollSteps == 0 && cancelled && cancelled()) {
         return Error{ErrorCode::kCancelled, "replay cancelled", {}};
       }
-      if (r.steps >= kMaxStepsPerArc || failures > 1000) {
+      if (r.steps >= kMaxStepsPerArc || failures > kMaxConsecutiveRejections) {
         return Error{ErrorCode::kBudgetExceeded,
                      "replay of arc " + std::to_string(index) + " exceeded its step budget",
                      {}};
@@ -204,6 +206,7 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
           ++r.singular_steps;
           r.singular_time_s += taken;
         }
+        failures = 0;
       } else {
         ++failures;
       }

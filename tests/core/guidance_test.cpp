@@ -192,3 +192,156 @@ TEST(GuidancePitch, ZeroInclinationAndNinetyDegreesFromTheNodeAreSingular) {
 
 }  // namespace
 }  // namespace apsis
+
+namespace apsis {
+namespace {
+
+// ---- Plan-level fits and the replay ------------------------------------------------------------
+
+// Targets of issue 4 for the Fourier-driven replay.
+constexpr double kTargetInclinationDeg = 0.01;
+constexpr double kTargetEccentricity = 1e-3;
+constexpr double kTargetSemiMajorAxisRelative = 1e-3;
+
+struct Planned {
+  TransferRequest request;
+  TransferPlan plan;
+};
+
+const Planned& planned(double thrust_to_mass, double step_s) {
+  static std::vector<std::pair<std::pair<double, double>, Planned>> cache;
+  for (const auto& [key, value] : cache) {
+    if (key.first == thrust_to_mass && key.second == step_s) return value;
+  }
+  TransferRequest request;
+  request.thrust_to_mass_n_per_kg = thrust_to_mass;
+  request.history_step_s = step_s;
+  auto plan = plan_transfer(request);
+  EXPECT_TRUE(plan.ok()) << plan.error().message;
+  cache.emplace_back(std::make_pair(thrust_to_mass, step_s), Planned{request, *plan});
+  return cache.back().second;
+}
+
+TEST(TransferFit, PaperCountsFitEveryPhaseOfThe1NPerKgPlanToNearRounding) {
+  const Planned& p = planned(1.0, 1.0);
+  const auto fits = fit_transfer(p.plan, paper_fit_options());
+  ASSERT_TRUE(fits.ok()) << fits.error().message;
+  ASSERT_EQ(fits->size(), 3u);  // first burn, plane change, recircularization
+  for (const ArcFit& f : *fits) {
+    EXPECT_EQ(f.fit.count(), f.requested_coefficients);
+    // e is O(1) and i is O(30°): both fits are within 1e-8 of the samples (measured: 6e-13,
+    // 3e-10°, 6e-12), far below anything the replay targets care about.
+    EXPECT_LT(f.fit.max_residual, 1e-8) << to_string(f.kind);
+    EXPECT_LE(f.fit.rank, f.fit.count());
+  }
+}
+
+TEST(TransferFit, CountBeyondTheSamplesOfAnArcNamesThePhaseField) {
+  const Planned& p = planned(1.0, 1.0);
+  TransferFitOptions o;
+  o.plane_change = FitOptions{};
+  o.plane_change->coefficients = 100001;
+  const auto fits = fit_transfer(p.plan, o);
+  ASSERT_FALSE(fits.ok());
+  EXPECT_EQ(fits.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_EQ(fits.error().violations.at(0).field, "plane_change.coefficients");
+  o.clamp_coefficients_to_samples = true;
+  o.plane_change->coefficients = 2001;
+  const auto clamped = fit_transfer(p.plan, o);
+  ASSERT_TRUE(clamped.ok()) << clamped.error().message;
+  EXPECT_EQ(clamped->at(0).requested_coefficients, 2001);
+  EXPECT_LE(clamped->at(0).fit.count(), clamped->at(0).fit.samples);
+}
+
+TEST(TransferFit, PlanWithoutHistoryIsRejectedNamingHistory) {
+  TransferRequest request;
+  auto plan = plan_transfer(request);
+  ASSERT_TRUE(plan.ok());
+  const auto fits = fit_transfer(*plan, paper_fit_options());
+  ASSERT_FALSE(fits.ok());
+  EXPECT_EQ(fits.error().violations.at(0).field, "history");
+  const auto replay = replay_transfer(request, *plan, ReplayOptions{});
+  ASSERT_FALSE(replay.ok());
+  EXPECT_EQ(replay.error().violations.at(0).field, "history");
+}
+
+TEST(Replay, PlannedAnglesReproduceThePlanAtBothThrustLevels) {
+  // The machinery check: the same schedule flown on the planner's own angles (interpolated from
+  // the history) lands on the plan; what is left is interpolation + integration error.
+  for (double level : {1.0, 0.1}) {
+    const Planned& p = planned(level, level == 1.0 ? 1.0 : 2.0);
+    ReplayOptions o;
+    o.fits = {};
+    const auto r = replay_transfer(p.request, p.plan, o);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_LT(std::abs(r->final_inclination_error_deg), 1e-5) << level;
+    EXPECT_LT(std::abs(r->final_eccentricity_error), 1e-6) << level;
+    EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), 1e-5) << level;
+    EXPECT_LT(std::abs(r->delta_v_error_mps), 1e-6) << level;
+    EXPECT_EQ(r->transfer_time_error_s, 0.0);
+    EXPECT_EQ(r->saturated_steps, 0);
+  }
+}
+
+TEST(Replay, EachPhaseFourierDrivenAloneAt1NPerKgMeetsTheTargets) {
+  const Planned& p = planned(1.0, 1.0);
+  const TransferFitOptions paper = paper_fit_options();
+  for (int phase = 0; phase < 3; ++phase) {
+    ReplayOptions o;
+    o.fits = {};
+    if (phase == 0) o.fits.first_burn = paper.first_burn;
+    if (phase == 1) o.fits.plane_change = paper.plane_change;
+    if (phase == 2) o.fits.recircularization = paper.recircularization;
+    const auto r = replay_transfer(p.request, p.plan, o);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_LT(std::abs(r->final_inclination_error_deg), kTargetInclinationDeg) << phase;
+    EXPECT_LT(std::abs(r->final_eccentricity_error), kTargetEccentricity) << phase;
+    EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), kTargetSemiMajorAxisRelative)
+        << phase;
+  }
+}
+
+TEST(Replay, FullyFourierDrivenAt1NPerKgMeetsInclinationAndEccentricityButNotSemiMajorAxis) {
+  // Measured (dopri5 1e-10): Δi = 0.0016°, Δe = 8.4e-4, Δa = +54 km (0.13 %), Δv error ~1e-10.
+  // Why a misses: eq. 13 is one scalar equation for the yaw, and every burn of this transfer is
+  // centred on an apsis where tangential thrust is (within 2e-5 … 2e-2 relative) the extremum of
+  // de/dt over the yaw, i.e. the double root of A cos α + B sin α = C. There a relative rate
+  // error δ moves α by √(2δ): the fit's 1e-9 becomes 7e-5 rad at the start of the first burn,
+  // which rotates the line of apsides; the recircularization, started from that slightly
+  // different orbit, then needs rates beyond the extremum (saturated for its last 29 s) and
+  // its yaw no longer holds apogee. Each phase alone meets every target (previous test).
+  const Planned& p = planned(1.0, 1.0);
+  const auto r = replay_transfer(p.request, p.plan, ReplayOptions{});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_LT(std::abs(r->final_inclination_error_deg), kTargetInclinationDeg);
+  EXPECT_LT(std::abs(r->final_eccentricity_error), kTargetEccentricity);
+  EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), 3.0 * kTargetSemiMajorAxisRelative);
+  EXPECT_LT(std::abs(r->delta_v_error_mps), 1e-6);
+  EXPECT_GT(r->saturated_steps, 0);
+}
+
+TEST(Replay, FullyFourierDrivenAtTenthNPerKgDriftsAndSaysWhere) {
+  // Measured (history every 2 s, counts clamped to the short recircularization arcs):
+  // Δi = 0.040°, Δe = 1.8e-3, Δa = +224 km (0.54 %): all three targets missed. The first burn
+  // (6.5 revolutions, e from 0) ends 5.7 km low with its apsides turned (the double-root effect
+  // above); the plane-change windows keep their planned times, so the spacecraft is no longer
+  // on the node when it thrusts, the largest di/dt there is below the fitted one, and eq. 17
+  // saturates on every step of the arc; the recircularization then saturates for 756 s.
+  const Planned& p = planned(0.1, 2.0);
+  ReplayOptions o;
+  o.fits.clamp_coefficients_to_samples = true;
+  const auto r = replay_transfer(p.request, p.plan, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_LT(std::abs(r->final_inclination_error_deg), 10.0 * kTargetInclinationDeg);
+  EXPECT_LT(std::abs(r->final_eccentricity_error), 5.0 * kTargetEccentricity);
+  EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), 10.0 * kTargetSemiMajorAxisRelative);
+  const ArcReplay* plane_change = nullptr;
+  for (const ArcReplay& a : r->arcs) {
+    if (a.kind == ArcKind::kPlaneChange && a.fourier_driven) plane_change = &a;
+  }
+  ASSERT_NE(plane_change, nullptr);
+  EXPECT_GT(plane_change->saturated_steps, plane_change->steps / 2);
+}
+
+}  // namespace
+}  // namespace apsis

@@ -84,6 +84,9 @@ struct TransferFitOptions {
   std::optional<FitOptions> first_burn;         // ArcKind::kRaiseApogee arcs
   std::optional<FitOptions> plane_change;       // ArcKind::kPlaneChange arcs
   std::optional<FitOptions> recircularization;  // ArcKind::kRecircularize arcs (incl. trim)
+  // With a count: false rejects an arc with fewer samples than the count (kInvalidArgument);
+  // true fits such an arc with the largest count its samples support (ArcFit says so).
+  bool clamp_coefficients_to_samples = false;
 };
 // The paper's counts, Fourier on every phase: 317 (first burn), 81 (plane change), 563 (recirc).
 inline constexpr int kPaperFirstBurnCoefficients = 317;
@@ -104,6 +107,7 @@ struct ArcFit {
   ArcKind kind = ArcKind::kRaiseApogee;
   Phase phase = Phase::kFirstBurn;
   FitQuantity quantity = FitQuantity::kEccentricity;
+  int requested_coefficients = 0;  // 0 in tolerance mode; > fit.count() when clamped
   FitResult fit;
 };
 
