@@ -13,6 +13,11 @@
 #include "apsis/client/request.hpp"
 
 namespace apsis::client {
+namespace {
+// How long a fan-out without --timeout waits for a first backend to connect before calling
+// anyway. It returns as soon as every backend has failed to connect.
+constexpr std::chrono::seconds kConnectWaitWithoutDeadline{20};
+}  // namespace
 
 Client::Client(std::shared_ptr<grpc::Channel> channel, const CallOptions& options)
     : channel_(std::move(channel)), planner_(apsis::v1::TransferPlannerService::NewStub(channel_)) {
@@ -43,6 +48,10 @@ grpc::Status Client::sweep(const apsis::v1::SweepThrustLevelsRequest& request,
 grpc::Status Client::sweep_fan_out(const apsis::v1::SweepThrustLevelsRequest& request,
                                    int concurrent_calls, const LevelSink& sink) {
   const std::vector<double> levels = sweep_levels(request);
+  // Round-robin places calls only on connected backends: start connecting to all of them and
+  // wait for the first, so that the calls do not fail or queue while nothing is connected. (A
+  // backend still connecting joins the rotation as soon as it is ready.)
+  wait_until_connected_or_failed();
   std::atomic<std::size_t> next_level{0};
   std::mutex mutex;  // guards everything below and serializes `sink`
   grpc::Status first_failure;
@@ -92,6 +101,16 @@ grpc::Status Client::sweep_fan_out(const apsis::v1::SweepThrustLevelsRequest& re
   for (std::size_t i = 0; i < thread_count; ++i) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
   return failed ? first_failure : grpc::Status::OK;
+}
+
+void Client::wait_until_connected_or_failed() const {
+  const auto deadline =
+      deadline_.value_or(std::chrono::system_clock::now() + kConnectWaitWithoutDeadline);
+  auto state = channel_->GetState(/*try_to_connect=*/true);
+  while (state == GRPC_CHANNEL_IDLE || state == GRPC_CHANNEL_CONNECTING) {
+    if (!channel_->WaitForStateChange(state, deadline)) return;
+    state = channel_->GetState(/*try_to_connect=*/true);
+  }
 }
 
 grpc::Status Client::health(const std::string& service,

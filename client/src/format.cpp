@@ -68,7 +68,7 @@ constexpr std::array<std::string_view, 4> kPhaseTitles{"First burn", "Plane chan
                                                        "Recircularization", "Total"};
 constexpr int kLabelWidth = 18;
 constexpr int kPhaseWidth = 18;         // one phase column without the paper comparison
-constexpr int kCompareGroupWidth = 23;  // "  Apsis  Paper   Diff" group
+constexpr int kCompareGroupWidth = 26;  // "  Apsis  Paper    Diff" group
 
 std::string sweep_row(std::string_view label, const PaperDeltaV& ours,
                       const std::optional<PaperDeltaV>& paper, bool compare) {
@@ -81,10 +81,10 @@ std::string sweep_row(std::string_view label, const PaperDeltaV& ours,
     }
     if (paper) {
       const double theirs = columns(*paper)[i];
-      line += fmt::format("  {:>8.1f} {:>6.0f} {:>+7.1f}", our_columns[i], theirs,
+      line += fmt::format("  {:>8.1f} {:>6.0f} {:>+8.1f}", our_columns[i], theirs,
                           our_columns[i] - theirs);
     } else {
-      line += fmt::format("  {:>8.1f} {:>6} {:>7}", our_columns[i], "-", "-");
+      line += fmt::format("  {:>8.1f} {:>6} {:>8}", our_columns[i], "-", "-");
     }
   }
   return line + "\n";
@@ -204,10 +204,11 @@ std::string sweep_table(const std::vector<v1::SweepThrustLevelsResponse>& levels
     for (auto title : kPhaseTitles) {
       out += fmt::format("  {:<{}}", fmt::format("{} (m/s)", title), kCompareGroupWidth - 2);
     }
+    out.erase(out.find_last_not_of(' ') + 1);
     out += "\n";
     out += fmt::format("{:<{}}", "T/m0 (N/kg)", kLabelWidth);
     for (std::size_t i = 0; i < kPhaseTitles.size(); ++i) {
-      out += fmt::format("  {:>8} {:>6} {:>7}", "Apsis", "Paper", "Diff");
+      out += fmt::format("  {:>8} {:>6} {:>8}", "Apsis", "Paper", "Diff");
     }
     out += "\n";
   } else {

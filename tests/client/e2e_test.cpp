@@ -128,6 +128,20 @@ TEST_F(ClientAgainstServerTest, SweepTableLooksLikeTable1WithThePapersValuesBesi
   EXPECT_TRUE(r.err.empty()) << r.err;
 }
 
+TEST_F(ClientAgainstServerTest, SweepOnATerminalShowsProgressOnStderrAndKeepsStdoutClean) {
+  RunOptions on_terminal;
+  on_terminal.stderr_is_terminal = true;
+  const auto r = run_apsis(
+      {"--server", server_->address(), "--format", "json", "sweep", "--thrust-levels", kFastLevels},
+      on_terminal);
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.err.find("sweep: 0/3 levels done"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sweep: 3/3 levels done"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.substr(r.err.size() - 4), "\r\033[K") << "the line is erased at the end";
+  EXPECT_EQ(lines_of(r.out).size(), 3u) << r.out;
+  EXPECT_EQ(r.out.find("sweep:"), std::string::npos) << r.out;
+}
+
 TEST_F(ClientAgainstServerTest, SweepJsonPrintsOneObjectPerLevelInRequestOrder) {
   const auto r = apsis({"--format", "json", "sweep", "--thrust-levels", kFastLevels});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
@@ -320,14 +334,17 @@ TEST(ScaleOutTest, SweepThroughRoundRobinListIsSpreadOverEveryServer) {
     servers.push_back(ServerProcess::start(APSIS_SERVER_BINARY, named_server(name)));
     list += (list.empty() ? "" : ",") + servers.back()->address();
   }
-  // Twelve levels over three servers: with round-robin picking each call, a server left out
-  // would mean the calls were not spread.
-  const std::string levels = "100000,50000,20000,10000,5000,2000,1000,500,200,100,50,20";
+  // Round-robin places each call on the next connected server. Servers connect within a few
+  // milliseconds of each other, and 48 levels of a few milliseconds each keep the sweep going
+  // for well over that, so every server must get part of it.
+  constexpr int kLevelCount = 48;
+  std::string levels;
+  for (int i = 0; i < kLevelCount; ++i) levels += (i > 0 ? "," : "") + std::to_string(100 + i);
   const auto r = run_apsis({"--server", list, "--timeout", "300", "--format", "json", "sweep",
                             "--thrust-levels", levels});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   const auto lines = lines_of(r.out);
-  ASSERT_EQ(lines.size(), 12u) << r.out;
+  ASSERT_EQ(lines.size(), static_cast<std::size_t>(kLevelCount)) << r.out;
   std::set<std::string> served_by;
   std::set<int> indices;
   for (const auto& line : lines) {
@@ -337,7 +354,7 @@ TEST(ScaleOutTest, SweepThroughRoundRobinListIsSpreadOverEveryServer) {
     indices.insert(level.level_index());
   }
   EXPECT_EQ(served_by, std::set<std::string>(names.begin(), names.end())) << r.out;
-  EXPECT_EQ(indices.size(), 12u) << "every level exactly once";
+  EXPECT_EQ(indices.size(), static_cast<std::size_t>(kLevelCount)) << "every level exactly once";
   for (auto& server : servers) EXPECT_EQ(server->stop(), 0) << server->log();
 }
 
@@ -348,13 +365,19 @@ TEST(ScaleOutTest, TableOfASpreadSweepIsInLevelOrderAndNamesEveryServer) {
     servers.push_back(ServerProcess::start(APSIS_SERVER_BINARY, named_server(name)));
     list += (list.empty() ? "" : ",") + servers.back()->address();
   }
-  const auto r = run_apsis({"--server", list, "--timeout", "300", "sweep", "--thrust-levels",
-                            "100000,50000,20000,10000,5000,2000"});
+  // Levels arrive in completion order over two servers; the table is in request order.
+  constexpr int kLevelCount = 32;
+  std::string levels;
+  for (int i = 0; i < kLevelCount; ++i) levels += (i > 0 ? "," : "") + std::to_string(200 - i);
+  const auto r =
+      run_apsis({"--server", list, "--timeout", "300", "sweep", "--thrust-levels", levels});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   const auto rows = lines_of(r.out);
-  ASSERT_GE(rows.size(), 9u) << r.out;
-  EXPECT_EQ(rows[2].rfind("100000 ", 0), 0u) << r.out;
-  EXPECT_EQ(rows[7].rfind("2000 ", 0), 0u) << r.out;
+  ASSERT_GE(rows.size(), static_cast<std::size_t>(kLevelCount + 3)) << r.out;
+  for (int i = 0; i < kLevelCount; ++i) {
+    EXPECT_EQ(rows[2 + i].rfind(std::to_string(200 - i) + " ", 0), 0u) << r.out;
+  }
+  EXPECT_EQ(rows[2 + kLevelCount].rfind("3 Impulse Approx.", 0), 0u) << r.out;
   EXPECT_NE(r.out.find("replica-a ("), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("replica-b ("), std::string::npos) << r.out;
 }

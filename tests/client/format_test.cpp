@@ -200,13 +200,13 @@ TEST(FormatTest, SweepTableComparedWithThePaperShowsPaperValuesAndSignedDifferen
   EXPECT_NE(lines[1].find("Paper"), std::string::npos);
   EXPECT_NE(lines[1].find("Diff"), std::string::npos);
   // 1e5: ours 2340.0, paper 2338 -> +2.0; plane change 810.0 vs 810 -> +0.0
-  EXPECT_NE(lines[2].find("2340.0   2338    +2.0"), std::string::npos) << lines[2];
-  EXPECT_NE(lines[2].find("810.0    810    +0.0"), std::string::npos) << lines[2];
+  EXPECT_NE(lines[2].find("2340.0   2338     +2.0"), std::string::npos) << lines[2];
+  EXPECT_NE(lines[2].find("810.0    810     +0.0"), std::string::npos) << lines[2];
   // 3 N/kg is not in the paper's table.
-  EXPECT_NE(lines[3].find("2400.0      -       -"), std::string::npos) << lines[3];
+  EXPECT_NE(lines[3].find("2400.0      -        -"), std::string::npos) << lines[3];
   // The impulsive row against the paper's 2338 805 1425 4568.
   EXPECT_EQ(lines[4].rfind("3 Impulse Approx.", 0), 0u);
-  EXPECT_NE(lines[4].find("2337.9   2338    -0.1"), std::string::npos) << lines[4];
+  EXPECT_NE(lines[4].find("2337.9   2338     -0.1"), std::string::npos) << lines[4];
 }
 
 TEST(FormatTest, SweepCsvRowsMatchTheHeaderAndQuoteServerNamesWithCommas) {

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <pty.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
@@ -114,8 +115,15 @@ std::string read_file(const std::filesystem::path& path) {
 
 ProcessResult run_process(const std::vector<std::string>& argv, const RunOptions& options) {
   std::array<int, 2> out_pipe{};
-  std::array<int, 2> err_pipe{};
-  if (pipe2(out_pipe.data(), O_CLOEXEC) != 0 || pipe2(err_pipe.data(), O_CLOEXEC) != 0) {
+  std::array<int, 2> err_pipe{};  // [0] read side (a pty master when stderr_is_terminal)
+  if (pipe2(out_pipe.data(), O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+  if (options.stderr_is_terminal) {
+    if (openpty(&err_pipe[0], &err_pipe[1], nullptr, nullptr, nullptr) != 0) {
+      throw std::runtime_error("openpty failed");
+    }
+    fcntl(err_pipe[0], F_SETFD, FD_CLOEXEC);
+    fcntl(err_pipe[1], F_SETFD, FD_CLOEXEC);
+  } else if (pipe2(err_pipe.data(), O_CLOEXEC) != 0) {
     throw std::runtime_error("pipe failed");
   }
   const pid_t pid =
@@ -144,7 +152,7 @@ ProcessResult run_process(const std::vector<std::string>& argv, const RunOptions
       const ssize_t n = read(fds[i].fd, buffer.data(), buffer.size());
       if (n > 0) {
         sinks[i]->append(buffer.data(), static_cast<std::size_t>(n));
-      } else if (n == 0 || errno != EINTR) {
+      } else if (n == 0 || errno != EINTR) {  // EOF, or EIO from a pty whose child is gone
         close(fds[i].fd);
         fds[i].fd = -1;
         --open_fds;

@@ -25,6 +25,7 @@ struct RunOptions {
   std::vector<std::string> extra_env;  // "NAME=value", added to (or overriding) the environment
   std::vector<std::string> unset_env;  // names removed from the environment
   std::chrono::milliseconds time_limit{std::chrono::seconds(120)};
+  bool stderr_is_terminal = false;  // stderr on a pseudo-terminal (isatty() is true)
 };
 
 // Runs argv[0] (a path) with argv, waits for it (at most time_limit, then SIGKILL).

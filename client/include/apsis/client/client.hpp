@@ -46,6 +46,8 @@ class Client {
 
  private:
   void prepare(grpc::ClientContext* context) const;
+  // Until a backend is connected, every backend has failed, or the deadline passes.
+  void wait_until_connected_or_failed() const;
 
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<apsis::v1::TransferPlannerService::Stub> planner_;
