@@ -1,11 +1,21 @@
 # Client tests: unit tests of request building, targets, error reports and output formats;
 # end-to-end tests of the real `apsis` and `apsis-server` binaries (and the Python example).
+# Test names start with "client." and carry the label "client": `ctest -L client`.
 
-apsis_add_test(apsis_client_unit_test
+function(_apsis_client_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  apsis_target_options(${name})
+  gtest_discover_tests(${name} TEST_PREFIX "client." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 300 LABELS client)
+endfunction()
+
+_apsis_client_test(apsis_client_unit_test
   SOURCES format_test.cpp channel_test.cpp status_report_test.cpp request_test.cpp
   LIBS apsis::client)
 
-apsis_add_test(apsis_client_e2e_test
+_apsis_client_test(apsis_client_e2e_test
   SOURCES e2e_test.cpp process.cpp
   LIBS apsis::proto)
 target_compile_definitions(apsis_client_e2e_test PRIVATE
