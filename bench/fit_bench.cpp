@@ -1,5 +1,5 @@
 // Fit time per phase at the paper's coefficient counts on a realistic history (the planner's
-// 1 N/kg transfer sampled every second), and the time of a Fourier-driven replay.
+// 1 and 0.1 N/kg transfers sampled every second), and the time of a Fourier-driven replay.
 
 #include <benchmark/benchmark.h>
 
@@ -34,6 +34,7 @@ void BM_FitPhaseAtPaperCount(benchmark::State& state) {
   const Case& c = planned(static_cast<double>(state.range(0)) / 1000.0);
   const apsis::TransferFitOptions paper = apsis::paper_fit_options();
   apsis::TransferFitOptions options;
+  options.clamp_coefficients_to_samples = true;  // short recircularization arcs at 0.1 N/kg
   const auto kind = state.range(1) == 0   ? apsis::ArcKind::kRaiseApogee
                     : state.range(1) == 1 ? apsis::ArcKind::kPlaneChange
                                           : apsis::ArcKind::kRecircularize;
@@ -51,15 +52,17 @@ void BM_FitPhaseAtPaperCount(benchmark::State& state) {
     benchmark::DoNotOptimize(fits->data());
   }
   state.counters["arcs"] = arcs;
+  state.counters["samples"] = static_cast<double>(c.plan.history.size());
 }
 BENCHMARK(BM_FitPhaseAtPaperCount)
-    ->ArgsProduct({{1000}, {0, 1, 2}})
+    ->ArgsProduct({{1000, 100}, {0, 1, 2}})
     ->ArgNames({"mN_per_kg", "phase"})
     ->Unit(benchmark::kMillisecond);
 
 void BM_ReplayAtPaperCounts(benchmark::State& state) {
   const Case& c = planned(static_cast<double>(state.range(0)) / 1000.0);
   apsis::ReplayOptions options;
+  options.fits.clamp_coefficients_to_samples = true;
   if (state.range(1) == 0) options.fits = {};  // planned angles only: the integration alone
   for (auto _ : state) {
     auto replay = apsis::replay_transfer(c.request, c.plan, options);
@@ -72,7 +75,7 @@ void BM_ReplayAtPaperCounts(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ReplayAtPaperCounts)
-    ->ArgsProduct({{1000}, {0, 1}})
+    ->ArgsProduct({{1000, 100}, {0, 1}})
     ->ArgNames({"mN_per_kg", "fourier"})
     ->Unit(benchmark::kMillisecond);
 

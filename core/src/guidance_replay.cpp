@@ -4,6 +4,7 @@
 #include <array>
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -80,18 +81,32 @@ struct ArcGuidance {
   const PlannedAngles& planned;
   const ArcFit* fit;  // null: fly the planned angles
   double thrust_to_mass_kmps2;
+  double singular_eccentricity;
+  std::optional<double> feedback_time_constant_s;
+
+  // The commanded rate of the fitted quantity (per second, in its fitted units).
+  double commanded_rate(double t, const Equinoctial& el) const {
+    double rate = fit->fit.rate_per_s(t);
+    if (feedback_time_constant_s) {
+      const double flown = fit->quantity == FitQuantity::kEccentricity
+                               ? eccentricity(el)
+                               : inclination_rad(el) * kDegPerRad;
+      rate += (fit->fit.value(t) - flown) / *feedback_time_constant_s;
+    }
+    return rate;
+  }
 
   Control operator()(double t, const Equinoctial& el, const GaussMatrix& m, double eta) const {
     const auto [yaw_ref, pitch_ref] = planned.at(t);
     if (fit == nullptr) return {thrust_direction(yaw_ref, pitch_ref), AngleStatus::kSolved};
     const double accel = thrust_to_mass_kmps2 / eta;
     if (fit->quantity == FitQuantity::kEccentricity) {
-      const AngleSolution s =
-          yaw_for_eccentricity_rate(el, m, pitch_ref, fit->fit.rate_per_s(t), accel, yaw_ref);
+      const AngleSolution s = yaw_for_eccentricity_rate(el, m, pitch_ref, commanded_rate(t, el),
+                                                        accel, yaw_ref, singular_eccentricity);
       return {thrust_direction(s.angle_rad, pitch_ref), s.status};
     }
     const AngleSolution s =
-        pitch_for_inclination_rate(el, m, fit->fit.rate_per_s(t) * kRadPerDeg, accel, pitch_ref);
+        pitch_for_inclination_rate(el, m, commanded_rate(t, el) * kRadPerDeg, accel, pitch_ref);
     return {thrust_direction(yaw_ref, s.angle_rad), s.status};
   }
 };
@@ -178,7 +193,8 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
                                   std::to_string(arc.duration_s) +
                                   " s) has no history sample; use a smaller step");
     }
-    const ArcGuidance guidance{planned, fit, thrust_to_mass_kmps2};
+    const ArcGuidance guidance{planned, fit, thrust_to_mass_kmps2, options.singular_eccentricity,
+                               options.feedback_time_constant_s};
     const Rhs rhs{guidance, mass_rate};
     const double eta0 = x[6];
     double t = t0;

@@ -301,40 +301,52 @@ TEST(Replay, EachPhaseFourierDrivenAloneAt1NPerKgMeetsTheTargets) {
   }
 }
 
-TEST(Replay, FullyFourierDrivenAt1NPerKgMeetsInclinationAndEccentricityButNotSemiMajorAxis) {
-  // Measured (dopri5 1e-10): Δi = 0.0016°, Δe = 8.4e-4, Δa = +54 km (0.13 %), Δv error ~1e-10.
-  // Why a misses: eq. 13 is one scalar equation for the yaw, and every burn of this transfer is
-  // centred on an apsis where tangential thrust is (within 2e-5 … 2e-2 relative) the extremum of
-  // de/dt over the yaw, i.e. the double root of A cos α + B sin α = C. There a relative rate
-  // error δ moves α by √(2δ): the fit's 1e-9 becomes 7e-5 rad at the start of the first burn,
-  // which rotates the line of apsides; the recircularization, started from that slightly
-  // different orbit, then needs rates beyond the extremum (saturated for its last 29 s) and
-  // its yaw no longer holds apogee. Each phase alone meets every target (previous test).
+TEST(Replay, FullyFourierDrivenAt1NPerKgMeetsInclinationButMissesEccentricityAndSemiMajorAxis) {
+  // Measured (dopri5 1e-10, planned yaw below e = 1e-3): Δi = 2e-5°, Δe = 1.3e-3, Δa = +58 km
+  // (0.14 %), Δv error ~1e-10 m/s. Why e and a miss: the recircularization starts 0.03 rad past
+  // apogee and is within 2e-5 … 7e-3 (relative) of the extremum of de/dt over the yaw for its
+  // whole length, i.e. next to the double root of A cos α + B sin α = C. There a relative
+  // mismatch δm between the planned and the flown state's extremal rate moves the yaw by
+  // √(2m) − √(2(m − δm)): the 5e-6 left by the earlier phases gives 9e-4 rad at the start,
+  // the yaw no longer holds apogee (r_a drifts +8 km in 820 s), the fitted rate then exceeds
+  // the extremum (saturated for the last ~40 s) and r_a climbs another ~90 km. The recircular-
+  // ization flown alone from the planned state meets every target (previous test).
   const Planned& p = planned(1.0, 1.0);
   const auto r = replay_transfer(p.request, p.plan, ReplayOptions{});
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_LT(std::abs(r->final_inclination_error_deg), kTargetInclinationDeg);
-  EXPECT_LT(std::abs(r->final_eccentricity_error), kTargetEccentricity);
-  EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), 3.0 * kTargetSemiMajorAxisRelative);
+  EXPECT_LT(std::abs(r->final_eccentricity_error), 2.0 * kTargetEccentricity);
+  EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), 2.0 * kTargetSemiMajorAxisRelative);
   EXPECT_LT(std::abs(r->delta_v_error_mps), 1e-6);
   EXPECT_GT(r->saturated_steps, 0);
 }
 
-TEST(Replay, FullyFourierDrivenAtTenthNPerKgDriftsAndSaysWhere) {
-  // Measured (history every 2 s, counts clamped to the short recircularization arcs):
-  // Δi = 0.040°, Δe = 1.8e-3, Δa = +224 km (0.54 %): all three targets missed. The first burn
-  // (6.5 revolutions, e from 0) ends 5.7 km low with its apsides turned (the double-root effect
-  // above); the plane-change windows keep their planned times, so the spacecraft is no longer
-  // on the node when it thrusts, the largest di/dt there is below the fitted one, and eq. 17
-  // saturates on every step of the arc; the recircularization then saturates for 756 s.
+TEST(Replay, FullyFourierDrivenAtTenthNPerKgMeetsEveryTarget) {
+  // Measured (history every 2 s, counts clamped to the short recircularization arcs, 181/157/
+  // 131/17 instead of 563): Δi = 5.2e-5°, Δe = 8e-6, Δa = +1.1 km (2.7e-5).
   const Planned& p = planned(0.1, 2.0);
   ReplayOptions o;
   o.fits.clamp_coefficients_to_samples = true;
   const auto r = replay_transfer(p.request, p.plan, o);
   ASSERT_TRUE(r.ok()) << r.error().message;
-  EXPECT_LT(std::abs(r->final_inclination_error_deg), 10.0 * kTargetInclinationDeg);
-  EXPECT_LT(std::abs(r->final_eccentricity_error), 5.0 * kTargetEccentricity);
-  EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), 10.0 * kTargetSemiMajorAxisRelative);
+  EXPECT_LT(std::abs(r->final_inclination_error_deg), kTargetInclinationDeg);
+  EXPECT_LT(std::abs(r->final_eccentricity_error), kTargetEccentricity);
+  EXPECT_LT(std::abs(r->final_semi_major_axis_relative_error), kTargetSemiMajorAxisRelative);
+  EXPECT_LT(std::abs(r->delta_v_error_mps), 1e-6);
+}
+
+TEST(Replay, LiteralEq13FromTheCircularStartTurnsTheApsidesAndMissesAtTenthNPerKg) {
+  // The same replay with eq. 13 flown from e = 0: measured Δi = 0.040°, Δe = 1.8e-3,
+  // Δa = +224 km. The first burn ends 5.7 km low with its apsides turned; the plane-change
+  // windows keep their planned times, so the spacecraft is no longer on the node when it
+  // thrusts, the largest di/dt there is below the fitted one, and eq. 17 saturates on every step.
+  const Planned& p = planned(0.1, 2.0);
+  ReplayOptions o;
+  o.fits.clamp_coefficients_to_samples = true;
+  o.singular_eccentricity = kGuidanceSingularEccentricity;
+  const auto r = replay_transfer(p.request, p.plan, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_GT(std::abs(r->final_inclination_error_deg), kTargetInclinationDeg);
   const ArcReplay* plane_change = nullptr;
   for (const ArcReplay& a : r->arcs) {
     if (a.kind == ArcKind::kPlaneChange && a.fourier_driven) plane_change = &a;

@@ -54,9 +54,11 @@ struct AngleSolution {
 };
 
 // Eq. 13: the yaw giving de/dt = e_rate_per_s at the given pitch. `m` is gauss_matrix(el, F).
-AngleSolution yaw_for_eccentricity_rate(const Equinoctial& el, const GaussMatrix& m,
-                                        double pitch_rad, double e_rate_per_s,
-                                        double thrust_accel_kmps2, double reference_yaw_rad);
+// Below `singular_eccentricity` the reference yaw is flown (status kSingular).
+AngleSolution yaw_for_eccentricity_rate(
+    const Equinoctial& el, const GaussMatrix& m, double pitch_rad, double e_rate_per_s,
+    double thrust_accel_kmps2, double reference_yaw_rad,
+    double singular_eccentricity = kGuidanceSingularEccentricity);
 
 // Eq. 17: the pitch giving di/dt = i_rate_rad_per_s (β ∈ [−π/2, π/2]; the in-plane part of the
 // thrust follows the yaw the caller flies).
@@ -119,11 +121,24 @@ Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
 
 // ---- Replay -----------------------------------------------------------------------------------
 
+inline constexpr double kReplayPlannedYawBelowEccentricity = 1e-3;
+
 struct ReplayOptions {
   TransferFitOptions fits = paper_fit_options();
   // Dormand–Prince 5(4) tolerances, per component abs + rel·|x|.
   double abs_tol = 1e-10;
   double rel_tol = 1e-10;
+  // Eq. 13 is flown only once e reaches this; below it the planned yaw is flown (counted as
+  // singular). Why: the first burn starts from a circular orbit, where eq. 13 is singular (e = 0)
+  // and then sits on its double root (tangential thrust at the newborn perigee is the extremum
+  // of de/dt), so a relative rate error δ turns the yaw by √(2δ) and with it the newborn line of
+  // apsides, which the schedule (apogee on the node) depends on. Flying the plan for the first
+  // 1e-3 of eccentricity (~10 s at 1 N/kg, ~40 s at 0.1 N/kg) removes that: at 0.1 N/kg the
+  // final Δi goes from 0.040° to 5e-5°. kGuidanceSingularEccentricity gives the literal law.
+  double singular_eccentricity = kReplayPlannedYawBelowEccentricity;
+  // Not in the paper: when set, the commanded rate also pulls the flown value back to the fit,
+  // rate = fit'(t) + (fit(t) − value)/τ (e and i in their fitted units), τ in seconds.
+  std::optional<double> feedback_time_constant_s;
 };
 
 struct ArcReplay {
