@@ -358,6 +358,28 @@ TEST(ScaleOutTest, SweepThroughRoundRobinListIsSpreadOverEveryServer) {
   for (auto& server : servers) EXPECT_EQ(server->stop(), 0) << server->log();
 }
 
+TEST(ScaleOutTest, SpreadSweepSkipsAListedServerThatIsDown) {
+  std::vector<std::unique_ptr<ServerProcess>> servers;
+  std::string list = "127.0.0.1:" + std::to_string(unused_loopback_port());
+  for (const char* name : {"replica-a", "replica-b"}) {
+    servers.push_back(ServerProcess::start(APSIS_SERVER_BINARY, named_server(name)));
+    list += "," + servers.back()->address();
+  }
+  const auto r = run_apsis({"--server", list, "--timeout", "300", "--format", "csv", "sweep",
+                            "--thrust-levels", "1000,100,10,1"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(lines_of(r.out).size(), 5u) << r.out;
+}
+
+TEST(UnreachableServerTest, SpreadSweepOverUnreachableServersSaysSo) {
+  const std::string list = "127.0.0.1:" + std::to_string(unused_loopback_port()) +
+                           ",127.0.0.1:" + std::to_string(unused_loopback_port());
+  const auto r = run_apsis({"--server", list, "--timeout", "20", "sweep"});
+  EXPECT_EQ(r.exit_code, kExitUnavailable) << describe(r);
+  EXPECT_EQ(r.err.rfind("apsis: UNAVAILABLE: cannot reach the Apsis server at " + list, 0), 0u)
+      << r.err;
+}
+
 TEST(ScaleOutTest, TableOfASpreadSweepIsInLevelOrderAndNamesEveryServer) {
   std::vector<std::unique_ptr<ServerProcess>> servers;
   std::string list;
