@@ -145,6 +145,13 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
         std::isfinite(options.rel_tol))) {
     return invalid_argument("abs_tol", "integrator tolerances must be finite and > 0");
   }
+  if (!(options.singular_eccentricity >= 0.0 && options.singular_eccentricity < 1.0)) {
+    return invalid_argument("singular_eccentricity", "must be in [0, 1)");
+  }
+  if (options.feedback_time_constant_s && !(std::isfinite(*options.feedback_time_constant_s) &&
+                                            *options.feedback_time_constant_s > 0.0)) {
+    return invalid_argument("feedback_time_constant_s", "must be finite and > 0");
+  }
   if (plan.arcs.empty()) return invalid_argument("plan", "the plan has no arcs");
   if (plan.history.empty()) {
     return invalid_argument("history", "the plan has no history; plan with history_step_s set");

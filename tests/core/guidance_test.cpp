@@ -355,5 +355,45 @@ TEST(Replay, LiteralEq13FromTheCircularStartTurnsTheApsidesAndMissesAtTenthNPerK
   EXPECT_GT(plane_change->saturated_steps, plane_change->steps / 2);
 }
 
+TEST(Replay, RejectsBadOptionsNamingTheField) {
+  const Planned& p = planned(1.0, 1.0);
+  ReplayOptions o;
+  o.abs_tol = 0.0;
+  EXPECT_EQ(replay_transfer(p.request, p.plan, o).error().violations.at(0).field, "abs_tol");
+  o = ReplayOptions{};
+  o.singular_eccentricity = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(replay_transfer(p.request, p.plan, o).error().violations.at(0).field,
+            "singular_eccentricity");
+  o = ReplayOptions{};
+  o.feedback_time_constant_s = -1.0;
+  EXPECT_EQ(replay_transfer(p.request, p.plan, o).error().violations.at(0).field,
+            "feedback_time_constant_s");
+  TransferRequest bad = p.request;
+  bad.thrust_to_mass_n_per_kg = -1.0;
+  const auto r = replay_transfer(bad, p.plan, ReplayOptions{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+}
+
+TEST(Replay, CancellationStopsTheReplay) {
+  const Planned& p = planned(1.0, 1.0);
+  const auto r = replay_transfer(p.request, p.plan, ReplayOptions{}, [] { return true; });
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kCancelled);
+}
+
+TEST(Replay, ValueFeedbackOptionStillTracksEachPhaseAlone) {
+  // Not the paper's law: rate = fit' + (fit − value)/τ. Flown on the plane change alone it keeps
+  // the final inclination on target (the fit's value is what the feedback pulls towards).
+  const Planned& p = planned(1.0, 1.0);
+  ReplayOptions o;
+  o.fits = {};
+  o.fits.plane_change = paper_fit_options().plane_change;
+  o.feedback_time_constant_s = 100.0;
+  const auto r = replay_transfer(p.request, p.plan, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_LT(std::abs(r->final_inclination_error_deg), kTargetInclinationDeg);
+}
+
 }  // namespace
 }  // namespace apsis
