@@ -112,6 +112,18 @@ PhaseSpec plane_change_phase(const PlaneChangeWindows& windows) {
 // spacecraft during an outbound recircularization burn.
 constexpr double kPerigeeGuardAnomalyRad = 2.0 * kRadPerDeg;
 
+// Stops a burn when the osculating perigee comes within kPerigeeGuardAnomalyRad of the
+// spacecraft from ahead: sin E falling through sin E_guard, E the eccentric anomaly from
+// perigee (r·v ∝ e sin E).
+EventDetector perigee_guard(std::function<bool(const OrbitPoint&)> armed) {
+  return EventDetector{[](const OrbitPoint& pt) {
+                         return radial_motion(pt.el, pt.eccentric_longitude_rad) /
+                                    eccentricity(pt.el) -
+                                std::sin(kPerigeeGuardAnomalyRad);
+                       },
+                       Crossing::kFalling, std::move(armed)};
+}
+
 PhaseSpec recircularization_phase(double stop_eccentricity, double coast_radius_ratio,
                                   const StateVector& x_start) {
   PhaseSpec spec;
@@ -128,18 +140,13 @@ PhaseSpec recircularization_phase(double stop_eccentricity, double coast_radius_
     return radial_motion(pt.el, pt.eccentric_longitude_rad) < 0.0;
   };
   auto below_ratio = [ratio_margin](const OrbitPoint& pt) { return ratio_margin(pt) < 0.0; };
-  // sin E − sin E_guard, E the eccentric anomaly from perigee (r·v ∝ e sin E).
-  auto past_guard = [](const OrbitPoint& pt) {
-    return radial_motion(pt.el, pt.eccentric_longitude_rad) / eccentricity(pt.el) -
-           std::sin(kPerigeeGuardAnomalyRad);
-  };
   // The coast rule "r/rp below the ratio on the way in to perigee", armed only inbound
   // (ERRATA 11), plus its outbound counterpart: a burn started outbound raises rp faster than r
   // grows and drags the osculating perigee up to the spacecraft; there the apogee-holding
   // direction turns radial with da/dt → 0 and flips sign across ν = 0 (the burn would chatter
   // in a sliding mode), so the burn also stops when the perigee comes within E_guard of it.
   spec.stop_firing = {EventDetector{ratio_margin, Crossing::kFalling, inbound},
-                      EventDetector{past_guard, Crossing::kFalling, below_ratio}};
+                      perigee_guard(below_ratio)};
   spec.start_firing = {EventDetector{ratio_margin, Crossing::kRising, {}}};
   spec.end = EventDetector{
       [stop_eccentricity](const OrbitPoint& pt) { return eccentricity(pt.el) - stop_eccentricity; },
@@ -158,7 +165,11 @@ PhaseSpec trim_phase(double final_eccentricity, double half_window_rad,
   spec.steering = [](const OrbitPoint& pt) {
     return apogee_holding_direction(pt.el, pt.eccentric_longitude_rad);
   };
+  // Windows about the osculating apogee, narrow enough that the thrust stays close to along
+  // track: there it shrinks e without turning the line of apsides (at e of a few 1e-3 a burn
+  // far from apogee turns it faster than the spacecraft moves, and the window edge chatters).
   set_apogee_windows(spec, half_window_rad, 0.0);
+  spec.stop_firing.push_back(perigee_guard({}));
   spec.fire_at_start = std::abs(apogee_offset(orbit_point(x_start), 0.0)) < half_window_rad;
   spec.end = EventDetector{[final_eccentricity](const OrbitPoint& pt) {
                              return eccentricity(pt.el) - final_eccentricity;

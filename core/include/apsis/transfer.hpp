@@ -55,7 +55,7 @@ struct PlannerOptions {
   // windows (revolutions) are used when one window this wide cannot remove the inclination.
   double plane_change_max_half_window_deg = 60.0;
   // Half-width of the trim windows about apogee, in eccentric anomaly.
-  double trim_half_window_deg = 90.0;
+  double trim_half_window_deg = 30.0;
   // Integrator tolerances (Dormand–Prince 5(4), per component: abs + rel·|x|).
   double integrator_abs_tol = 1e-11;
   double integrator_rel_tol = 1e-11;
