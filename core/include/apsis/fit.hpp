@@ -38,7 +38,8 @@ enum class FitBasis { kFourier, kChebyshev, kLine };
 const char* to_string(FitBasis basis);
 
 enum class LeastSquaresSolver {
-  kColPivHouseholderQr,  // Eigen::ColPivHouseholderQR (default; ~3× faster than the SVD here)
+  kColPivHouseholderQr,  // Eigen::ColPivHouseholderQR (default; 3× faster than BDCSVD at 2241 ×
+                         // 317)
   kBdcSvd,               // Eigen::BDCSVD, thin U and V
 };
 
