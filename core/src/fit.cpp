@@ -48,16 +48,15 @@ double cheb_x(double t0_s, double t1_s, double t_s) {
   return (2.0 * t_s - t0_s - t1_s) / (t1_s - t0_s);
 }
 
-// Fills row = [1/2, cos θ … cos Hθ, sin θ … sin Hθ] by the rotation recurrence (error ~ n·ε).
-template <typename Row>
-void fourier_row(double theta, int harmonics, Row&& row) {
-  row(0) = 0.5;
+// Calls visit(n, cos nθ, sin nθ) for n = 1..H by the rotation recurrence (error ~ n·ε),
+// restarting from the library functions every 32 harmonics to bound the drift.
+template <typename Visit>
+void for_each_harmonic(double theta, int harmonics, Visit&& visit) {
   const double c1 = std::cos(theta);
   const double s1 = std::sin(theta);
   double c = 1.0;
   double s = 0.0;
   for (int n = 1; n <= harmonics; ++n) {
-    // Every 32 harmonics restart from the library functions to bound the recurrence drift.
     if (n % 32 == 0) {
       c = std::cos(n * theta);
       s = std::sin(n * theta);
@@ -66,9 +65,18 @@ void fourier_row(double theta, int harmonics, Row&& row) {
       s = s * c1 + c * s1;
       c = cn;
     }
+    visit(n, c, s);
+  }
+}
+
+// Fills row = [1/2, cos θ … cos Hθ, sin θ … sin Hθ].
+template <typename Row>
+void fourier_row(double theta, int harmonics, Row&& row) {
+  row(0) = 0.5;
+  for_each_harmonic(theta, harmonics, [&](int n, double c, double s) {
     row(n) = c;
     row(harmonics + n) = s;
-  }
+  });
 }
 
 // Σ over the series [a0, a1..aH, b1..bH] at phase θ without allocating: the value
@@ -76,24 +84,12 @@ void fourier_row(double theta, int harmonics, Row&& row) {
 double fourier_sum(const Eigen::Ref<const Eigen::VectorXd>& coefficients, double theta,
                    bool derivative) {
   const int harmonics = static_cast<int>(coefficients.size() - 1) / 2;
-  const double c1 = std::cos(theta);
-  const double s1 = std::sin(theta);
-  double c = 1.0;
-  double s = 0.0;
   double sum = derivative ? 0.0 : 0.5 * coefficients(0);
-  for (int n = 1; n <= harmonics; ++n) {
-    if (n % 32 == 0) {  // the same restart as fourier_row
-      c = std::cos(n * theta);
-      s = std::sin(n * theta);
-    } else {
-      const double cn = c * c1 - s * s1;
-      s = s * c1 + c * s1;
-      c = cn;
-    }
+  for_each_harmonic(theta, harmonics, [&](int n, double c, double s) {
     const double an = coefficients(n);
     const double bn = coefficients(harmonics + n);
     sum += derivative ? n * (bn * c - an * s) : an * c + bn * s;
-  }
+  });
   return sum;
 }
 
