@@ -32,11 +32,12 @@ COPY server/ server/
 COPY client/ client/
 COPY tests/ tests/
 
-# ccache keeps object files between image builds on the same machine (a BuildKit/buildah cache
-# mount, never part of an image layer).
+# -O2 as in the project's default RelWithDebInfo (the programs are stripped, so no -g; GCC 12's
+# -O3 raises false -Wrestrict errors). ccache keeps object files between image builds on the
+# same machine (a BuildKit/buildah cache mount, never part of an image layer).
 ENV CCACHE_DIR=/ccache CCACHE_MAXSIZE=2G CCACHE_COMPILERCHECK=content
 RUN --mount=type=cache,target=/ccache,id=apsis-ccache \
-    cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+    cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
       -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DAPSIS_BUILD_BENCH=OFF \
  && cmake --build /build -j "${APSIS_JOBS}" \
  && { ccache --show-stats || true; }

@@ -117,9 +117,13 @@ step "start + health"
 # server_addr to its HOST:PORT. No systemd here to run the HEALTHCHECK on a timer
 # (--health-interval disable): the test runs it itself with `podman healthcheck run`.
 start_server() {
+  # (podman still logs that it cannot reach systemd for the timer: kept out of the output.)
   pod run -d --name "$1" "${ulimits[@]}" --read-only --cap-drop ALL \
     --security-opt no-new-privileges --health-interval disable -p 127.0.0.1::50051 \
-    "$image" >/dev/null
+    "$image" >/dev/null 2>"$work/run-$1.err" || {
+    cat "$work/run-$1.err" >&2
+    fail "podman run $1 failed"
+  }
   containers+=("$1")
   local port
   port="$(pod port "$1" 50051/tcp | sed -n 's/.*:\([0-9][0-9]*\)$/\1/p' | head -n1)"
@@ -151,7 +155,8 @@ step "sweep from host"
 timeout "$call_timeout_s" "$client" --server "$addr" --timeout "$call_timeout_s" sweep \
   >"$work/sweep.txt" || fail "'apsis sweep' against the container failed"
 cat "$work/sweep.txt"
-grep -qi 'impulsive' "$work/sweep.txt" || fail "sweep table lacks the impulsive reference row"
+grep -q '^3 Impulse Approx' "$work/sweep.txt" || fail "sweep table lacks the impulsive reference row"
+[[ "$(grep -cE '^[0-9.e+-]+ +[0-9]' "$work/sweep.txt")" == 8 ]] || fail "sweep table lacks the paper's 8 levels"
 
 # ---- 4. non-root -----------------------------------------------------------------------------------
 step "non-root"
@@ -205,7 +210,7 @@ got="$(cat "$work"/slice-*.csv | grep -v '^level_index' | cut -d, -f2 | sort -g 
 want="$(tr ',' '\n' <<<"$scale_levels" | sort -g | tr '\n' ',')"
 [[ "$got" == "$want" ]] || fail "Job slices covered levels [$got], expected [$want]"
 echo "container-test: $slices Job slices covered all $(tr ',' '\n' <<<"$scale_levels" | grep -c .) levels once"
-for c in "$container-2" "$container-3"; do pod rm -f -t 0 "$c" >/dev/null; done
+for c in "$container-2" "$container-3"; do pod rm -f -t 0 "$c" >/dev/null 2>&1; done
 
 # ---- 7. SIGTERM with a call in flight -----------------------------------------------------------------
 step "SIGTERM drain"
