@@ -39,12 +39,13 @@ Vector3 thrust_direction(double yaw_rad, double pitch_rad) {
 
 AngleSolution yaw_for_eccentricity_rate(const Equinoctial& el, const GaussMatrix& m,
                                         double pitch_rad, double e_rate_per_s,
-                                        double thrust_accel_kmps2, double reference_yaw_rad) {
+                                        double thrust_accel_kmps2, double reference_yaw_rad,
+                                        double singular_eccentricity) {
   const double e = eccentricity(el);
   const double cb = std::cos(pitch_rad);
   const double sb = std::sin(pitch_rad);
   AngleSolution out{reference_yaw_rad, AngleStatus::kSingular, 0.0};
-  if (e < kGuidanceSingularEccentricity) return out;
+  if (e < singular_eccentricity) return out;
   const double a_coef = (el.h * m(1, 0) + el.k * m(2, 0)) / e;
   const double b_coef = (el.h * m(1, 1) + el.k * m(2, 1)) / e;
   const double d_coef = (el.h * m(1, 2) + el.k * m(2, 2)) / e;
