@@ -1,7 +1,8 @@
 # One Apsis server plus a client run of the sweep (the paper's eight thrust levels, Table 1).
 #   docker compose -f deploy/compose.yaml up --build --abort-on-container-exit --exit-code-from sweep
 #   podman-compose -f deploy/compose.yaml up --build --abort-on-container-exit
-# The sweep starts once the server's HEALTHCHECK (`apsis health`) reports healthy.
+# The sweep starts once the server's HEALTHCHECK (`apsis health`) reports healthy. The explicit
+# ulimits are what podman + runc need on our machines (the defaults are refused there).
 name: apsis
 
 services:
@@ -39,4 +40,7 @@ services:
     read_only: true
     cap_drop: [ALL]
     security_opt: ["no-new-privileges:true"]
+    ulimits:
+      nofile: {soft: 1024, hard: 1024}
+      nproc: {soft: 1000, hard: 1000}
     restart: "no"
