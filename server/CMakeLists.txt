@@ -17,7 +17,7 @@ add_library(apsis::server ALIAS apsis_server_lib)
 target_include_directories(apsis_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(apsis_server_lib
   PUBLIC apsis::core apsis::proto gRPC::grpc++ spdlog::spdlog Threads::Threads
-  PRIVATE gRPC::grpc++_reflection)
+  PRIVATE gRPC::grpc++_reflection absl::status)
 apsis_target_options(apsis_server_lib)
 
 add_executable(apsis-server main.cpp)

@@ -1,5 +1,6 @@
 #include "apsis/server/service.hpp"
 
+#include <absl/status/status.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -37,7 +38,7 @@ class Computation {
  public:
   Computation(const Planner& planner, std::vector<TransferRequest> requests, int threads)
       : planner_(planner), requests_(std::move(requests)), outcomes_(requests_.size()) {
-    const int workers = std::clamp(threads, 1, static_cast<int>(requests_.size()));
+    const int workers = std::min(std::max(threads, 1), static_cast<int>(requests_.size()));
     workers_.reserve(static_cast<std::size_t>(workers));
     for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { work(); });
   }
@@ -197,6 +198,11 @@ void add_orbit_inputs(const Message& request, LogLine* line) {
   line->add("history_step_s", request.history_step_s());
 }
 
+// "INVALID_ARGUMENT" etc.: gRPC's codes are Abseil's status codes, value for value.
+std::string status_code_name(grpc::StatusCode code) {
+  return absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
+}
+
 // Runs `body` (which may throw) and logs one line with its status and duration.
 template <typename Body>
 grpc::Status run_logged(const ServiceOptions& options, grpc::ServerContext* context, LogLine line,
@@ -214,7 +220,7 @@ grpc::Status run_logged(const ServiceOptions& options, grpc::ServerContext* cont
       std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   line.add("peer", context->peer())
       .add("duration_ms", duration_ms)
-      .add("status", static_cast<int>(status.error_code()))
+      .add("status", status_code_name(status.error_code()))
       .add("status_message", status.error_message());
   log_event(options.logger.get(), options.log_format,
             status.ok() ? spdlog::level::info : spdlog::level::warn, line);
@@ -236,7 +242,7 @@ TransferPlannerServiceImpl::TransferPlannerServiceImpl(ServiceOptions options)
 grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* context,
                                                       const v1::PlanTransferRequest* request,
                                                       v1::PlanTransferResponse* response) {
-  LogLine line("PlanTransfer");
+  LogLine line("request");
   line.add("method", "PlanTransfer")
       .add("thrust_to_mass_n_per_kg", request->thrust_to_mass_n_per_kg());
   add_orbit_inputs(*request, &line);
@@ -260,7 +266,7 @@ grpc::Status TransferPlannerServiceImpl::SweepThrustLevels(
     grpc::ServerContext* context, const v1::SweepThrustLevelsRequest* request,
     grpc::ServerWriter<v1::SweepThrustLevelsResponse>* writer) {
   const std::vector<double> levels = thrust_levels(*request);
-  LogLine line("SweepThrustLevels");
+  LogLine line("request");
   line.add("method", "SweepThrustLevels")
       .add("level_count", static_cast<std::int64_t>(levels.size()));
   add_orbit_inputs(*request, &line);

@@ -1,10 +1,11 @@
 // The service with the real planner (apsis::plan_transfer): the sweep's plans are exactly the
-// single plans, history comes through, and a real computation stops at the deadline.
+// single plans, history comes through, and real computations stop at the deadline.
 
 #include <gtest/gtest.h>
 
-#include <atomic>
+#include <mutex>
 
+#include "apsis/server/validation.hpp"
 #include "test_support.hpp"
 
 namespace apsis::server::testing {
@@ -58,28 +59,43 @@ TEST(RealPlanner, HistoryIsSampledAtTheRequestedStep) {
             response.transfer_time_s() + 1e-6);
 }
 
-TEST(RealPlanner, LowThrustPlanStopsPromptlyAtTheDeadline) {
-  // 0.01 N/kg takes the planner many seconds; the deadline is 300 ms.
-  std::atomic<Clock::rep> returned_at{0};
+TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
+  // The slowest valid input, 1e-3 N/kg (thousands of revolutions), at the most levels a sweep
+  // may have: seconds of work for the 2 workers; the deadline is 300 ms.
+  std::mutex mutex;
+  int finished = 0;
+  int cancelled_count = 0;
+  Clock::time_point last_return{};
   ServiceOptions options;
+  options.sweep_threads = 2;
   options.planner = [&](const TransferRequest& r, const CancelCheck& cancelled) {
     auto result = plan_transfer(r, cancelled);
-    returned_at = Clock::now().time_since_epoch().count();
+    std::lock_guard lock(mutex);
+    ++finished;
+    if (!result.ok() && result.error().code == ErrorCode::kCancelled) ++cancelled_count;
+    last_return = Clock::now();
     return result;
   };
   TestServer t(std::move(options));
+  v1::SweepThrustLevelsRequest request;
+  for (int i = 0; i < kMaxThrustLevelsPerSweep; ++i) {
+    request.add_thrust_to_mass_n_per_kg(kMinThrustToMassNPerKg);
+  }
   grpc::ClientContext context;
   const auto steady_deadline = Clock::now() + milliseconds(300);
   context.set_deadline(std::chrono::system_clock::now() + milliseconds(300));
-  v1::PlanTransferResponse response;
-  const grpc::Status status = t.stub->PlanTransfer(&context, paper_plan_request(0.01), &response);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
-  // The handler joins its worker before the server lets the call go, so once the server has
+  auto reader = t.stub->SweepThrustLevels(&context, request);
+  v1::SweepThrustLevelsResponse response;
+  int received = 0;
+  while (reader->Read(&response)) ++received;
+  EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  // The handler joins its workers before the call ends on the server, so once the server has
   // shut down every computation has returned.
   t.server->shutdown(milliseconds(0));
-  ASSERT_NE(returned_at.load(), 0);
-  const Clock::time_point returned{Clock::duration(returned_at.load())};
-  EXPECT_LT(returned - steady_deadline, kPromptStop);
+  std::lock_guard lock(mutex);
+  EXPECT_LT(finished, kMaxThrustLevelsPerSweep);  // the later levels were never started
+  EXPECT_GE(cancelled_count, 1);                  // the running ones were stopped, not finished
+  EXPECT_LT(last_return - steady_deadline, kPromptStop);
 }
 
 }  // namespace
