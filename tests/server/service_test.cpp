@@ -225,19 +225,24 @@ TEST(SweepErrors, AFailingLevelEndsTheStreamWithItsStatusAndNamesIt) {
   EXPECT_NE(status.error_message().find("no root"), std::string::npos);
 }
 
+// Every one of `count` computations noticed it should stop and returned within kPromptStop
+// of `since` (the deadline or the cancel).
+void expect_stopped_promptly(const HoldingPlanner& planner, int count, Clock::time_point since) {
+  EXPECT_EQ(planner.stopped_by_cancel(), count);
+  EXPECT_LT(planner.last_exit() - since, kPromptStop);
+}
+
 TEST(Deadline, PlanStopsComputingPromptlyAfterTheDeadline) {
   HoldingPlanner planner;
   TestServer t(with_planner(planner.planner()));
   grpc::ClientContext context;
-  const auto deadline = std::chrono::system_clock::now() + milliseconds(200);
   const auto steady_deadline = Clock::now() + milliseconds(200);
-  context.set_deadline(deadline);
+  context.set_deadline(std::chrono::system_clock::now() + milliseconds(200));
   v1::PlanTransferResponse response;
   const grpc::Status status = t.stub->PlanTransfer(&context, paper_plan_request(1.0), &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   ASSERT_TRUE(planner.wait_all_exited(1));
-  EXPECT_EQ(planner.stopped_by_cancel(), 1);
-  EXPECT_LT(planner.last_exit() - steady_deadline, kPromptStop);
+  expect_stopped_promptly(planner, 1, steady_deadline);
 }
 
 TEST(Deadline, SweepStopsEveryWorkerPromptlyAfterTheDeadline) {
@@ -253,8 +258,7 @@ TEST(Deadline, SweepStopsEveryWorkerPromptlyAfterTheDeadline) {
   EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   ASSERT_TRUE(planner.wait_all_exited(2));
   EXPECT_EQ(planner.entered(), 2);  // the levels not yet started were never started
-  EXPECT_EQ(planner.stopped_by_cancel(), 2);
-  EXPECT_LT(planner.last_exit() - steady_deadline, kPromptStop);
+  expect_stopped_promptly(planner, 2, steady_deadline);
 }
 
 TEST(Cancellation, ClientCancelStopsThePlanPromptly) {
@@ -270,8 +274,7 @@ TEST(Cancellation, ClientCancelStopsThePlanPromptly) {
   context.TryCancel();
   EXPECT_EQ(call.get().error_code(), grpc::StatusCode::CANCELLED);
   ASSERT_TRUE(planner.wait_all_exited(1));
-  EXPECT_EQ(planner.stopped_by_cancel(), 1);
-  EXPECT_LT(planner.last_exit() - cancelled_at, kPromptStop);
+  expect_stopped_promptly(planner, 1, cancelled_at);
 }
 
 TEST(Cancellation, ClientCancelStopsEverySweepWorker) {
@@ -287,8 +290,7 @@ TEST(Cancellation, ClientCancelStopsEverySweepWorker) {
   read_all(*reader);
   EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
   ASSERT_TRUE(planner.wait_all_exited(2));
-  EXPECT_EQ(planner.stopped_by_cancel(), 2);
-  EXPECT_LT(planner.last_exit() - cancelled_at, kPromptStop);
+  expect_stopped_promptly(planner, 2, cancelled_at);
 }
 
 TEST(Overload, CallsBeyondMaxConcurrentGetResourceExhaustedAndTheOthersFinish) {
@@ -399,8 +401,7 @@ TEST(Shutdown, CallStillRunningAtTheEndOfTheGraceIsCancelledAndStops) {
   t.server->shutdown(grace);
   EXPECT_FALSE(in_flight.get().ok());
   ASSERT_TRUE(planner.wait_all_exited(1));
-  EXPECT_EQ(planner.stopped_by_cancel(), 1);
-  EXPECT_LT(planner.last_exit() - grace_end, kPromptStop);
+  expect_stopped_promptly(planner, 1, grace_end);
 }
 
 }  // namespace
