@@ -4,6 +4,9 @@
 if(APSIS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12's flow analysis under -fsanitize reports maybe-uninitialized for std::function moved
+  # out of std::optional (a documented class of false positives with sanitizer instrumentation).
+  add_compile_options(-Wno-maybe-uninitialized)
 endif()
 
 function(apsis_target_options target)

@@ -3,13 +3,13 @@ add_library(apsis_core
   src/equinoctial.cpp
   src/dynamics.cpp
   src/propagator.cpp
+  src/steering.cpp
   src/transfer.cpp
   src/impulsive.cpp
   src/validate.cpp
   src/fit.cpp
   src/guidance.cpp
   src/guidance_replay.cpp
-  src/cartesian_replay.cpp
 )
 add_library(apsis::core ALIAS apsis_core)
 target_include_directories(apsis_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
