@@ -10,6 +10,7 @@ find_package(CLI11 CONFIG REQUIRED)
 add_library(apsis_client_lib
   src/channel.cpp
   src/client.cpp
+  src/fit.cpp
   src/format.cpp
   src/paper.cpp
   src/progress.cpp

@@ -1,6 +1,6 @@
 // apsis: the command-line client of the Apsis transfer-planning service.
 //
-//   apsis [--server ADDR] [--timeout SECONDS] [--format table|json|csv] plan|sweep|health ...
+//   apsis [--server ADDR] [--timeout SECONDS] [--format table|json|csv] plan|sweep|fit|health ...
 //
 // Exit codes: see kExitCodesHelp below (and client/README.md).
 
@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -17,6 +18,7 @@
 #include "apsis/client/channel.hpp"
 #include "apsis/client/client.hpp"
 #include "apsis/client/exit_code.hpp"
+#include "apsis/client/fit.hpp"
 #include "apsis/client/format.hpp"
 #include "apsis/client/progress.hpp"
 #include "apsis/client/request.hpp"
@@ -151,6 +153,43 @@ int run_sweep(apsis::client::Client& client, const v1::SweepThrustLevelsRequest&
   return to_int(ExitCode::kOk);
 }
 
+struct FitSettings {
+  std::string phase = "all";
+  std::string basis = "fourier";
+  std::string plot_path;  // empty: no plot
+};
+
+int run_fit(apsis::client::Client& client, const v1::FitControlHistoryRequest& request,
+            apsis::client::OutputFormat format, const std::string& plot_path,
+            const std::string& server) {
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = client.fit(request, &response);
+  if (!status.ok()) return fail(status, server);
+  if (!plot_path.empty()) {
+    std::ofstream plot(plot_path);
+    plot << apsis::client::fit_svg(response);
+    if (!plot.flush()) {
+      std::cerr << "apsis: cannot write " << plot_path << "\n";
+      return to_int(ExitCode::kOther);
+    }
+  }
+  // The samples are for the plot; they are not printed.
+  for (v1::ArcFit& f : *response.mutable_fits()) f.clear_samples();
+  switch (format) {
+    case apsis::client::OutputFormat::kTable:
+      std::cout << apsis::client::fit_table(response);
+      break;
+    case apsis::client::OutputFormat::kJson:
+      std::cout << apsis::client::to_json_line(response);
+      break;
+    case apsis::client::OutputFormat::kCsv:
+      std::cout << apsis::client::fit_csv(response);
+      break;
+  }
+  std::cout << std::flush;
+  return to_int(ExitCode::kOk);
+}
+
 int run_health(apsis::client::Client& client, const std::string& service,
                apsis::client::OutputFormat format, const std::string& server) {
   grpc::health::v1::HealthCheckResponse response;
@@ -217,6 +256,46 @@ int main(int argc, char** argv) {
       ->type_name("N");
   add_transfer_options(sweep, inputs, placement);
 
+  auto* fit = app.add_subcommand(
+      "fit",
+      "Fit the transfer's control histories (Fourier, polynomial or line), optionally "
+      "replay it with the fitted angles");
+  apsis::client::FitInputs fit_inputs;
+  FitSettings fit_settings;
+  fit->add_option("--thrust-to-mass", fit_inputs.thrust_to_mass_n_per_kg,
+                  "Initial thrust-to-mass ratio T/m0 in N/kg")
+      ->required();
+  fit->add_option("--phase", fit_settings.phase,
+                  "Phases to fit: first-burn, plane-change, recircularization or all")
+      ->check(CLI::IsMember({"first-burn", "plane-change", "recircularization", "all"}))
+      ->capture_default_str();
+  fit->add_option("--basis", fit_settings.basis, "Shape functions: fourier, polynomial or line")
+      ->check(CLI::IsMember({"fourier", "polynomial", "line"}))
+      ->capture_default_str();
+  auto* coefficients =
+      fit->add_option_function<int>(
+             "--coefficients", [&fit_inputs](const int& n) { fit_inputs.coefficients = n; },
+             "Coefficients per arc (the paper: 317, 81, 563)")
+          ->type_name("N");
+  auto* max_residual =
+      fit->add_option_function<double>(
+             "--max-residual", [&fit_inputs](const double& x) { fit_inputs.max_residual = x; },
+             "Tolerance on the max |residual|: the smallest count meeting it")
+          ->type_name("NUMBER");
+  auto* paper_coefficients = fit->add_flag(
+      "--paper-coefficients", fit_inputs.paper_coefficients,
+      "The paper's counts per phase: 317 first burn, 81 plane change, 563 recircularization");
+  coefficients->excludes(max_residual);
+  paper_coefficients->excludes(coefficients)->excludes(max_residual);
+  fit->add_flag("--clamp-coefficients", fit_inputs.clamp_coefficients_to_samples,
+                "Fit an arc with fewer samples than the count with the most it supports");
+  fit->add_flag("--replay", fit_inputs.replay,
+                "Replay the transfer with the fitted angles and print the deviations");
+  fit->add_option("--plot", fit_settings.plot_path,
+                  "Write an SVG: per arc the history with the fit, and |difference| (log)")
+      ->type_name("FILE.svg");
+  add_transfer_options(fit, inputs, placement);
+
   auto* health = app.add_subcommand(
       "health", "Ask the server's grpc.health.v1 service; exit 0 only when SERVING");
   std::string health_service;
@@ -256,6 +335,18 @@ int main(int argc, char** argv) {
       sweep_settings.concurrent_calls = fan_out.value_or(apsis::client::count_backends(target));
       return run_sweep(client, apsis::client::make_sweep_request(inputs, thrust_levels),
                        sweep_settings, global.server);
+    }
+    if (*fit) {
+      if (!fit_inputs.coefficients && !fit_inputs.max_residual && !fit_inputs.paper_coefficients) {
+        throw apsis::client::UsageError(
+            "fit: give --coefficients N, --max-residual X or --paper-coefficients");
+      }
+      fit_inputs.transfer = inputs;
+      fit_inputs.phase = apsis::client::parse_fit_phase(fit_settings.phase);
+      fit_inputs.basis = apsis::client::parse_fit_basis(fit_settings.basis);
+      fit_inputs.include_samples = !fit_settings.plot_path.empty();
+      return run_fit(client, apsis::client::make_fit_request(fit_inputs), format,
+                     fit_settings.plot_path, global.server);
     }
     return run_health(client, health_service, format, global.server);
   } catch (const apsis::client::UsageError& e) {

@@ -7,6 +7,8 @@ find_package(Threads REQUIRED)
 
 add_library(apsis_server_lib
   src/conversion.cpp
+  src/fit.cpp
+  src/fit_service.cpp
   src/logging.cpp
   src/server.cpp
   src/service.cpp

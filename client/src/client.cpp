@@ -35,6 +35,13 @@ grpc::Status Client::plan(const apsis::v1::PlanTransferRequest& request,
   return planner_->PlanTransfer(&context, request, response);
 }
 
+grpc::Status Client::fit(const apsis::v1::FitControlHistoryRequest& request,
+                         apsis::v1::FitControlHistoryResponse* response) {
+  grpc::ClientContext context;
+  prepare(&context);
+  return planner_->FitControlHistory(&context, request, response);
+}
+
 grpc::Status Client::sweep(const apsis::v1::SweepThrustLevelsRequest& request,
                            const LevelSink& sink) {
   grpc::ClientContext context;

@@ -5,6 +5,9 @@
 namespace apsis::server {
 namespace {
 
+// The public overloads of conversion.hpp, beside this file's own.
+using server::to_proto;
+
 FirstBurnPlacement to_core(v1::FirstBurnPlacement placement) {
   // Unknown values are rejected by validation before conversion matters.
   return placement == v1::FIRST_BURN_PLACEMENT_END_AT_NODE_CROSSING
@@ -34,34 +37,6 @@ TransferRequest common_inputs(const Message& message) {
   return request;
 }
 
-v1::ArcKind to_proto(ArcKind kind) {
-  switch (kind) {
-    case ArcKind::kRaiseApogee:
-      return v1::ARC_KIND_RAISE_APOGEE;
-    case ArcKind::kCoast:
-      return v1::ARC_KIND_COAST;
-    case ArcKind::kPlaneChange:
-      return v1::ARC_KIND_PLANE_CHANGE;
-    case ArcKind::kRecircularize:
-      return v1::ARC_KIND_RECIRCULARIZE;
-  }
-  return v1::ARC_KIND_UNSPECIFIED;
-}
-
-v1::Phase to_proto(Phase phase) {
-  switch (phase) {
-    case Phase::kFirstBurn:
-      return v1::PHASE_FIRST_BURN;
-    case Phase::kPlaneChange:
-      return v1::PHASE_PLANE_CHANGE;
-    case Phase::kRecircularization:
-      return v1::PHASE_RECIRCULARIZATION;
-    case Phase::kTrim:
-      return v1::PHASE_TRIM;
-  }
-  return v1::PHASE_UNSPECIFIED;
-}
-
 void to_proto(const Equinoctial& el, v1::EquinoctialElements* out) {
   out->set_semi_major_axis_km(el.a_km);
   out->set_h(el.h);
@@ -69,14 +44,6 @@ void to_proto(const Equinoctial& el, v1::EquinoctialElements* out) {
   out->set_p(el.p);
   out->set_q(el.q);
   out->set_mean_longitude_rad(el.lambda_rad);
-}
-
-void to_proto(const OrbitSummary& orbit, v1::OrbitSummary* out) {
-  out->set_semi_major_axis_km(orbit.semi_major_axis_km);
-  out->set_eccentricity(orbit.eccentricity);
-  out->set_inclination_deg(orbit.inclination_deg);
-  out->set_apogee_radius_km(orbit.apogee_radius_km);
-  out->set_perigee_radius_km(orbit.perigee_radius_km);
 }
 
 void to_proto(const PhaseDeltaV& dv, v1::PhaseDeltaV* out) {
@@ -123,6 +90,42 @@ void to_proto(const PlaneChangeSolution& solution, v1::PlaneChangeSolution* out)
 }
 
 }  // namespace
+
+v1::ArcKind to_proto(ArcKind kind) {
+  switch (kind) {
+    case ArcKind::kRaiseApogee:
+      return v1::ARC_KIND_RAISE_APOGEE;
+    case ArcKind::kCoast:
+      return v1::ARC_KIND_COAST;
+    case ArcKind::kPlaneChange:
+      return v1::ARC_KIND_PLANE_CHANGE;
+    case ArcKind::kRecircularize:
+      return v1::ARC_KIND_RECIRCULARIZE;
+  }
+  return v1::ARC_KIND_UNSPECIFIED;
+}
+
+v1::Phase to_proto(Phase phase) {
+  switch (phase) {
+    case Phase::kFirstBurn:
+      return v1::PHASE_FIRST_BURN;
+    case Phase::kPlaneChange:
+      return v1::PHASE_PLANE_CHANGE;
+    case Phase::kRecircularization:
+      return v1::PHASE_RECIRCULARIZATION;
+    case Phase::kTrim:
+      return v1::PHASE_TRIM;
+  }
+  return v1::PHASE_UNSPECIFIED;
+}
+
+void to_proto(const OrbitSummary& orbit, v1::OrbitSummary* out) {
+  out->set_semi_major_axis_km(orbit.semi_major_axis_km);
+  out->set_eccentricity(orbit.eccentricity);
+  out->set_inclination_deg(orbit.inclination_deg);
+  out->set_apogee_radius_km(orbit.apogee_radius_km);
+  out->set_perigee_radius_km(orbit.perigee_radius_km);
+}
 
 TransferRequest to_core(const v1::PlanTransferRequest& request) {
   TransferRequest core = common_inputs(request);

@@ -15,6 +15,8 @@ _apsis_client_test(apsis_client_unit_test
   SOURCES format_test.cpp channel_test.cpp status_report_test.cpp request_test.cpp
   LIBS apsis::client)
 
+_apsis_client_test(apsis_client_fit_unit_test SOURCES fit_svg_test.cpp LIBS apsis::client)
+
 _apsis_client_test(apsis_client_e2e_test
   SOURCES e2e_test.cpp process.cpp
   LIBS apsis::proto)
@@ -24,3 +26,13 @@ target_compile_definitions(apsis_client_e2e_test PRIVATE
   APSIS_PYTHON_EXAMPLE="${PROJECT_SOURCE_DIR}/client/examples/plan_and_sweep.py"
   APSIS_PYTHON_STUBS_DIR="${APSIS_PYTHON_STUBS_DIR}")
 add_dependencies(apsis_client_e2e_test apsis apsis-server apsis_python_stubs)
+
+_apsis_client_test(apsis_client_fit_e2e_test
+  SOURCES fit_e2e_test.cpp process.cpp
+  LIBS apsis::proto)
+find_program(APSIS_PYTHON3 python3 REQUIRED)
+target_compile_definitions(apsis_client_fit_e2e_test PRIVATE
+  APSIS_CLIENT_BINARY="$<TARGET_FILE:apsis>"
+  APSIS_SERVER_BINARY="$<TARGET_FILE:apsis-server>"
+  APSIS_PYTHON3="${APSIS_PYTHON3}")
+add_dependencies(apsis_client_fit_e2e_test apsis apsis-server)

@@ -31,6 +31,8 @@ class Client {
   grpc::Status plan(const apsis::v1::PlanTransferRequest& request,
                     apsis::v1::PlanTransferResponse* response);
 
+  grpc::Status fit(const apsis::v1::FitControlHistoryRequest& request,
+                   apsis::v1::FitControlHistoryResponse* response);
   // One SweepThrustLevels call; the server computes the levels and streams them in order.
   grpc::Status sweep(const apsis::v1::SweepThrustLevelsRequest& request, const LevelSink& sink);
 

@@ -26,6 +26,11 @@ TransferRequest to_core_base(const v1::SweepThrustLevelsRequest& request);
 // The sweep's levels: the request's, or the paper's when it lists none.
 std::vector<double> thrust_levels(const v1::SweepThrustLevelsRequest& request);
 
+// Core's enums and orbit summary as their apsis.v1 counterparts.
+v1::ArcKind to_proto(ArcKind kind);
+v1::Phase to_proto(Phase phase);
+void to_proto(const OrbitSummary& orbit, v1::OrbitSummary* out);
+
 // Fills `out` from a core plan; `served_by` names this server instance.
 void to_proto(const TransferPlan& plan, const std::string& served_by,
               v1::PlanTransferResponse* out);

@@ -54,10 +54,19 @@ class TransferPlannerServiceImpl final : public v1::TransferPlannerService::Serv
       grpc::ServerContext* context, const v1::SweepThrustLevelsRequest* request,
       grpc::ServerWriter<v1::SweepThrustLevelsResponse>* writer) override;
 
+  grpc::Status FitControlHistory(grpc::ServerContext* context,
+                                 const v1::FitControlHistoryRequest* request,
+                                 v1::FitControlHistoryResponse* response) override;
+
   // Computations in flight now (for tests and diagnostics).
   int computations_in_flight() const { return limiter_.in_use(); }
 
  private:
+  // FitControlHistory without its logging and exception guard.
+  grpc::Status fit_control_history(grpc::ServerContext* context,
+                                   const v1::FitControlHistoryRequest& request,
+                                   v1::FitControlHistoryResponse* response);
+
   ServiceOptions options_;
   ConcurrencyLimiter limiter_;
 };

@@ -1,0 +1,45 @@
+#pragma once
+
+// `apsis fit`: the FitControlHistory request built from the command line, and its renderings
+// (table, csv, and the SVG plot of the paper's Figures 3-10).
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "apsis/client/request.hpp"
+#include "apsis/v1/transfer_planner.pb.h"
+
+namespace apsis::client {
+
+struct FitInputs {
+  TransferInputs transfer;
+  double thrust_to_mass_n_per_kg = 0.0;
+  apsis::v1::FitPhase phase = apsis::v1::FIT_PHASE_ALL;
+  apsis::v1::FitBasis basis = apsis::v1::FIT_BASIS_FOURIER;
+  std::optional<int> coefficients;
+  std::optional<double> max_residual;
+  bool paper_coefficients = false;  // 317, 81, 563 per phase (Fourier)
+  bool clamp_coefficients_to_samples = false;
+  bool replay = false;
+  bool include_samples = false;
+};
+
+// "first-burn", "plane-change", "recircularization", "all"; throws UsageError otherwise.
+apsis::v1::FitPhase parse_fit_phase(std::string_view name);
+// "fourier", "polynomial", "line"; throws UsageError otherwise.
+apsis::v1::FitBasis parse_fit_basis(std::string_view name);
+
+apsis::v1::FitControlHistoryRequest make_fit_request(const FitInputs& inputs);
+
+// One row per fitted arc, then the replay's deviations when present.
+std::string fit_table(const apsis::v1::FitControlHistoryResponse& response);
+// A header and one row per fitted arc (coefficients are in the json output).
+std::string fit_csv(const apsis::v1::FitControlHistoryResponse& response);
+
+// An SVG document: per arc with samples, a pair of panels, the history with the fit over it
+// (left, class "panel history") and |history - fit| against time on a log axis (right, class
+// "panel residual"), grouped in <g class="panel-pair" data-arc-index="N">.
+std::string fit_svg(const apsis::v1::FitControlHistoryResponse& response);
+
+}  // namespace apsis::client

@@ -1,0 +1,129 @@
+// End-to-end `apsis fit`: the real apsis-server on a free loopback port and the real `apsis`
+// binary; the SVG it writes is parsed by python3's xml.etree.
+
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "apsis/v1/transfer_planner.pb.h"
+#include "process.hpp"
+
+namespace apsis::client::testing {
+namespace {
+
+namespace v1 = apsis::v1;
+
+// Exit code of an INVALID_ARGUMENT (client/include/apsis/client/exit_code.hpp).
+constexpr int kExitInvalidArgument = 3;
+// The paper's plane-change count: the plane change is the shortest phase to fit and replay.
+constexpr const char* kPlaneChangeCount = "81";
+
+std::string describe(const ProcessResult& r) {
+  return "exit " + std::to_string(r.exit_code) + (r.timed_out ? " (timed out)" : "") +
+         "\n--- stdout\n" + r.out + "\n--- stderr\n" + r.err;
+}
+
+class FitAgainstServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override { server_ = ServerProcess::start(APSIS_SERVER_BINARY); }
+  void TearDown() override {
+    if (HasFailure()) std::cerr << "server log:\n" << server_->log();
+  }
+  ProcessResult apsis(std::vector<std::string> args) {
+    args.insert(args.begin(), {APSIS_CLIENT_BINARY, "--server", server_->address()});
+    RunOptions options;
+    options.unset_env.push_back("APSIS_SERVER");
+    return run_process(args, options);
+  }
+  std::unique_ptr<ServerProcess> server_;
+};
+
+v1::FitControlHistoryResponse parse_json(const std::string& json) {
+  v1::FitControlHistoryResponse response;
+  const auto status = google::protobuf::util::JsonStringToMessage(json, &response);
+  EXPECT_TRUE(status.ok()) << status.ToString() << "\n" << json;
+  return response;
+}
+
+TEST_F(FitAgainstServerTest, JsonHasFitsWithTheIssuesFieldNames) {
+  const auto r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "plane-change", "--basis",
+                        "fourier", "--coefficients", kPlaneChangeCount, "--format", "json"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  for (const char* name : {"\"fits\"", "\"phase\"", "\"coefficients\"", "\"max_residual\"",
+                           "\"rms_residual\"", "\"condition_number\""}) {
+    EXPECT_NE(r.out.find(name), std::string::npos) << name << " in " << r.out;
+  }
+  const v1::FitControlHistoryResponse response = parse_json(r.out);
+  ASSERT_GE(response.fits_size(), 1);
+  for (const v1::ArcFit& f : response.fits()) {
+    EXPECT_EQ(f.phase(), v1::PHASE_PLANE_CHANGE);
+    EXPECT_EQ(f.coefficients_size(), 81);
+  }
+  EXPECT_FALSE(response.has_replay());
+}
+
+TEST_F(FitAgainstServerTest, ReplayJsonHasTheDeviations) {
+  const auto r =
+      apsis({"fit", "--thrust-to-mass", "1", "--phase", "plane-change", "--basis", "fourier",
+             "--coefficients", kPlaneChangeCount, "--replay", "--format", "json"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  for (const char* name :
+       {"\"replay\"", "\"final_semi_major_axis_error_km\"", "\"final_eccentricity_error\"",
+        "\"final_inclination_error_deg\"", "\"delta_v_error_mps\""}) {
+    EXPECT_NE(r.out.find(name), std::string::npos) << name << " in " << r.out;
+  }
+  EXPECT_TRUE(parse_json(r.out).has_replay());
+}
+
+TEST_F(FitAgainstServerTest, PlotIsXmlWithOnePanelPairPerArc) {
+  TempDir dir;
+  const std::string svg = (dir.path() / "fit.svg").string();
+  const auto r =
+      apsis({"fit", "--thrust-to-mass", "1", "--phase", "plane-change", "--basis", "fourier",
+             "--coefficients", kPlaneChangeCount, "--plot", svg, "--format", "json"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const v1::FitControlHistoryResponse response = parse_json(r.out);
+  ASSERT_GE(response.fits_size(), 1);
+  for (const v1::ArcFit& f : response.fits()) {
+    EXPECT_EQ(f.samples_size(), 0) << "the samples are for the plot only";
+  }
+  const std::string script =
+      "import sys, xml.etree.ElementTree as ET\n"
+      "root = ET.parse(sys.argv[1]).getroot()\n"
+      "ns = '{http://www.w3.org/2000/svg}'\n"
+      "assert root.tag == ns + 'svg', root.tag\n"
+      "pairs = [g for g in root.iter(ns + 'g') if g.get('class') == 'panel-pair']\n"
+      "for p in pairs:\n"
+      "    kinds = [g.get('class') for g in p.findall(ns + 'g')]\n"
+      "    assert kinds == ['panel history', 'panel residual'], kinds\n"
+      "print(len(pairs))\n";
+  const auto parsed = run_process({APSIS_PYTHON3, "-c", script, svg});
+  ASSERT_EQ(parsed.exit_code, 0) << describe(parsed);
+  EXPECT_EQ(std::stoi(parsed.out), response.fits_size());
+}
+
+TEST_F(FitAgainstServerTest, BadCountIsRejectedNamingTheField) {
+  const auto r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "all", "--basis", "fourier",
+                        "--coefficients", "80"});
+  EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
+  EXPECT_NE(r.err.find("coefficients"), std::string::npos) << r.err;
+}
+
+TEST_F(FitAgainstServerTest, BadToleranceIsRejectedNamingTheField) {
+  const auto r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "all", "--basis", "line",
+                        "--max-residual", "-1"});
+  EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
+  EXPECT_NE(r.err.find("max_residual"), std::string::npos) << r.err;
+}
+
+TEST_F(FitAgainstServerTest, BadTransferInputIsNamedWithItsDottedPath) {
+  const auto r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "all", "--basis", "fourier",
+                        "--coefficients", "81", "--initial-radius-km", "10"});
+  EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
+  EXPECT_NE(r.err.find("transfer.initial_orbit.radius_km"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace apsis::client::testing

@@ -1,0 +1,195 @@
+// `apsis fit --plot`: the SVG is well-formed XML (checked by a small parser here, and by
+// python3's xml.etree in the end-to-end test) with one panel pair per arc with samples.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "apsis/client/fit.hpp"
+
+namespace apsis::client {
+namespace {
+
+namespace v1 = apsis::v1;
+
+// What the small parser saw.
+struct XmlSummary {
+  bool well_formed = false;
+  std::string error;
+  int elements = 0;
+  std::vector<std::string> classes;  // the class attribute of every element that has one
+};
+
+// Enough of XML for what fit_svg writes: a declaration, elements with quoted attributes,
+// self-closing tags, text and entity references. Checks nesting, quoting and entities.
+XmlSummary parse_xml(const std::string& text) {
+  XmlSummary out;
+  std::vector<std::string> open;
+  std::size_t i = 0;
+  bool root_seen = false;
+  const auto fail = [&](const std::string& why) {
+    out.error = why + " at offset " + std::to_string(i);
+    return out;
+  };
+  while (i < text.size()) {
+    if (text[i] != '<') {
+      if (text[i] == '&') {
+        const std::size_t end = text.find(';', i);
+        if (end == std::string::npos) return fail("unterminated entity");
+        const std::string entity = text.substr(i + 1, end - i - 1);
+        if (entity != "lt" && entity != "gt" && entity != "amp" && entity != "quot" &&
+            entity != "apos") {
+          return fail("unknown entity " + entity);
+        }
+        i = end + 1;
+        continue;
+      }
+      if (open.empty() && !std::isspace(static_cast<unsigned char>(text[i]))) {
+        return fail("text outside the root");
+      }
+      ++i;
+      continue;
+    }
+    const std::size_t end = text.find('>', i);
+    if (end == std::string::npos) return fail("unterminated tag");
+    std::string tag = text.substr(i + 1, end - i - 1);
+    if (tag.starts_with("?")) {
+      if (i != 0 || !tag.ends_with("?")) return fail("misplaced declaration");
+    } else if (tag.starts_with("/")) {
+      if (open.empty() || open.back() != tag.substr(1)) return fail("mismatched </" + tag + ">");
+      open.pop_back();
+    } else {
+      const bool self_closing = tag.ends_with("/");
+      if (self_closing) tag.pop_back();
+      const std::size_t name_end = tag.find_first_of(" \n\t");
+      const std::string name = tag.substr(0, name_end);
+      if (name.empty()) return fail("empty tag name");
+      if (open.empty() && root_seen) return fail("second root element");
+      root_seen = true;
+      ++out.elements;
+      // Attributes: name="value" pairs, values without '<' or raw '&'.
+      std::size_t a = name_end == std::string::npos ? tag.size() : name_end;
+      while (a < tag.size()) {
+        while (a < tag.size() && std::isspace(static_cast<unsigned char>(tag[a]))) ++a;
+        if (a >= tag.size()) break;
+        const std::size_t eq = tag.find('=', a);
+        if (eq == std::string::npos || eq + 1 >= tag.size() || tag[eq + 1] != '"') {
+          return fail("bad attribute in <" + name + ">");
+        }
+        const std::size_t close = tag.find('"', eq + 2);
+        if (close == std::string::npos) return fail("unterminated attribute value");
+        const std::string attribute = tag.substr(a, eq - a);
+        const std::string value = tag.substr(eq + 2, close - eq - 2);
+        if (value.find('<') != std::string::npos) return fail("'<' in an attribute");
+        if (attribute == "class") out.classes.push_back(value);
+        a = close + 1;
+      }
+      if (!self_closing) open.push_back(name);
+    }
+    i = end + 1;
+  }
+  if (!open.empty()) return fail("unclosed <" + open.back() + ">");
+  if (!root_seen) return fail("no root element");
+  out.well_formed = true;
+  return out;
+}
+
+int count(const std::vector<std::string>& classes, const std::string& name) {
+  int n = 0;
+  for (const std::string& c : classes) n += c == name ? 1 : 0;
+  return n;
+}
+
+// A response with `arcs` arcs of `samples` samples: a smooth history and a fit off by a
+// residual that varies over decades (exactly zero at the first sample).
+v1::FitControlHistoryResponse response_with(int arcs, int samples) {
+  v1::FitControlHistoryResponse response;
+  for (int a = 0; a < arcs; ++a) {
+    v1::ArcFit* fit = response.add_fits();
+    fit->set_arc_index(2 * a);
+    fit->set_phase(a == 1 ? v1::PHASE_PLANE_CHANGE : v1::PHASE_FIRST_BURN);
+    fit->set_quantity(a == 1 ? v1::FIT_QUANTITY_INCLINATION_DEG : v1::FIT_QUANTITY_ECCENTRICITY);
+    fit->set_basis(v1::FIT_BASIS_FOURIER);
+    for (int c = 0; c < 5; ++c) fit->add_coefficients(1.0 / (c + 1));
+    fit->set_max_residual(1e-3);
+    for (int s = 0; s < samples; ++s) {
+      const double t_s = 1000.0 * a + s;
+      v1::FitSample* sample = fit->add_samples();
+      sample->set_time_s(t_s);
+      sample->set_value(std::sin(t_s / 100.0));
+      sample->set_fit(sample->value() + (s == 0 ? 0.0 : 1e-3 * std::pow(10.0, -(s % 12))));
+    }
+  }
+  return response;
+}
+
+TEST(FitSvg, IsWellFormedWithOnePanelPairPerArc) {
+  for (const int arcs : {1, 3, 5}) {
+    const XmlSummary xml = parse_xml(fit_svg(response_with(arcs, 50)));
+    ASSERT_TRUE(xml.well_formed) << xml.error;
+    EXPECT_EQ(count(xml.classes, "panel-pair"), arcs);
+    EXPECT_EQ(count(xml.classes, "panel history"), arcs);
+    EXPECT_EQ(count(xml.classes, "panel residual"), arcs);
+    EXPECT_EQ(count(xml.classes, "history"), arcs);
+    EXPECT_EQ(count(xml.classes, "fit"), arcs);
+    EXPECT_EQ(count(xml.classes, "difference"), arcs);
+  }
+}
+
+TEST(FitSvg, ResidualPanelHasDecadeLinesOfItsLogAxis) {
+  const XmlSummary xml = parse_xml(fit_svg(response_with(1, 50)));
+  ASSERT_TRUE(xml.well_formed) << xml.error;
+  // Differences from 1e-3 down to 1e-14, and an exact zero drawn at the floor: many decades.
+  EXPECT_GE(count(xml.classes, "decade"), 10);
+}
+
+TEST(FitSvg, ArcsWithoutSamplesGetNoPanels) {
+  v1::FitControlHistoryResponse response = response_with(2, 10);
+  response.mutable_fits(0)->clear_samples();
+  const XmlSummary xml = parse_xml(fit_svg(response));
+  ASSERT_TRUE(xml.well_formed) << xml.error;
+  EXPECT_EQ(count(xml.classes, "panel-pair"), 1);
+}
+
+TEST(FitSvg, ConstantHistoryStillDrawsFiniteCoordinates) {
+  v1::FitControlHistoryResponse response = response_with(1, 10);
+  for (v1::FitSample& s : *response.mutable_fits(0)->mutable_samples()) {
+    s.set_value(0.5);
+    s.set_fit(0.5);
+  }
+  const std::string svg = fit_svg(response);
+  EXPECT_TRUE(parse_xml(svg).well_formed);
+  EXPECT_EQ(svg.find("nan"), std::string::npos);
+  EXPECT_EQ(svg.find("inf"), std::string::npos);
+}
+
+TEST(FitSvg, TheSmallParserRejectsBrokenXml) {
+  EXPECT_FALSE(parse_xml("<svg><g></svg>").well_formed);
+  EXPECT_FALSE(parse_xml("<svg a=\"1></svg>").well_formed);
+  EXPECT_FALSE(parse_xml("<svg>&bogus;</svg>").well_formed);
+  EXPECT_TRUE(parse_xml("<?xml version=\"1.0\"?>\n<svg><g a=\"b\"/></svg>\n").well_formed);
+}
+
+TEST(FitRequest, CarriesTheTransferAndTheSizeGiven) {
+  FitInputs inputs;
+  inputs.thrust_to_mass_n_per_kg = 0.1;
+  inputs.transfer.target_radius_km = 42164.0;
+  inputs.phase = parse_fit_phase("plane-change");
+  inputs.basis = parse_fit_basis("polynomial");
+  inputs.max_residual = 1e-6;
+  inputs.replay = true;
+  const v1::FitControlHistoryRequest request = make_fit_request(inputs);
+  EXPECT_EQ(request.transfer().thrust_to_mass_n_per_kg(), 0.1);
+  EXPECT_EQ(request.transfer().target_orbit().radius_km(), 42164.0);
+  EXPECT_EQ(request.phase(), v1::FIT_PHASE_PLANE_CHANGE);
+  EXPECT_EQ(request.basis(), v1::FIT_BASIS_POLYNOMIAL);
+  EXPECT_EQ(request.size_case(), v1::FitControlHistoryRequest::kMaxResidual);
+  EXPECT_TRUE(request.replay());
+  EXPECT_THROW(parse_fit_phase("coast"), std::exception);
+  EXPECT_THROW(parse_fit_basis("spline"), std::exception);
+}
+
+}  // namespace
+}  // namespace apsis::client

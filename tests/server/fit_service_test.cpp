@@ -1,0 +1,296 @@
+// FitControlHistory through an in-process port-0 server with the real planner: fits at the
+// paper's counts, every validation rule, the replay's deviations, busy and deadline statuses.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "apsis/guidance.hpp"
+#include "test_support.hpp"
+
+namespace apsis::server::testing {
+namespace {
+
+// Issue 4's targets for the replayed final orbit.
+constexpr double kTargetInclinationDeg = 0.01;
+constexpr double kTargetEccentricity = 1e-3;
+constexpr double kTargetSemiMajorAxisRelative = 1e-3;
+// The paper-count fits of the 1 N/kg plan: core measures ~1e-12 on e and on i (deg); the
+// service must pass them through, so anything near the rounding of the samples will do.
+constexpr double kSmallResidual = 1e-8;
+// A history step coarse enough that the plane change's arcs have fewer than 81 samples.
+constexpr double kCoarseHistoryStepS = 600.0;
+
+v1::FitControlHistoryRequest fit_request(double thrust_to_mass_n_per_kg, v1::FitPhase phase,
+                                         int coefficients) {
+  v1::FitControlHistoryRequest request;
+  request.mutable_transfer()->set_thrust_to_mass_n_per_kg(thrust_to_mass_n_per_kg);
+  request.set_phase(phase);
+  request.set_basis(v1::FIT_BASIS_FOURIER);
+  request.set_coefficients(coefficients);
+  return request;
+}
+
+grpc::Status call(TestServer& t, const v1::FitControlHistoryRequest& request,
+                  v1::FitControlHistoryResponse* response) {
+  grpc::ClientContext context;
+  return t.stub->FitControlHistory(&context, request, response);
+}
+
+// The one field a request was rejected for.
+std::vector<std::string> rejected_fields(TestServer& t,
+                                         const v1::FitControlHistoryRequest& request) {
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+  return bad_request_fields(status);
+}
+
+TEST(FitControlHistory, PaperCountsAt1NPerKgFitEachPhaseWithSmallResiduals) {
+  TestServer t(ServiceOptions{});
+  const struct {
+    v1::FitPhase phase;
+    int count;
+    v1::Phase arc_phase;
+  } cases[] = {
+      {v1::FIT_PHASE_FIRST_BURN, kPaperFirstBurnCoefficients, v1::PHASE_FIRST_BURN},
+      {v1::FIT_PHASE_PLANE_CHANGE, kPaperPlaneChangeCoefficients, v1::PHASE_PLANE_CHANGE},
+      {v1::FIT_PHASE_RECIRCULARIZATION, kPaperRecircularizationCoefficients,
+       v1::PHASE_RECIRCULARIZATION},
+  };
+  for (const auto& c : cases) {
+    v1::FitControlHistoryResponse response;
+    const grpc::Status status = call(t, fit_request(1.0, c.phase, c.count), &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_GE(response.fits_size(), 1) << v1::FitPhase_Name(c.phase);
+    EXPECT_FALSE(response.has_replay());
+    for (const v1::ArcFit& f : response.fits()) {
+      EXPECT_EQ(f.coefficients_size(), c.count);
+      EXPECT_LT(f.max_residual(), kSmallResidual) << v1::FitPhase_Name(c.phase);
+      EXPECT_LE(f.rms_residual(), f.max_residual());
+      EXPECT_GT(f.condition_number(), 1.0);
+      EXPECT_GT(f.rank(), 0);
+      EXPECT_LT(f.arc_start_time_s(), f.arc_end_time_s());
+      EXPECT_EQ(f.samples_size(), 0);
+    }
+    EXPECT_EQ(response.fits(0).phase(), c.arc_phase);
+  }
+}
+
+TEST(FitControlHistory, SamplesComeBackWithTheFitWhenAsked) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request =
+      fit_request(1.0, v1::FIT_PHASE_PLANE_CHANGE, kPaperPlaneChangeCoefficients);
+  request.set_include_samples(true);
+  v1::FitControlHistoryResponse response;
+  ASSERT_TRUE(call(t, request, &response).ok());
+  for (const v1::ArcFit& f : response.fits()) {
+    ASSERT_EQ(f.samples_size(), f.sample_count());
+    double max_difference = 0.0;
+    for (const v1::FitSample& s : f.samples()) {
+      max_difference = std::max(max_difference, std::abs(s.value() - s.fit()));
+    }
+    EXPECT_NEAR(max_difference, f.max_residual(), kSmallResidual);
+  }
+}
+
+TEST(FitControlHistory, ToleranceModeFindsACountMeetingIt) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_PLANE_CHANGE, 1);
+  const double tolerance_deg = 1e-6;
+  request.set_max_residual(tolerance_deg);
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  for (const v1::ArcFit& f : response.fits()) {
+    EXPECT_LE(f.max_residual(), tolerance_deg);
+    EXPECT_EQ(f.requested_coefficients(), 0);
+    EXPECT_GT(f.trial_count(), 1);
+  }
+}
+
+TEST(FitControlHistory, PlaneChangeReplayAt1NPerKgReturnsDeviationsWithinTheTargets) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request =
+      fit_request(1.0, v1::FIT_PHASE_PLANE_CHANGE, kPaperPlaneChangeCoefficients);
+  request.set_replay(true);
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_TRUE(response.has_replay());
+  const v1::ReplayDeviation& r = response.replay();
+  EXPECT_LT(std::abs(r.final_inclination_error_deg()), kTargetInclinationDeg);
+  EXPECT_LT(std::abs(r.final_eccentricity_error()), kTargetEccentricity);
+  EXPECT_LT(std::abs(r.final_semi_major_axis_relative_error()), kTargetSemiMajorAxisRelative);
+  EXPECT_GT(r.planned_delta_v_mps(), 0.0);
+  EXPECT_GT(r.step_count(), 0);
+  int fourier_driven = 0;
+  for (const v1::ArcReplay& arc : r.arcs()) {
+    fourier_driven += arc.fourier_driven() ? 1 : 0;
+    if (arc.fourier_driven()) {
+      EXPECT_EQ(arc.phase(), v1::PHASE_PLANE_CHANGE);
+    }
+  }
+  EXPECT_EQ(fourier_driven, response.fits_size());
+}
+
+TEST(FitControlHistory, FullReplayAtThePaperCountsIsCoresReplayOfTheSamePlan) {
+  // Fully Fourier-driven at 1 N/kg, core's replay misses the e and a targets (measured
+  // de = 1.3e-3, da = 0.14 %; guidance_test.cpp says why): the service must report exactly that.
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 1);
+  request.set_paper_coefficients(true);
+  request.set_replay(true);
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.fits_size(), 3);
+  ASSERT_TRUE(response.has_replay());
+
+  TransferRequest core;
+  core.thrust_to_mass_n_per_kg = 1.0;
+  core.history_step_s = response.history_step_s();
+  const auto plan = plan_transfer(core);
+  ASSERT_TRUE(plan.ok());
+  const auto replay = replay_transfer(core, *plan, ReplayOptions{});
+  ASSERT_TRUE(replay.ok()) << replay.error().message;
+  const v1::ReplayDeviation& r = response.replay();
+  EXPECT_EQ(r.final_semi_major_axis_error_km(), replay->final_semi_major_axis_error_km);
+  EXPECT_EQ(r.final_eccentricity_error(), replay->final_eccentricity_error);
+  EXPECT_EQ(r.final_inclination_error_deg(), replay->final_inclination_error_deg);
+  EXPECT_EQ(r.delta_v_error_mps(), replay->delta_v_error_mps);
+  EXPECT_EQ(r.saturated_step_count(), replay->saturated_steps);
+  EXPECT_LT(std::abs(r.final_inclination_error_deg()), kTargetInclinationDeg);
+}
+
+TEST(FitControlHistory, ClampedCountsFitArcsShorterThanTheCount) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request =
+      fit_request(1.0, v1::FIT_PHASE_PLANE_CHANGE, kPaperPlaneChangeCoefficients);
+  request.mutable_transfer()->set_history_step_s(kCoarseHistoryStepS);
+  request.set_clamp_coefficients_to_samples(true);
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  for (const v1::ArcFit& f : response.fits()) {
+    EXPECT_EQ(f.requested_coefficients(), kPaperPlaneChangeCoefficients);
+    EXPECT_LT(f.coefficients_size(), kPaperPlaneChangeCoefficients);
+  }
+}
+
+TEST(FitControlHistory, RejectsAnUnsetOrUnknownPhase) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_UNSPECIFIED, 81);
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"phase"});
+  request.set_phase(static_cast<v1::FitPhase>(42));
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"phase"});
+}
+
+TEST(FitControlHistory, RejectsAnUnsetOrUnknownBasis) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 81);
+  request.set_basis(v1::FIT_BASIS_UNSPECIFIED);
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"basis"});
+  request.set_basis(static_cast<v1::FitBasis>(9));
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"basis"});
+}
+
+TEST(FitControlHistory, RejectsCountsOutsideTheCapOrNotOfTheBasis) {
+  TestServer t(ServiceOptions{});
+  for (const int count : {0, -3, kMaxFitCoefficients + 2, 80 /* even: not a Fourier count */}) {
+    EXPECT_EQ(rejected_fields(t, fit_request(1.0, v1::FIT_PHASE_ALL, count)),
+              std::vector<std::string>{"coefficients"})
+        << count;
+  }
+  v1::FitControlHistoryRequest line = fit_request(1.0, v1::FIT_PHASE_ALL, 3);
+  line.set_basis(v1::FIT_BASIS_LINE);
+  EXPECT_EQ(rejected_fields(t, line), std::vector<std::string>{"coefficients"});
+}
+
+TEST(FitControlHistory, RejectsACountBeyondWhatTheSamplesSupport) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request =
+      fit_request(1.0, v1::FIT_PHASE_PLANE_CHANGE, kPaperPlaneChangeCoefficients);
+  request.mutable_transfer()->set_history_step_s(kCoarseHistoryStepS);
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"coefficients"});
+}
+
+TEST(FitControlHistory, RejectsANonPositiveOrNonFiniteTolerance) {
+  TestServer t(ServiceOptions{});
+  for (const double tolerance : {0.0, -1e-6, std::numeric_limits<double>::infinity(),
+                                 std::numeric_limits<double>::quiet_NaN()}) {
+    v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 1);
+    request.set_max_residual(tolerance);
+    EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"max_residual"}) << tolerance;
+  }
+}
+
+TEST(FitControlHistory, RejectsARequestWithoutASize) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 1);
+  request.clear_size();
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"coefficients"});
+  request.set_paper_coefficients(false);
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"paper_coefficients"});
+}
+
+TEST(FitControlHistory, NamesTheTransfersFieldsWithTheirDottedPath) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(0.0, v1::FIT_PHASE_ALL, 81);
+  EXPECT_EQ(rejected_fields(t, request),
+            std::vector<std::string>{"transfer.thrust_to_mass_n_per_kg"});
+  request = fit_request(1.0, v1::FIT_PHASE_ALL, 81);
+  request.mutable_transfer()->mutable_initial_orbit()->set_radius_km(100.0);
+  request.mutable_transfer()->mutable_initial_orbit()->set_inclination_deg(28.5);
+  EXPECT_EQ(rejected_fields(t, request),
+            std::vector<std::string>{"transfer.initial_orbit.radius_km"});
+}
+
+TEST(FitControlHistory, RejectsAHistoryStepGivingTooManySamples) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(0.01, v1::FIT_PHASE_ALL, 81);
+  request.mutable_transfer()->set_history_step_s(1e-3);
+  EXPECT_EQ(rejected_fields(t, request), std::vector<std::string>{"transfer.history_step_s"});
+}
+
+TEST(FitControlHistory, BusyServerAnswersResourceExhausted) {
+  HoldingPlanner holding;
+  ServiceOptions options;
+  options.max_concurrent = 1;
+  options.planner = holding.planner();
+  TestServer t(std::move(options));
+  grpc::ClientContext held_context;
+  v1::PlanTransferResponse held_response;
+  grpc::Status held_status;
+  std::thread held([&] {
+    held_status = t.stub->PlanTransfer(&held_context, paper_plan_request(1.0), &held_response);
+  });
+  ASSERT_TRUE(holding.wait_entered(1));
+  v1::FitControlHistoryResponse response;
+  EXPECT_EQ(call(t, fit_request(1.0, v1::FIT_PHASE_ALL, 81), &response).error_code(),
+            grpc::StatusCode::RESOURCE_EXHAUSTED);
+  holding.release();
+  held.join();
+  EXPECT_TRUE(held_status.ok());
+}
+
+TEST(FitControlHistory, DeadlineStopsTheComputation) {
+  HoldingPlanner holding;
+  ServiceOptions options;
+  options.planner = holding.planner();
+  TestServer t(std::move(options));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status =
+      t.stub->FitControlHistory(&context, fit_request(1.0, v1::FIT_PHASE_ALL, 81), &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_TRUE(holding.wait_all_exited(1));
+  EXPECT_EQ(holding.stopped_by_cancel(), 1);
+}
+
+}  // namespace
+}  // namespace apsis::server::testing
