@@ -99,7 +99,7 @@ if [[ "${APSIS_SKIP_BUILD:-0}" == "1" ]] && pod image exists "$image"; then
 else
   build_log="$work/build.log"
   if ! timeout "$build_timeout_s" podman --runtime runc build --network host "${ulimits[@]}" \
-    --format docker --layers \
+    --format docker --layers --force-rm \
     --build-arg APSIS_JOBS=2 --build-arg "APSIS_CTEST_ARGS=${APSIS_IMAGE_CTEST_ARGS:-}" \
     -f "$here/Dockerfile" -t "$image" "$context" >"$build_log" 2>&1; then
     tail -n 60 "$build_log" >&2
