@@ -236,6 +236,11 @@ Eigen::Vector2d plane_residual(const StateVector& x, double q_target) {
   return {scale * x[3], scale * (x[4] - q_target)};
 }
 
+// How far the solved window centres may sit from apogee and still be "centred on apogee": beyond
+// the window's own half-width, a shift of 1° costs at most 1 − cos 1° = 1.5e-4 of the plane
+// change, which is within the plan's own accuracy.
+constexpr double kMaxWindowCentreShiftRad = 1.0 * kRadPerDeg;
+
 struct PlaneChangeOutcome {
   detail::PlaneChangeWindows windows;
   int evaluations = 0;
@@ -302,7 +307,20 @@ Expected<PlaneChangeOutcome> solve_plane_change(const Context& ctx, const StateV
     if (failure) return *failure;
     const double residual_deg = out.norm() * kDegPerRad;
     best_residual_deg = std::min(best_residual_deg, residual_deg);
-    if (out.norm() <= tol_rad) return PlaneChangeOutcome{windows_for(z), evaluations};
+    const detail::PlaneChangeWindows solved = windows_for(z);
+    if (out.norm() <= tol_rad && std::abs(solved.centre_offset_rad) >
+                                     std::max(solved.half_width_rad, kMaxWindowCentreShiftRad)) {
+      // The pole was reached only by moving the windows off apogee: not this strategy. This is
+      // what happens when the apogee is far from the line of nodes (ERRATA 7).
+      return Error{ErrorCode::kNotConverged,
+                   "plane change: the inclination can only be removed with windows moved " +
+                       std::to_string(solved.centre_offset_rad * kDegPerRad) +
+                       " deg off apogee (window half-width " +
+                       std::to_string(solved.half_width_rad * kDegPerRad) +
+                       " deg); is the apogee far from the line of nodes?",
+                   {}};
+    }
+    if (out.norm() <= tol_rad) return PlaneChangeOutcome{solved, evaluations};
     spdlog::debug("plane change with {} windows missed by {} deg; trying more windows", count,
                   residual_deg);
   }

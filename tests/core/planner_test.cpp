@@ -503,3 +503,26 @@ TEST(Cancellation, CancelHookStopsThePlanPromptly) {
 
 }  // namespace
 }  // namespace apsis
+
+namespace apsis {
+namespace {
+
+TEST(FirstBurnPlacement, LiteralNodeCrossingReadingWorksOnlyNearTheImpulsiveLimit) {
+  // ERRATA 7: "the first burn ends at an equatorial crossing" leaves the apogee on the node only
+  // when the burn is impulsive. At 1e4 N/kg it gives the same plan; at 1 N/kg the apogee lies
+  // far from the node and windows about apogee cannot take the pole to the target.
+  TransferRequest high = paper_request(1e4);
+  high.options.first_burn_placement = FirstBurnPlacement::kEndAtNodeCrossing;
+  const TransferPlan literal = plan_or_die(high);
+  const TransferPlan apsides = plan_or_die(paper_request(1e4));
+  EXPECT_NEAR(literal.effective_delta_v.total_mps, apsides.effective_delta_v.total_mps, 0.1);
+
+  TransferRequest low = paper_request(1.0);
+  low.options.first_burn_placement = FirstBurnPlacement::kEndAtNodeCrossing;
+  const auto plan = plan_transfer(low);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, ErrorCode::kNotConverged);
+}
+
+}  // namespace
+}  // namespace apsis
