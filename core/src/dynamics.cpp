@@ -15,16 +15,37 @@ EquinoctialFrame equinoctial_frame(double p, double q) {
   return frame;
 }
 
+namespace {
+
+// The appendix's auxiliary quantities at one point of the orbit.
+struct OrbitTerms {
+  double a, h, k;
+  double big_g;   // G = sqrt(1 − h² − k²)
+  double beta;    // β = 1 / (1 + G)
+  double n;       // mean motion
+  double cf, sf;  // cos F, sin F
+  double r;
+};
+
+OrbitTerms orbit_terms(const Equinoctial& el, double eccentric_longitude_rad) {
+  OrbitTerms t{};
+  t.a = el.a_km;
+  t.h = el.h;
+  t.k = el.k;
+  t.big_g = std::sqrt(1.0 - t.h * t.h - t.k * t.k);
+  t.beta = 1.0 / (1.0 + t.big_g);
+  t.n = mean_motion_rad_per_s(t.a);
+  t.cf = std::cos(eccentric_longitude_rad);
+  t.sf = std::sin(eccentric_longitude_rad);
+  t.r = t.a * (1.0 - t.k * t.cf - t.h * t.sf);
+  return t;
+}
+
+}  // namespace
+
 InPlaneState in_plane_state(const Equinoctial& el, double eccentric_longitude_rad) {
-  const double a = el.a_km;
-  const double h = el.h;
-  const double k = el.k;
-  const double big_g = std::sqrt(1.0 - h * h - k * k);
-  const double beta = 1.0 / (1.0 + big_g);
-  const double n = mean_motion_rad_per_s(a);
-  const double cf = std::cos(eccentric_longitude_rad);
-  const double sf = std::sin(eccentric_longitude_rad);
-  const double r = a * (1.0 - k * cf - h * sf);
+  const auto [a, h, k, big_g, beta, n, cf, sf, r] = orbit_terms(el, eccentric_longitude_rad);
+  (void)big_g;
   InPlaneState s{};
   s.x_km = a * ((1.0 - h * h * beta) * cf + h * k * beta * sf - k);
   s.y_km = a * (h * k * beta * cf + (1.0 - k * k * beta) * sf - h);
@@ -69,17 +90,9 @@ Equinoctial to_equinoctial(const CartesianState& state) {
 }
 
 GaussMatrix gauss_matrix(const Equinoctial& el, double eccentric_longitude_rad) {
-  const double a = el.a_km;
-  const double h = el.h;
-  const double k = el.k;
+  const auto [a, h, k, big_g, beta, n, cf, sf, r] = orbit_terms(el, eccentric_longitude_rad);
   const double p = el.p;
   const double q = el.q;
-  const double big_g = std::sqrt(1.0 - h * h - k * k);
-  const double beta = 1.0 / (1.0 + big_g);
-  const double n = mean_motion_rad_per_s(a);
-  const double cf = std::cos(eccentric_longitude_rad);
-  const double sf = std::sin(eccentric_longitude_rad);
-  const double r = a * (1.0 - k * cf - h * sf);
   const double big_k = 1.0 + p * p + q * q;
   const InPlaneState s = in_plane_state(el, eccentric_longitude_rad);
   const double x = s.x_km;
