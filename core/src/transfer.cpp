@@ -434,13 +434,12 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& request, const Cance
     auto solved = solve_plane_change(ctx, after_first.x, after_first.t_s, q_target, sign);
     if (!solved) return solved.error();
     windows = solved->windows;
-    const Equinoctial& e1 = el1;
     const double r_threshold =
-        e1.a_km * (1.0 + eccentricity(e1) * std::cos(windows->half_width_rad));
+        el1.a_km * (1.0 + eccentricity(el1) * std::cos(windows->half_width_rad));
     plan.plane_change = {windows->count,
                          windows->half_width_rad * kDegPerRad,
                          windows->centre_offset_rad * kDegPerRad,
-                         1000.0 * speed_kmps(e1.a_km, r_threshold),
+                         1000.0 * speed_kmps(el1.a_km, r_threshold),
                          windows->normal_sign,
                          solved->evaluations};
   }

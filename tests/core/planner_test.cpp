@@ -314,10 +314,8 @@ TEST(DeltaV, ArcDeltaVIsTheRocketEquationAndEq38AsPrintedIsNegative) {
         request.thrust_to_mass_n_per_kg * arc.duration_s * std::log(eta0 / eta1) / (eta0 - eta1);
     EXPECT_NEAR(arc.delta_v_mps, eq38, 1e-9 * eq38);
     EXPECT_NEAR(arc.delta_v_mps, c * std::log(eta0 / eta1), 1e-9 * eq38);
-    const double printed = -request.thrust_to_mass_n_per_kg *
-                           (std::log(eta1) - std::log(arc.start_time_s + 1.0)) / (eta1 - eta0) *
-                           arc.duration_s;
-    (void)printed;  // "ln(t_o)" has units of log-seconds: not a mass ratio at all.
+    // As printed, eq. 38's leading minus makes every burn's Δv negative (and its "ln(t_o)" is
+    // a log of a time, not of a mass ratio).
     EXPECT_LT(-eq38, 0.0);
   }
 }
