@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
-option(APSIS_WERROR "Treat warnings in Apsis code as errors" ON)
+option(APSIS_WERROR "Treat warnings in Apsis code as errors (CI and development turn it on)" OFF)
 option(APSIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(APSIS_BUILD_TESTS "Build the test suite" ON)
 option(APSIS_BUILD_BENCH "Build the Google Benchmark programs" ON)

@@ -2,9 +2,14 @@
 add_library(apsis_core
   src/equinoctial.cpp
   src/dynamics.cpp
-  src/propagator.cpp
+  src/phase_engine.cpp
   src/steering.cpp
   src/transfer.cpp
+  src/spencer_culp.cpp
+  src/minimum_time.cpp
+  src/minimum_propellant.cpp
+  src/averaged.cpp
+  src/bounds.cpp
   src/impulsive.cpp
   src/validate.cpp
   src/fit.cpp
@@ -14,5 +19,6 @@ add_library(apsis_core
 add_library(apsis::core ALIAS apsis_core)
 target_include_directories(apsis_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(apsis_core PUBLIC Eigen3::Eigen PRIVATE Boost::boost spdlog::spdlog)
+find_package(NLopt REQUIRED)
+target_link_libraries(apsis_core PUBLIC Eigen3::Eigen PRIVATE Boost::boost spdlog::spdlog NLopt::nlopt)
 apsis_target_options(apsis_core)

@@ -1,23 +1,17 @@
 #include "apsis/transfer.hpp"
 
-#include <spdlog/spdlog.h>
-
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <unsupported/Eigen/NonLinearOptimization>
+#include <cstdio>
+#include <string>
 
+#include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
-#include "apsis/steering.hpp"
-#include "propagator.hpp"
-#include "strategy.hpp"
+#include "apsis/phase_engine.hpp"
+#include "apsis/strategy.hpp"
 
 namespace apsis {
-
-using detail::EventDetector;
-using detail::OrbitPoint;
-using detail::PhaseRun;
-using detail::PhaseSpec;
-using detail::StateVector;
 
 const char* to_string(ArcKind kind) {
   switch (kind) {
@@ -29,6 +23,10 @@ const char* to_string(ArcKind kind) {
       return "plane-change";
     case ArcKind::kRecircularize:
       return "recircularize";
+    case ArcKind::kSpiral:
+      return "spiral";
+    case ArcKind::kCombined:
+      return "combined";
   }
   return "unknown";
 }
@@ -43,8 +41,26 @@ const char* to_string(Phase phase) {
       return "recircularization";
     case Phase::kTrim:
       return "trim";
+    case Phase::kSpiral:
+      return "spiral";
   }
   return "unknown";
+}
+
+const char* to_string(Strategy strategy) {
+  for (const StrategyDefinition& s : strategies()) {
+    if (s.id == strategy) return s.name;
+  }
+  return "unknown";
+}
+
+std::span<const StrategyDefinition> strategies() {
+  static constexpr std::array<StrategyDefinition, 3> kStrategies{{
+      {Strategy::kSpencerCulp, "spencer-culp", &solve_spencer_culp},
+      {Strategy::kMinimumTime, "minimum-time", &solve_minimum_time},
+      {Strategy::kMinimumPropellant, "minimum-propellant", &solve_minimum_propellant},
+  }};
+  return kStrategies;
 }
 
 OrbitSummary summarize(const Equinoctial& el) {
@@ -52,324 +68,7 @@ OrbitSummary summarize(const Equinoctial& el) {
           perigee_radius_km(el)};
 }
 
-namespace detail {
-
-PhaseSpec first_burn_phase(double target_radius_km) {
-  PhaseSpec spec;
-  spec.phase = Phase::kFirstBurn;
-  spec.burn_kind = ArcKind::kRaiseApogee;
-  spec.steering = [](const OrbitPoint& pt) {
-    return max_semi_major_axis_rate_direction(pt.el, pt.eccentric_longitude_rad);
-  };
-  spec.fire_at_start = true;
-  spec.end = EventDetector{[target_radius_km](const OrbitPoint& pt) {
-                             return apogee_radius_km(pt.el) - target_radius_km;
-                           },
-                           Crossing::kRising,
-                           {}};
-  return spec;
-}
-
 namespace {
-// Window about apogee |E_apo − centre| < half: starts where sin(E_apo − centre + half) rises
-// through zero and stops where sin(E_apo − centre − half) does. Both are smooth in the state
-// and have slope ~1 at the crossing, however narrow the window (a millisecond at 1e5 N/kg).
-double apogee_offset(const OrbitPoint& pt, double centre_rad) {
-  return anomaly_from_apogee_rad(pt.el, pt.eccentric_longitude_rad) - centre_rad;
-}
-
-void set_apogee_windows(PhaseSpec& spec, double half_width_rad, double centre_rad) {
-  spec.start_firing = {EventDetector{[=](const OrbitPoint& pt) {
-                                       return std::sin(apogee_offset(pt, centre_rad) +
-                                                       half_width_rad);
-                                     },
-                                     Crossing::kRising,
-                                     {}}};
-  spec.stop_firing = {EventDetector{[=](const OrbitPoint& pt) {
-                                      return std::sin(apogee_offset(pt, centre_rad) -
-                                                      half_width_rad);
-                                    },
-                                    Crossing::kRising,
-                                    {}}};
-}
-}  // namespace
-
-PhaseSpec plane_change_phase(const PlaneChangeWindows& windows) {
-  PhaseSpec spec;
-  spec.phase = Phase::kPlaneChange;
-  spec.burn_kind = ArcKind::kPlaneChange;
-  const double sign = windows.normal_sign;
-  spec.steering = [sign](const OrbitPoint&) { return Vector3(0.0, 0.0, sign); };
-  set_apogee_windows(spec, windows.half_width_rad, windows.centre_offset_rad);
-  // Always begin with a coast: a phase that starts inside a window waits for the next one, so
-  // every window is whole and symmetric.
-  spec.fire_at_start = false;
-  spec.end_after_burns = windows.count;
-  return spec;
-}
-
-// See recircularization_phase: how close (eccentric anomaly) the perigee may come to the
-// spacecraft during an outbound recircularization burn.
-constexpr double kPerigeeGuardAnomalyRad = 2.0 * kRadPerDeg;
-
-// Stops a burn when the osculating perigee comes within kPerigeeGuardAnomalyRad of the
-// spacecraft from ahead: sin E falling through sin E_guard, E the eccentric anomaly from
-// perigee (r·v ∝ e sin E).
-EventDetector perigee_guard(std::function<bool(const OrbitPoint&)> armed) {
-  return EventDetector{[](const OrbitPoint& pt) {
-                         return radial_motion(pt.el, pt.eccentric_longitude_rad) /
-                                    eccentricity(pt.el) -
-                                std::sin(kPerigeeGuardAnomalyRad);
-                       },
-                       Crossing::kFalling, std::move(armed)};
-}
-
-PhaseSpec recircularization_phase(double stop_eccentricity, double coast_radius_ratio,
-                                  const StateVector& x_start) {
-  PhaseSpec spec;
-  spec.phase = Phase::kRecircularization;
-  spec.burn_kind = ArcKind::kRecircularize;
-  spec.steering = [](const OrbitPoint& pt) {
-    return apogee_holding_direction(pt.el, pt.eccentric_longitude_rad);
-  };
-  auto ratio_margin = [coast_radius_ratio](const OrbitPoint& pt) {
-    return radius_km(pt.el, pt.eccentric_longitude_rad) / perigee_radius_km(pt.el) -
-           coast_radius_ratio;
-  };
-  auto inbound = [](const OrbitPoint& pt) {
-    return radial_motion(pt.el, pt.eccentric_longitude_rad) < 0.0;
-  };
-  auto below_ratio = [ratio_margin](const OrbitPoint& pt) { return ratio_margin(pt) < 0.0; };
-  // The coast rule "r/rp below the ratio on the way in to perigee", armed only inbound
-  // (ERRATA 11), plus its outbound counterpart: a burn started outbound raises rp faster than r
-  // grows and drags the osculating perigee up to the spacecraft; there the apogee-holding
-  // direction turns radial with da/dt → 0 and flips sign across ν = 0 (the burn would chatter
-  // in a sliding mode), so the burn also stops when the perigee comes within E_guard of it.
-  spec.stop_firing = {EventDetector{ratio_margin, Crossing::kFalling, inbound},
-                      perigee_guard(below_ratio)};
-  spec.start_firing = {EventDetector{ratio_margin, Crossing::kRising, {}}};
-  spec.end = EventDetector{
-      [stop_eccentricity](const OrbitPoint& pt) { return eccentricity(pt.el) - stop_eccentricity; },
-      Crossing::kFalling,
-      {}};
-  const OrbitPoint pt = orbit_point(x_start);
-  spec.fire_at_start = !(ratio_margin(pt) < 0.0 && inbound(pt));
-  return spec;
-}
-
-PhaseSpec trim_phase(double final_eccentricity, double half_window_rad,
-                     const StateVector& x_start) {
-  PhaseSpec spec;
-  spec.phase = Phase::kTrim;
-  spec.burn_kind = ArcKind::kRecircularize;
-  spec.steering = [](const OrbitPoint& pt) {
-    return apogee_holding_direction(pt.el, pt.eccentric_longitude_rad);
-  };
-  // Windows about the osculating apogee, narrow enough that the thrust stays close to along
-  // track: there it shrinks e without turning the line of apsides (at e of a few 1e-3 a burn
-  // far from apogee turns it faster than the spacecraft moves, and the window edge chatters).
-  set_apogee_windows(spec, half_window_rad, 0.0);
-  spec.stop_firing.push_back(perigee_guard({}));
-  spec.fire_at_start = std::abs(apogee_offset(orbit_point(x_start), 0.0)) < half_window_rad;
-  spec.end = EventDetector{[final_eccentricity](const OrbitPoint& pt) {
-                             return eccentricity(pt.el) - final_eccentricity;
-                           },
-                           Crossing::kFalling,
-                           {}};
-  return spec;
-}
-
-double window_inclination_change_rad(const Equinoctial& el, double accel_kmps2,
-                                     double half_width_rad) {
-  // di/dt = a_N r cos u / h (Gauss), with dt = r dE/(n a) and, apogee on the node,
-  // r cos u = ∓a (cos E' + e), r = a (1 + e cos E') for E' measured from apogee.
-  const double e = eccentricity(el);
-  const double a = el.a_km;
-  const double n = mean_motion_rad_per_s(a);
-  const double h_ang = std::sqrt(kMuEarthKm3PerS2 * a * (1.0 - e * e));
-  const double w = half_width_rad;
-  const double integral =
-      (1.0 + e * e) * 2.0 * std::sin(w) + 2.0 * e * w + e * (w + std::sin(w) * std::cos(w));
-  return accel_kmps2 * a / (h_ang * n) * integral;
-}
-
-}  // namespace detail
-
-namespace {
-
-using detail::Propulsion;
-
-struct Context {
-  const TransferRequest& request;
-  Propulsion propulsion;
-  detail::IntegratorSettings integrator;
-  const CancelCheck& cancelled;
-};
-
-Expected<PhaseRun> run(const Context& ctx, const PhaseSpec& spec, const StateVector& x, double t,
-                       detail::HistoryRecorder* recorder) {
-  return detail::run_phase(spec, x, t, ctx.propulsion, ctx.integrator, ctx.cancelled, recorder);
-}
-
-// Angle by which the whole first burn is turned about the orbit normal so that its end state
-// has the required geometry (the two-body problem with flight-direction thrust is symmetric
-// under that rotation, so this replaces an iteration on the initial position).
-double placement_rotation_rad(FirstBurnPlacement placement, const StateVector& x_end) {
-  const OrbitPoint pt = detail::orbit_point(x_end);
-  if (placement == FirstBurnPlacement::kEndAtNodeCrossing) {
-    // Ω = 0 by construction, so the nodes are at true longitude 0 and π: end at the nearer.
-    const double lon = true_longitude_rad(pt.el, pt.eccentric_longitude_rad);
-    return -std::remainder(lon, kPi);
-  }
-  // Perigee on the ascending node (true longitude 0), apogee on the descending node.
-  return -longitude_of_perigee_rad(pt.el);
-}
-
-StateVector rotated(const StateVector& x, double angle) {
-  return detail::make_state(rotated_in_plane(detail::elements_of(x), angle), x[6]);
-}
-
-// Signed residual of the plane change in radians of inclination: the orbit pole must end at
-// (p, q) = (0, tan(i_t/2)), i.e. the plane turned about the line of nodes alone.
-Eigen::Vector2d plane_residual(const StateVector& x, double q_target) {
-  const double scale = 2.0 / (1.0 + q_target * q_target);
-  return {scale * x[3], scale * (x[4] - q_target)};
-}
-
-// How far the solved window centres may sit from apogee and still be "centred on apogee": beyond
-// the window's own half-width, a shift of 1° costs at most 1 − cos 1° = 1.5e-4 of the plane
-// change, which is within the plan's own accuracy.
-constexpr double kMaxWindowCentreShiftRad = 1.0 * kRadPerDeg;
-
-struct PlaneChangeOutcome {
-  detail::PlaneChangeWindows windows;
-  int evaluations = 0;
-};
-
-// Solves for the window half-width and a common shift of the window centres (ERRATA 9) so that
-// `count` windows of normal thrust take the pole exactly to the target. Powell's hybrid method
-// (MINPACK hybrd, Eigen) on variables scaled by the analytic estimate of the half-width.
-Expected<PlaneChangeOutcome> solve_plane_change(const Context& ctx, const StateVector& x1,
-                                                double t1, double q_target, double normal_sign) {
-  const PlannerOptions& opt = ctx.request.options;
-  const Equinoctial el = detail::elements_of(x1);
-  const double di_needed = std::abs(2.0 * std::atan(q_target) - inclination_rad(el));
-  const double accel = ctx.propulsion.accel_kmps2(x1[6]);
-  const double max_half = opt.plane_change_max_half_window_deg * kRadPerDeg;
-  const double di_widest = detail::window_inclination_change_rad(el, accel, max_half);
-  const int first_count = std::max(1, static_cast<int>(std::ceil(di_needed / di_widest)));
-  const double tol_rad = opt.inclination_tolerance_deg * kRadPerDeg;
-
-  std::optional<Error> failure;
-  double best_residual_deg = std::numeric_limits<double>::infinity();
-  for (int count = first_count; count < first_count + 3; ++count) {
-    // Analytic half-width for `count` equal windows, by bisection on the monotone estimate.
-    double lo = 0.0;
-    double hi = kPi / 2.0;
-    for (int i = 0; i < 200 && hi - lo > 1e-15 * hi; ++i) {
-      const double mid = 0.5 * (lo + hi);
-      (detail::window_inclination_change_rad(el, accel, mid) * count < di_needed ? lo : hi) = mid;
-    }
-    const double half_guess = 0.5 * (lo + hi);
-    int evaluations = 0;
-    auto windows_for = [&](const Eigen::VectorXd& z) {
-      detail::PlaneChangeWindows w;
-      w.count = count;
-      w.half_width_rad = std::clamp(half_guess * z(0), 1e-14, kPi - 1e-9);
-      w.centre_offset_rad = half_guess * z(1);
-      w.normal_sign = normal_sign;
-      return w;
-    };
-    struct Residual {
-      std::function<int(const Eigen::VectorXd&, Eigen::VectorXd&)> f;
-      int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const { return f(z, out); }
-    };
-    Residual residual{[&](const Eigen::VectorXd& z, Eigen::VectorXd& out) {
-      ++evaluations;
-      auto r = run(ctx, detail::plane_change_phase(windows_for(z)), x1, t1, nullptr);
-      if (!r) {
-        failure = r.error();
-        return -1;
-      }
-      out = plane_residual(r->x, q_target);
-      return 0;
-    }};
-    Eigen::HybridNonLinearSolver<Residual> solver(residual);
-    solver.parameters.xtol = 1e-13;
-    solver.parameters.maxfev = opt.max_plane_change_iterations;
-    solver.parameters.epsfcn = 1e-10;
-    Eigen::VectorXd z(2);
-    z << 1.0, 0.0;
-    solver.solveNumericalDiff(z);
-    if (failure) return *failure;
-    Eigen::VectorXd out(2);
-    residual(z, out);
-    if (failure) return *failure;
-    const double residual_deg = out.norm() * kDegPerRad;
-    best_residual_deg = std::min(best_residual_deg, residual_deg);
-    const detail::PlaneChangeWindows solved = windows_for(z);
-    if (out.norm() <= tol_rad && std::abs(solved.centre_offset_rad) >
-                                     std::max(solved.half_width_rad, kMaxWindowCentreShiftRad)) {
-      // The pole was reached only by moving the windows off apogee: not this strategy. This is
-      // what happens when the apogee is far from the line of nodes (ERRATA 7).
-      return Error{ErrorCode::kNotConverged,
-                   "plane change: the inclination can only be removed with windows moved " +
-                       std::to_string(solved.centre_offset_rad * kDegPerRad) +
-                       " deg off apogee (window half-width " +
-                       std::to_string(solved.half_width_rad * kDegPerRad) +
-                       " deg); is the apogee far from the line of nodes?",
-                   {}};
-    }
-    if (out.norm() <= tol_rad) return PlaneChangeOutcome{solved, evaluations};
-    spdlog::debug("plane change with {} windows missed by {} deg; trying more windows", count,
-                  residual_deg);
-  }
-  return Error{ErrorCode::kNotConverged,
-               "plane change did not reach the target inclination: best residual " +
-                   std::to_string(best_residual_deg) + " deg (tolerance " +
-                   std::to_string(opt.inclination_tolerance_deg) + " deg)",
-               {}};
-}
-
-struct Schedule {
-  std::vector<Arc> arcs;
-  StateVector x;
-  double t_s = 0.0;
-};
-
-// Runs everything after the first burn for solved plane-change windows.
-Expected<Schedule> run_after_first_burn(const Context& ctx, Schedule schedule,
-                                        const std::optional<detail::PlaneChangeWindows>& windows,
-                                        detail::HistoryRecorder* recorder) {
-  const TransferRequest& req = ctx.request;
-  auto append = [&](const PhaseSpec& spec) -> std::optional<Error> {
-    if (recorder != nullptr) recorder->set_arc_offset(static_cast<int>(schedule.arcs.size()));
-    auto r = run(ctx, spec, schedule.x, schedule.t_s, recorder);
-    if (!r) return r.error();
-    schedule.arcs.insert(schedule.arcs.end(), r->arcs.begin(), r->arcs.end());
-    schedule.x = r->x;
-    schedule.t_s = r->t_s;
-    return std::nullopt;
-  };
-  if (windows) {
-    if (auto err = append(detail::plane_change_phase(*windows))) return *err;
-  }
-  const double e_tol = req.final_eccentricity_tolerance;
-  const double e_stop = std::max(e_tol, req.options.recircularization_switch_eccentricity);
-  if (eccentricity(detail::elements_of(schedule.x)) > e_stop) {
-    if (auto err = append(
-            detail::recircularization_phase(e_stop, req.options.coast_radius_ratio, schedule.x))) {
-      return *err;
-    }
-  }
-  if (eccentricity(detail::elements_of(schedule.x)) > e_tol) {
-    if (auto err = append(
-            detail::trim_phase(e_tol, req.options.trim_half_window_deg * kRadPerDeg, schedule.x))) {
-      return *err;
-    }
-  }
-  return schedule;
-}
 
 PhaseDeltaV phase_totals(const std::vector<Arc>& arcs) {
   PhaseDeltaV dv;
@@ -385,10 +84,47 @@ PhaseDeltaV phase_totals(const std::vector<Arc>& arcs) {
       case Phase::kTrim:
         dv.recircularization_mps += arc.delta_v_mps;
         break;
+      case Phase::kSpiral:
+        dv.spiral_mps += arc.delta_v_mps;
+        break;
     }
   }
-  dv.total_mps = dv.first_burn_mps + dv.plane_change_mps + dv.recircularization_mps;
+  dv.total_mps = dv.first_burn_mps + dv.plane_change_mps + dv.recircularization_mps + dv.spiral_mps;
   return dv;
+}
+
+std::string format_number(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", value);
+  return buf;
+}
+
+// Rule: a plan that ends off its target orbit is never an answer. The target is the circular
+// orbit within the request's eccentricity tolerance: e ≤ tolerance, a within (tolerance +
+// kTargetSemiMajorAxisMargin) of the radius (an orbit held at apogee r_t with e = tolerance has
+// a = r_t/(1+e)), i within kTargetInclinationToleranceDeg.
+std::optional<Error> check_target(const TransferRequest& request, const OrbitSummary& reached) {
+  const double e_tol = request.final_eccentricity_tolerance;
+  const double r_t = request.target_orbit.radius_km;
+  std::string miss;
+  if (reached.eccentricity > e_tol + kTargetEccentricitySlack) {
+    miss += " eccentricity " + format_number(reached.eccentricity) + " > " + format_number(e_tol) + ";";
+  }
+  const double da_rel = std::abs(reached.semi_major_axis_km - r_t) / r_t;
+  if (da_rel > e_tol + kTargetSemiMajorAxisMargin) {
+    miss += " semi-major axis " + format_number(reached.semi_major_axis_km) + " km vs " +
+            format_number(r_t) + " km;";
+  }
+  const double di_deg = std::abs(reached.inclination_deg - request.target_orbit.inclination_deg);
+  if (di_deg > kTargetInclinationToleranceDeg) {
+    miss += " inclination " + format_number(reached.inclination_deg) + " deg vs " +
+            format_number(request.target_orbit.inclination_deg) + " deg;";
+  }
+  if (miss.empty()) return std::nullopt;
+  miss.pop_back();
+  return Error{ErrorCode::kTargetMissed,
+               std::string(to_string(request.strategy)) + " plan missed the target orbit:" + miss,
+               {}};
 }
 
 }  // namespace
@@ -400,74 +136,53 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& request, const Cance
     return Error{ErrorCode::kInvalidArgument, message, std::move(violations)};
   }
   const PlannerOptions& opt = request.options;
-  const Context ctx{
-      request,
-      Propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
-                 request.specific_impulse_s * kStandardGravityMps2 / 1000.0},
-      {opt.integrator_abs_tol, opt.integrator_rel_tol, opt.max_arcs, opt.max_revolutions},
-      cancelled};
-
-  // Initial circular orbit with its ascending node on the f axis (Ω = 0).
+  // The initial circular orbit with its ascending node on the f axis (Ω = 0), at λ = 0.
   Equinoctial initial;
   initial.a_km = request.initial_orbit.radius_km;
   initial.q = std::tan(request.initial_orbit.inclination_deg * kRadPerDeg / 2.0);
-  const double q_target = std::tan(request.target_orbit.inclination_deg * kRadPerDeg / 2.0);
+  const StrategyContext ctx{
+      request,
+      engine::Propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
+                         request.specific_impulse_s * kStandardGravityMps2 / 1000.0},
+      {opt.integrator_abs_tol, opt.integrator_rel_tol, opt.max_arcs, opt.max_revolutions},
+      cancelled,
+      engine::make_state(initial, 1.0)};
 
-  // Phase 1 once from λ = 0, then turned into place (see placement_rotation_rad).
-  auto probe = run(ctx, detail::first_burn_phase(request.target_orbit.radius_km),
-                   detail::make_state(initial, 1.0), 0.0, nullptr);
-  if (!probe) return probe.error();
-  const double angle = placement_rotation_rad(opt.first_burn_placement, probe->x);
-  Schedule after_first{probe->arcs, rotated(probe->x, angle), probe->t_s};
-  for (Arc& arc : after_first.arcs) {
-    arc.start.elements = rotated_in_plane(arc.start.elements, angle);
-    arc.end.elements = rotated_in_plane(arc.end.elements, angle);
-  }
+  const auto definition =
+      std::find_if(strategies().begin(), strategies().end(),
+                   [&](const StrategyDefinition& s) { return s.id == request.strategy; });
+  if (definition == strategies().end()) return invalid_argument("strategy", "unknown strategy");
+  auto solved = definition->solve(ctx);
+  if (!solved) return solved.error();
 
   TransferPlan plan;
-  std::optional<detail::PlaneChangeWindows> windows;
-  const Equinoctial el1 = detail::elements_of(after_first.x);
-  if (std::abs(q_target - el1.q) > 0.0 || el1.p != 0.0) {
-    // Thrust along ±w; the sign that moves q toward the target at apogee, where the in-plane
-    // position along the node line is X = −r_a cos ϖ (dq/dt = a_N K X / (2 G n a²) u_w).
-    const double sign = (q_target > el1.q ? 1.0 : -1.0) * (el1.k > 0.0 ? -1.0 : 1.0);
-    auto solved = solve_plane_change(ctx, after_first.x, after_first.t_s, q_target, sign);
-    if (!solved) return solved.error();
-    windows = solved->windows;
-    const double r_threshold =
-        el1.a_km * (1.0 + eccentricity(el1) * std::cos(windows->half_width_rad));
-    plan.plane_change = {windows->count,
-                         windows->half_width_rad * kDegPerRad,
-                         windows->centre_offset_rad * kDegPerRad,
-                         1000.0 * speed_kmps(el1.a_km, r_threshold),
-                         windows->normal_sign,
-                         solved->evaluations};
+  plan.strategy = request.strategy;
+  plan.plane_change = solved->plane_change;
+  std::optional<engine::PhaseRun> flown = std::move(solved->flown);
+  if (request.history_step_s || !flown) {
+    engine::HistoryRecorder recorder(request.history_step_s.value_or(0.0), plan.history);
+    auto again = engine::fly(solved->schedule, ctx.propulsion, ctx.integrator, cancelled,
+                             request.history_step_s ? &recorder : nullptr);
+    if (!again) return again.error();
+    flown = std::move(again).value();
   }
 
-  auto rest = run_after_first_burn(ctx, after_first, windows, nullptr);
-  if (!rest) return rest.error();
-  Schedule schedule = std::move(rest).value();
-
-  if (request.history_step_s) {
-    // The history is recorded on one more pass over the solved schedule, from the placed start.
-    detail::HistoryRecorder recorder(*request.history_step_s, plan.history);
-    const StateVector x0 = rotated(detail::make_state(initial, 1.0), angle);
-    auto first =
-        run(ctx, detail::first_burn_phase(request.target_orbit.radius_km), x0, 0.0, &recorder);
-    if (!first) return first.error();
-    auto replay =
-        run_after_first_burn(ctx, Schedule{first->arcs, first->x, first->t_s}, windows, &recorder);
-    if (!replay) return replay.error();
-    schedule = std::move(replay).value();
-  }
-
-  plan.arcs = std::move(schedule.arcs);
+  plan.arcs = std::move(flown->arcs);
   plan.effective_delta_v = phase_totals(plan.arcs);
   plan.impulsive_delta_v = impulsive_reference(request.initial_orbit, request.target_orbit);
-  plan.transfer_time_s = schedule.t_s;
-  plan.final_elements = detail::elements_of(schedule.x);
-  plan.final_mass_ratio = schedule.x[6];
+  plan.transfer_time_s = flown->t_s;
+  plan.final_elements = engine::elements_of(flown->x);
+  plan.final_mass_ratio = flown->x[6];
   plan.final_orbit = summarize(plan.final_elements);
+  plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit,
+                                plan.effective_delta_v.total_mps);
+  if (auto miss = check_target(request, plan.final_orbit)) return *miss;
+  if (request.max_transfer_time_s && plan.transfer_time_s > *request.max_transfer_time_s) {
+    const std::string why = std::string(to_string(request.strategy)) + " needs " +
+                            format_number(plan.transfer_time_s) + " s, more than the limit " +
+                            format_number(*request.max_transfer_time_s) + " s";
+    return Error{ErrorCode::kInfeasible, "max_transfer_time_s: " + why, {{"max_transfer_time_s", why}}};
+  }
   return plan;
 }
 

@@ -70,6 +70,20 @@ std::vector<FieldViolation> validate(const TransferRequest& request) {
       check.fail("history_step_s", "must be a positive finite number of seconds");
     }
   }
+  if (request.max_transfer_time_s) {
+    const double limit = *request.max_transfer_time_s;
+    if (!std::isfinite(limit) || limit <= 0.0) {
+      check.fail("max_transfer_time_s", "must be a positive finite number of seconds");
+    }
+  }
+  switch (request.strategy) {
+    case Strategy::kSpencerCulp:
+    case Strategy::kMinimumTime:
+    case Strategy::kMinimumPropellant:
+      break;
+    default:
+      check.fail("strategy", "unknown strategy");
+  }
   const PlannerOptions& o = request.options;
   check.in_range("options.coast_radius_ratio", o.coast_radius_ratio, 1.0, 2.0, "");
   check.in_range("options.recircularization_switch_eccentricity",

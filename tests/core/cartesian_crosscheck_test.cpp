@@ -28,6 +28,10 @@ Vector3 steering_for(const Arc& arc, const Equinoctial& el, double normal_sign) 
       return apogee_holding_direction(el, f);
     case ArcKind::kCoast:
       break;
+    case ArcKind::kSpiral:  // other strategies' laws: strategy_test flies them from the history
+    case ArcKind::kCombined:
+      ADD_FAILURE() << "not an arc of the paper's strategy: " << to_string(arc.kind);
+      break;
   }
   return Vector3::Zero();
 }

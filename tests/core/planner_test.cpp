@@ -9,15 +9,15 @@
 #include "apsis/dynamics.hpp"
 #include "apsis/steering.hpp"
 #include "apsis/transfer.hpp"
-#include "propagator.hpp"
-#include "strategy.hpp"
+#include "apsis/phase_engine.hpp"
+#include "spencer_culp.hpp"
 
 namespace apsis {
 namespace {
 
-using detail::EventDetector;
-using detail::OrbitPoint;
-using detail::PhaseSpec;
+using engine::EventDetector;
+using engine::OrbitPoint;
+using engine::PhaseSpec;
 
 TransferPlan plan_or_die(const TransferRequest& request) {
   auto plan = plan_transfer(request);
@@ -45,13 +45,13 @@ TEST(CoastInvariants, ElementsEnergyAndAngularMomentumHoldOverManyRevolutions) {
   coast.end = EventDetector{[&](const OrbitPoint& pt) {
                               return pt.el.lambda_rad - el.lambda_rad - 2 * kPi * revolutions;
                             },
-                            detail::Crossing::kRising,
+                            engine::Crossing::kRising,
                             {}};
-  const detail::Propulsion propulsion{1e-3, 9.8};
+  const engine::Propulsion propulsion{1e-3, 9.8};
   auto run =
-      detail::run_phase(coast, detail::make_state(el, 1.0), 0.0, propulsion, {}, {}, nullptr);
+      engine::run_phase(coast, engine::make_state(el, 1.0), 0.0, propulsion, {}, {}, nullptr);
   ASSERT_TRUE(run.ok());
-  const Equinoctial end = detail::elements_of(run->x);
+  const Equinoctial end = engine::elements_of(run->x);
   EXPECT_EQ(end.a_km, el.a_km);
   EXPECT_EQ(end.h, el.h);
   EXPECT_EQ(end.k, el.k);
@@ -75,13 +75,13 @@ TEST(Convergence, FirstBurnEndTimeConvergesAsToleranceShrinks) {
     TransferRequest request = paper_request(1.0);
     request.options.integrator_abs_tol = tol;
     request.options.integrator_rel_tol = tol;
-    const PhaseSpec spec = detail::first_burn_phase(request.target_orbit.radius_km);
+    const PhaseSpec spec = engine::first_burn_phase(request.target_orbit.radius_km);
     Equinoctial el;
     el.a_km = 7000.0;
     el.q = std::tan(28.5 * kRadPerDeg / 2);
-    const detail::Propulsion propulsion{1e-3,
+    const engine::Propulsion propulsion{1e-3,
                                         kDefaultSpecificImpulseS * kStandardGravityMps2 / 1e3};
-    auto run = detail::run_phase(spec, detail::make_state(el, 1.0), 0.0, propulsion,
+    auto run = engine::run_phase(spec, engine::make_state(el, 1.0), 0.0, propulsion,
                                  {tol, tol, 100, 1e4}, {}, nullptr);
     return run->t_s;
   };
@@ -250,14 +250,14 @@ TEST(PlaneChange, CentredWindowsAloneLeaveAResidualInclination) {
   TransferRequest request = paper_request(1.0);
   const TransferPlan plan = plan_or_die(request);
   const Arc& coast = plan.arcs[1];
-  detail::PlaneChangeWindows windows;
+  engine::PlaneChangeWindows windows;
   windows.count = plan.plane_change.windows;
   windows.half_width_rad = plan.plane_change.half_window_deg * kRadPerDeg;
   windows.centre_offset_rad = 0.0;
   windows.normal_sign = plan.plane_change.normal_thrust_sign;
-  const detail::Propulsion propulsion{1e-3, kDefaultSpecificImpulseS * kStandardGravityMps2 / 1e3};
-  auto run = detail::run_phase(detail::plane_change_phase(windows),
-                               detail::make_state(coast.start.elements, coast.start.mass_ratio),
+  const engine::Propulsion propulsion{1e-3, kDefaultSpecificImpulseS * kStandardGravityMps2 / 1e3};
+  auto run = engine::run_phase(engine::plane_change_phase(windows),
+                               engine::make_state(coast.start.elements, coast.start.mass_ratio),
                                coast.start_time_s, propulsion, {}, {}, nullptr);
   ASSERT_TRUE(run.ok());
   // The node-line component p is what the shift fixes; q is nearly unchanged by it.

@@ -13,6 +13,9 @@ enum class ErrorCode {
   kNotConverged,     // an iteration (root finder) did not meet its tolerance within its budget
   kBudgetExceeded,   // a revolution, arc or time budget ran out before the phase ended
   kCancelled,        // the caller's cancellation hook asked to stop
+  kInfeasible,       // valid inputs no plan of the chosen strategy can meet (e.g. a time limit
+                     // below the minimum transfer time); `violations` names the field at fault
+  kTargetMissed,     // the plan ended off its target orbit beyond the stated tolerance
 };
 
 // One offending input. `field` is the dotted path of the request field (matching apsis.v1 names).

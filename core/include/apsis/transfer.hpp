@@ -1,8 +1,9 @@
 #pragma once
 
-// Spencer & Culp's near-optimal continuous-thrust transfer between circular orbits:
-// raise apogee, coast, plane change about apogee, recircularize (see docs in README and
-// tests/data/README.md for every reading of the paper that this implements).
+// Continuous-thrust transfers between circular orbits. The request names a strategy
+// (strategy.hpp): Spencer & Culp's (raise apogee, coast, plane change about apogee,
+// recircularize; every reading of the paper is in tests/data/README.md), minimum time or
+// minimum propellant. Every plan carries the bounds it is measured against (bounds.hpp).
 
 #include <cstdint>
 #include <functional>
@@ -34,6 +35,14 @@ inline constexpr double kMinFinalEccentricity = 1e-4;
 inline constexpr double kMaxFinalEccentricity = 0.5;
 inline constexpr std::int64_t kMaxHistorySamples = 200000;
 
+// How close a plan must end to its target orbit to be an answer (plan_transfer's final check;
+// the eccentricity tolerance is the request's own).
+inline constexpr double kTargetInclinationToleranceDeg = 0.01;
+// Relative semi-major-axis margin beyond the eccentricity tolerance.
+inline constexpr double kTargetSemiMajorAxisMargin = 5e-4;
+// Slack on the eccentricity: the end event locates e = tolerance to ~1e-12.
+inline constexpr double kTargetEccentricitySlack = 1e-9;
+
 struct CircularOrbit {
   double radius_km = 0.0;
   double inclination_deg = 0.0;
@@ -44,6 +53,14 @@ enum class FirstBurnPlacement {
   kApsidesOnNodes,     // transfer orbit's apogee on the line of nodes (default)
   kEndAtNodeCrossing,  // the paper's literal text: the first burn ends at an equatorial crossing
 };
+
+// How the transfer is steered and what it optimizes.
+enum class Strategy {
+  kSpencerCulp,        // the paper's near-optimal strategy (the default)
+  kMinimumTime,        // thrust all the way, steered to reach the target soonest
+  kMinimumPropellant,  // burns and coasts placed and steered for the least propellant
+};
+const char* to_string(Strategy strategy);
 
 struct PlannerOptions {
   FirstBurnPlacement first_burn_placement = FirstBurnPlacement::kApsidesOnNodes;
@@ -74,11 +91,28 @@ struct TransferRequest {
   double final_eccentricity_tolerance = kPaperFinalEccentricity;
   // When set, the element history is sampled every history_step_s seconds.
   std::optional<double> history_step_s;
+  Strategy strategy = Strategy::kSpencerCulp;
+  // Longest transfer the caller accepts. A plan of the chosen strategy that needs longer fails
+  // with ErrorCode::kInfeasible naming this field; minimum propellant trades Δv against it.
+  std::optional<double> max_transfer_time_s;
   PlannerOptions options;
 };
 
-enum class ArcKind { kRaiseApogee, kCoast, kPlaneChange, kRecircularize };
-enum class Phase { kFirstBurn, kPlaneChange, kRecircularization, kTrim };
+enum class ArcKind {
+  kRaiseApogee,
+  kCoast,
+  kPlaneChange,
+  kRecircularize,
+  kSpiral,    // continuous thrust steered for minimum time (in-plane and out-of-plane at once)
+  kCombined,  // one burn that changes the orbit's size and its plane together
+};
+enum class Phase {
+  kFirstBurn,
+  kPlaneChange,
+  kRecircularization,
+  kTrim,
+  kSpiral,  // the minimum-time strategy's thrust-all-the-way phase
+};
 
 const char* to_string(ArcKind kind);
 const char* to_string(Phase phase);
@@ -102,7 +136,22 @@ struct PhaseDeltaV {
   double first_burn_mps = 0.0;
   double plane_change_mps = 0.0;
   double recircularization_mps = 0.0;  // includes trim arcs
+  double spiral_mps = 0.0;             // Phase::kSpiral
   double total_mps = 0.0;
+};
+
+// What any plan between the same two orbits is measured against (bounds.hpp).
+struct TransferBounds {
+  // Infimum over impulsive transfers (two impulses with the plane change split optimally, or
+  // three through a higher apoapsis): a lower bound on the Δv at any thrust level.
+  double impulsive_optimum_mps = 0.0;
+  // Minimum-time continuous-thrust Δv in the many-revolution (averaged) limit, circular orbits,
+  // the optimal yaw tan β = k cos u within each revolution.
+  double low_thrust_limit_mps = 0.0;
+  // Edelbaum's constant-yaw closed form, for comparison.
+  double edelbaum_mps = 0.0;
+  // (plan's Δv − impulsive optimum) / impulsive optimum · 100.
+  double gap_to_impulsive_optimum_percent = 0.0;
 };
 
 struct OrbitSummary {
@@ -140,6 +189,7 @@ struct PlaneChangeSolution {
 };
 
 struct TransferPlan {
+  Strategy strategy = Strategy::kSpencerCulp;
   std::vector<Arc> arcs;
   PhaseDeltaV effective_delta_v;
   PhaseDeltaV impulsive_delta_v;
@@ -148,6 +198,7 @@ struct TransferPlan {
   Equinoctial final_elements;
   double final_mass_ratio = 1.0;
   PlaneChangeSolution plane_change;
+  TransferBounds bounds;
   std::vector<HistorySample> history;
 };
 

@@ -1,11 +1,12 @@
 #pragma once
 
 // The phases of the paper's strategy, each a steering law plus its triggers and end
-// (propagator.hpp). A new strategy recombines these or adds its own; the engine is unchanged.
+// (apsis/phase_engine.hpp); solve_spencer_culp (strategy.hpp) assembles them. Other strategies
+// may reuse them; the engine is unchanged.
 
-#include "propagator.hpp"
+#include "apsis/phase_engine.hpp"
 
-namespace apsis::detail {
+namespace apsis::engine {
 
 struct PlaneChangeWindows {
   int count = 1;
@@ -24,13 +25,13 @@ PhaseSpec plane_change_phase(const PlaneChangeWindows& windows);
 // Raise perigee holding apogee (eq. 29, perigee-raising root), coasting while r/rp < ratio on
 // the way in to perigee, until e falls to stop_eccentricity.
 PhaseSpec recircularization_phase(double stop_eccentricity, double coast_radius_ratio,
-                                  const StateVector& x_start);
+                                  const OrbitPoint& start);
 // Trim: the same law in windows about apogee, until e falls to final_eccentricity.
-PhaseSpec trim_phase(double final_eccentricity, double half_window_rad, const StateVector& x_start);
+PhaseSpec trim_phase(double final_eccentricity, double half_window_rad, const OrbitPoint& start);
 
 // Analytic inclination change of one window of normal thrust centred on an apogee that lies on
 // the line of nodes, at constant acceleration: the initial guess for the plane-change solve.
 double window_inclination_change_rad(const Equinoctial& el, double accel_kmps2,
                                      double half_width_rad);
 
-}  // namespace apsis::detail
+}  // namespace apsis::engine

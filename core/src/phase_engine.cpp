@@ -1,4 +1,4 @@
-#include "propagator.hpp"
+#include "apsis/phase_engine.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -10,8 +10,9 @@
 #include <limits>
 
 #include "apsis/constants.hpp"
+#include "apsis/steering.hpp"
 
-namespace apsis::detail {
+namespace apsis::engine {
 
 namespace odeint = boost::numeric::odeint;
 
@@ -250,4 +251,36 @@ Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, doubl
   }
 }
 
-}  // namespace apsis::detail
+Expected<PhaseRun> fly(const Schedule& schedule, const Propulsion& propulsion,
+                       const IntegratorSettings& settings, const CancelCheck& cancelled,
+                       HistoryRecorder* recorder) {
+  PhaseRun flown{schedule.start, schedule.start_time_s, {}};
+  for (const PhaseFactory& make_phase : schedule.phases) {
+    const std::optional<PhaseSpec> spec = make_phase(orbit_point(flown.x));
+    if (!spec) continue;
+    if (recorder != nullptr) recorder->set_arc_offset(static_cast<int>(flown.arcs.size()));
+    auto run = run_phase(*spec, flown.x, flown.t_s, propulsion, settings, cancelled, recorder);
+    if (!run) return run.error();
+    flown.arcs.insert(flown.arcs.end(), run->arcs.begin(), run->arcs.end());
+    flown.x = run->x;
+    flown.t_s = run->t_s;
+  }
+  return flown;
+}
+
+PhaseSpec coast_to_apogee_phase(Phase phase) {
+  PhaseSpec spec;
+  spec.phase = phase;
+  spec.fire_at_start = false;
+  // The eccentric anomaly from apogee rises through zero at apogee (and jumps from π to −π at
+  // perigee, where the sine falls): sin of it rising through zero is the apogee passage.
+  spec.end = EventDetector{[](const OrbitPoint& pt) {
+                             return std::sin(anomaly_from_apogee_rad(pt.el,
+                                                                     pt.eccentric_longitude_rad));
+                           },
+                           Crossing::kRising,
+                           {}};
+  return spec;
+}
+
+}  // namespace apsis::engine

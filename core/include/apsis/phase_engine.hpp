@@ -4,16 +4,22 @@
 // dense output (Boost.Odeint) on the equinoctial elements plus mass ratio, a steering law
 // (what the thrust does), and event detectors (when it starts and stops firing, when the phase
 // ends) located by TOMS 748 on the dense output. Coasting is "not firing", not another path.
+//
+// A strategy (strategy.hpp) is data over this engine: a Schedule of phases, each a steering
+// law with its start/stop triggers and its end, solved for its free parameters by the
+// strategy and then flown once by fly().
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <vector>
 
 #include "apsis/dynamics.hpp"
+#include "apsis/error.hpp"
 #include "apsis/transfer.hpp"
 
-namespace apsis::detail {
+namespace apsis::engine {
 
 // a_km, h, k, p, q, lambda_rad, mass_ratio η = m/m0.
 using StateVector = std::array<double, 7>;
@@ -102,4 +108,24 @@ Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, doubl
                              const Propulsion& propulsion, const IntegratorSettings& settings,
                              const CancelCheck& cancelled, HistoryRecorder* recorder);
 
-}  // namespace apsis::detail
+// One step of a schedule: sees the state where its phase would begin and returns the phase to
+// fly, or nothing to skip it (e.g. no recircularization when the orbit is already circular).
+using PhaseFactory = std::function<std::optional<PhaseSpec>(const OrbitPoint& start)>;
+
+// A whole transfer (or its tail) as data: where and when it starts, and its phases in order.
+struct Schedule {
+  StateVector start{};
+  std::vector<PhaseFactory> phases;
+  double start_time_s = 0.0;
+};
+
+// Flies a schedule phase after phase; arcs come out in time order, history (when a recorder is
+// given) on one uniform grid across all phases.
+Expected<PhaseRun> fly(const Schedule& schedule, const Propulsion& propulsion,
+                       const IntegratorSettings& settings, const CancelCheck& cancelled,
+                       HistoryRecorder* recorder);
+
+// A phase that coasts until the spacecraft reaches the osculating apogee.
+PhaseSpec coast_to_apogee_phase(Phase phase);
+
+}  // namespace apsis::engine
