@@ -7,7 +7,9 @@
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
+#include <string>
 
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
@@ -42,6 +44,12 @@ constexpr double kEventTimeAbsTolS = 1e-12;
 constexpr std::uintmax_t kEventMaxIterations = 200;
 // How often (in integrator steps) the cancellation hook is polled.
 constexpr int kCancelPollSteps = 16;
+
+// Watched during every burn: the plan fails (ErrorCode::kBudgetExceeded) when the mass ratio
+// falls to kMinimumMassRatio rather than integrating towards η = 0, where the acceleration
+// T/m diverges and the integrator's step collapses.
+const EventDetector kPropellantExhausted{
+    [](const OrbitPoint& pt) { return pt.mass_ratio - kMinimumMassRatio; }, Crossing::kFalling, {}};
 
 struct Rhs {
   const Propulsion& propulsion;
@@ -117,9 +125,12 @@ bool HistoryRecorder::record(double t0_s, double t1_s, bool last,
   }
 }
 
-Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, double t0_s,
-                             const Propulsion& propulsion, const IntegratorSettings& settings,
-                             const CancelCheck& cancelled, HistoryRecorder* recorder) {
+namespace {
+
+Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0, double t0_s,
+                                   const Propulsion& propulsion,
+                                   const IntegratorSettings& settings,
+                                   const CancelCheck& cancelled, HistoryRecorder* recorder) {
   using Stepper = odeint::runge_kutta_dopri5<StateVector>;
   auto stepper = odeint::make_dense_output(settings.abs_tol, settings.rel_tol, Stepper());
 
@@ -145,6 +156,8 @@ Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, doubl
     }
     const std::size_t n_switch = detectors.size();
     if (spec.end) detectors.push_back(&*spec.end);
+    const std::size_t propellant_index = detectors.size();
+    if (firing) detectors.push_back(&kPropellantExhausted);
 
     const OrbitPoint start_pt = orbit_point(run.x);
     const double period = orbital_period_s(start_pt.el.a_km);
@@ -163,7 +176,7 @@ Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, doubl
 
     struct Hit {
       double t;
-      bool is_end;
+      std::size_t detector;  // index into detectors: below n_switch a switch, else the end
     };
     std::optional<Hit> hit;
     while (!hit) {
@@ -204,16 +217,25 @@ Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, doubl
           const double g = detectors[d]->g(pt);
           const std::optional<double> t_root = locate(*detectors[d], g_prev[d], g);
           g_prev[d] = g;
-          if (t_root && (!hit || *t_root < hit->t)) hit = Hit{*t_root, d >= n_switch};
+          if (t_root && (!hit || *t_root < hit->t)) hit = Hit{*t_root, d};
         }
         t_prev = t_j;
       }
       const double t_stop = hit ? hit->t : tb;
       if (recorder != nullptr &&
           !recorder->record(ta, t_stop, false, state_at, law, static_cast<int>(run.arcs.size()))) {
-        return invalid_argument("history_step_s", "more than " +
-                                                      std::to_string(kMaxHistorySamples) +
-                                                      " history samples; use a larger step");
+        return Error{ErrorCode::kBudgetExceeded,
+                     "history_step_s: the history would exceed " +
+                         std::to_string(kMaxHistorySamples) + " samples; use a larger step",
+                     {}};
+      }
+      if (hit && hit->detector == propellant_index) {
+        return Error{ErrorCode::kBudgetExceeded,
+                     std::string("propellant exhausted in phase ") + to_string(spec.phase) +
+                         ": the mass ratio fell to " + std::to_string(kMinimumMassRatio) +
+                         " at t = " + std::to_string(hit->t) +
+                         " s; a higher specific_impulse_s is needed",
+                     {}};
       }
       if (hit) {
         run.x = state_at(hit->t);
@@ -235,9 +257,10 @@ Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, doubl
                   to_string(spec.phase), firing ? "burn" : "coast", run.arcs.size(), arc_t0,
                   run.t_s, eccentricity(elements_of(run.x)), apogee_radius_km(elements_of(run.x)),
                   perigee_radius_km(elements_of(run.x)));
-    if (firing && !hit->is_end) ++burns_stopped;
+    const bool phase_ended = hit->detector >= n_switch;
+    if (firing && !phase_ended) ++burns_stopped;
     const bool done =
-        hit->is_end || (spec.end_after_burns && burns_stopped >= *spec.end_after_burns);
+        phase_ended || (spec.end_after_burns && burns_stopped >= *spec.end_after_burns);
     if (done) {
       if (recorder != nullptr) {
         const StateVector x_end = run.x;
@@ -248,6 +271,23 @@ Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, doubl
       return run;
     }
     firing = !firing;
+  }
+}
+
+}  // namespace
+
+Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, double t0_s,
+                             const Propulsion& propulsion, const IntegratorSettings& settings,
+                             const CancelCheck& cancelled, HistoryRecorder* recorder) {
+  // Boost.Odeint and Boost.Math report a collapsed step or a root they cannot bracket by
+  // throwing; to the caller that is a plan that did not converge, with the reason.
+  try {
+    return integrate_phase(spec, x0, t0_s, propulsion, settings, cancelled, recorder);
+  } catch (const std::exception& e) {
+    return Error{ErrorCode::kNotConverged,
+                 std::string("phase ") + to_string(spec.phase) + ": integration failed: " +
+                     e.what(),
+                 {}};
   }
 }
 

@@ -466,13 +466,27 @@ TEST(Validation, EveryBadInputNamesItsField) {
   }
 }
 
-TEST(Validation, TooManyHistorySamplesIsAnInvalidArgumentNotAnAllocation) {
+// The proto's promise: a history that turns out too large while planning is OUT_OF_RANGE (a
+// budget), not INVALID_ARGUMENT (the server rejects steps that must give too many up front).
+TEST(Budgets, TooManyHistorySamplesIsABudgetNotAnAllocation) {
   TransferRequest request = paper_request(0.01);
   request.history_step_s = 1.0;  // ~780,000 samples
   const auto plan = plan_transfer(request);
   ASSERT_FALSE(plan.ok());
-  EXPECT_EQ(plan.error().code, ErrorCode::kInvalidArgument);
-  EXPECT_EQ(plan.error().violations.front().field, "history_step_s");
+  EXPECT_EQ(plan.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_NE(plan.error().message.find("history_step_s"), std::string::npos);
+}
+
+// Isp 10 s at 1 N/kg burns the whole mass in 98 s: the plan stops with a budget error, never a
+// collapsed integrator step reported as an internal error.
+TEST(Budgets, PropellantExhaustionIsABudgetError) {
+  TransferRequest request = paper_request(1.0);
+  request.specific_impulse_s = 10.0;
+  const auto plan = plan_transfer(request);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_NE(plan.error().message.find("propellant exhausted"), std::string::npos)
+      << plan.error().message;
 }
 
 TEST(Budgets, PlaneChangeIterationBudgetGivesNotConverged) {

@@ -72,6 +72,10 @@ struct PhaseSpec {
   std::optional<int> end_after_burns;       // the phase ends when this many burns have stopped
 };
 
+// Mass ratio η = m/m0 at which a burn stops the plan as "propellant exhausted": 95 % of the
+// initial mass burnt is beyond any single stage, and the acceleration would diverge as η → 0.
+inline constexpr double kMinimumMassRatio = 0.05;
+
 struct IntegratorSettings {
   double abs_tol = 1e-11;
   double rel_tol = 1e-11;
