@@ -6,6 +6,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(apsis_server_lib
+  src/call.cpp
   src/conversion.cpp
   src/fit.cpp
   src/fit_service.cpp
@@ -13,6 +14,8 @@ add_library(apsis_server_lib
   src/server.cpp
   src/service.cpp
   src/status.cpp
+  src/trade.cpp
+  src/trade_service.cpp
   src/validation.cpp
 )
 add_library(apsis::server ALIAS apsis_server_lib)

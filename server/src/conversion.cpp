@@ -6,6 +6,7 @@ namespace apsis::server {
 namespace {
 
 // The public overloads of conversion.hpp, beside this file's own.
+using server::to_core;
 using server::to_proto;
 
 FirstBurnPlacement to_core(v1::FirstBurnPlacement placement) {
@@ -15,9 +16,10 @@ FirstBurnPlacement to_core(v1::FirstBurnPlacement placement) {
              : FirstBurnPlacement::kApsidesOnNodes;
 }
 
-// Both request messages carry the same inputs under the same names.
+// Every request message carries the orbits, the specific impulse and the eccentricity
+// tolerance under the same names.
 template <typename Message>
-TransferRequest common_inputs(const Message& message) {
+TransferRequest transfer_inputs(const Message& message) {
   TransferRequest request;
   if (message.has_initial_orbit()) {
     request.initial_orbit = {message.initial_orbit().radius_km(),
@@ -32,8 +34,21 @@ TransferRequest common_inputs(const Message& message) {
   if (message.final_eccentricity_tolerance() != 0.0) {
     request.final_eccentricity_tolerance = message.final_eccentricity_tolerance();
   }
+  return request;
+}
+
+// PlanTransferRequest and SweepThrustLevelsRequest also share the history, placement, strategy
+// and time limit.
+template <typename Message>
+TransferRequest common_inputs(const Message& message) {
+  TransferRequest request = transfer_inputs(message);
   if (message.history_step_s() != 0.0) request.history_step_s = message.history_step_s();
   request.options.first_burn_placement = to_core(message.first_burn_placement());
+  request.strategy = to_core(message.strategy());
+  // 0 = no limit; anything else (negative and non-finite included) is passed on for validation.
+  if (message.max_transfer_time_s() != 0.0) {
+    request.max_transfer_time_s = message.max_transfer_time_s();
+  }
   return request;
 }
 
@@ -50,6 +65,7 @@ void to_proto(const PhaseDeltaV& dv, v1::PhaseDeltaV* out) {
   out->set_first_burn_mps(dv.first_burn_mps);
   out->set_plane_change_mps(dv.plane_change_mps);
   out->set_recircularization_mps(dv.recircularization_mps);
+  out->set_spiral_mps(dv.spiral_mps);
   out->set_total_mps(dv.total_mps);
 }
 
@@ -91,6 +107,30 @@ void to_proto(const PlaneChangeSolution& solution, v1::PlaneChangeSolution* out)
 
 }  // namespace
 
+Strategy to_core(v1::Strategy strategy) {
+  // Unknown values are rejected by validation before conversion matters.
+  switch (strategy) {
+    case v1::STRATEGY_MINIMUM_TIME:
+      return Strategy::kMinimumTime;
+    case v1::STRATEGY_MINIMUM_PROPELLANT:
+      return Strategy::kMinimumPropellant;
+    default:
+      return Strategy::kSpencerCulp;
+  }
+}
+
+v1::Strategy to_proto(Strategy strategy) {
+  switch (strategy) {
+    case Strategy::kSpencerCulp:
+      return v1::STRATEGY_SPENCER_CULP;
+    case Strategy::kMinimumTime:
+      return v1::STRATEGY_MINIMUM_TIME;
+    case Strategy::kMinimumPropellant:
+      return v1::STRATEGY_MINIMUM_PROPELLANT;
+  }
+  return v1::STRATEGY_UNSPECIFIED;
+}
+
 v1::ArcKind to_proto(ArcKind kind) {
   switch (kind) {
     case ArcKind::kRaiseApogee:
@@ -101,6 +141,10 @@ v1::ArcKind to_proto(ArcKind kind) {
       return v1::ARC_KIND_PLANE_CHANGE;
     case ArcKind::kRecircularize:
       return v1::ARC_KIND_RECIRCULARIZE;
+    case ArcKind::kSpiral:
+      return v1::ARC_KIND_SPIRAL;
+    case ArcKind::kCombined:
+      return v1::ARC_KIND_COMBINED;
   }
   return v1::ARC_KIND_UNSPECIFIED;
 }
@@ -115,6 +159,8 @@ v1::Phase to_proto(Phase phase) {
       return v1::PHASE_RECIRCULARIZATION;
     case Phase::kTrim:
       return v1::PHASE_TRIM;
+    case Phase::kSpiral:
+      return v1::PHASE_SPIRAL;
   }
   return v1::PHASE_UNSPECIFIED;
 }
@@ -137,6 +183,19 @@ TransferRequest to_core_base(const v1::SweepThrustLevelsRequest& request) {
   return common_inputs(request);
 }
 
+TransferRequest to_core_base(const v1::TradePropellantAgainstTimeRequest& request) {
+  TransferRequest core = transfer_inputs(request);
+  core.thrust_to_mass_n_per_kg = request.thrust_to_mass_n_per_kg();
+  return core;
+}
+
+void to_proto(const TransferBounds& bounds, v1::TransferBounds* out) {
+  out->set_impulsive_optimum_mps(bounds.impulsive_optimum_mps);
+  out->set_low_thrust_limit_mps(bounds.low_thrust_limit_mps);
+  out->set_edelbaum_mps(bounds.edelbaum_mps);
+  out->set_gap_to_impulsive_optimum_percent(bounds.gap_to_impulsive_optimum_percent);
+}
+
 std::vector<double> thrust_levels(const v1::SweepThrustLevelsRequest& request) {
   if (request.thrust_to_mass_n_per_kg().empty()) {
     return {std::begin(kPaperThrustLevelsNPerKg), std::end(kPaperThrustLevelsNPerKg)};
@@ -155,6 +214,8 @@ void to_proto(const TransferPlan& plan, const std::string& served_by,
   to_proto(plan.final_elements, out->mutable_final_elements());
   out->set_final_mass_ratio(plan.final_mass_ratio);
   to_proto(plan.plane_change, out->mutable_plane_change());
+  out->set_strategy(to_proto(plan.strategy));
+  to_proto(plan.bounds, out->mutable_bounds());
   out->mutable_history()->Reserve(static_cast<int>(plan.history.size()));
   for (const HistorySample& sample : plan.history) to_proto(sample, out->add_history());
   out->set_served_by(served_by);

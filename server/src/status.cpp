@@ -22,16 +22,42 @@ grpc::Status with_details(grpc::StatusCode code, const std::string& message,
   return out;
 }
 
-grpc::Status precondition_failure(const std::string& message, const char* type) {
-  google::rpc::PreconditionFailure failure;
-  auto* violation = failure.add_violations();
-  violation->set_type(type);
-  violation->set_subject(kErrorSubject);
-  violation->set_description(message);
-  return with_details(grpc::StatusCode::FAILED_PRECONDITION, message, failure);
+// One PreconditionFailure violation per field the error names, or one about the service.
+PreconditionReport precondition(const Error& error, std::string message, const char* type) {
+  PreconditionReport report;
+  report.message = std::move(message);
+  if (error.violations.empty()) {
+    auto* violation = report.failure.add_violations();
+    violation->set_type(type);
+    violation->set_subject(kErrorSubject);
+    violation->set_description(report.message);
+  }
+  for (const FieldViolation& v : error.violations) {
+    auto* violation = report.failure.add_violations();
+    violation->set_type(type);
+    violation->set_subject(v.field);
+    violation->set_description(v.description.empty() ? report.message : v.description);
+  }
+  return report;
 }
 
 }  // namespace
+
+std::optional<PreconditionReport> precondition_report(const Error& error) {
+  switch (error.code) {
+    case ErrorCode::kNotConverged:
+      return precondition(error, "planner did not converge: " + error.message, "NOT_CONVERGED");
+    case ErrorCode::kInfeasible:
+      return precondition(error, error.message, "INFEASIBLE");
+    case ErrorCode::kTargetMissed:
+      return precondition(error, error.message, "TARGET_MISSED");
+    case ErrorCode::kInvalidArgument:
+    case ErrorCode::kBudgetExceeded:
+    case ErrorCode::kCancelled:
+      break;
+  }
+  return std::nullopt;
+}
 
 grpc::Status invalid_argument_status(std::vector<FieldViolation> violations) {
   google::rpc::BadRequest bad_request;
@@ -54,7 +80,11 @@ grpc::Status to_grpc_status(const Error& error, StopCause cause) {
       }
       return invalid_argument_status(error.violations);
     case ErrorCode::kNotConverged:
-      return precondition_failure("planner did not converge: " + error.message, "NOT_CONVERGED");
+    case ErrorCode::kInfeasible:
+    case ErrorCode::kTargetMissed: {
+      const PreconditionReport report = *precondition_report(error);
+      return with_details(grpc::StatusCode::FAILED_PRECONDITION, report.message, report.failure);
+    }
     case ErrorCode::kBudgetExceeded:
       return grpc::Status(grpc::StatusCode::OUT_OF_RANGE,
                           "planner budget exceeded: " + error.message);

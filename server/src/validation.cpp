@@ -13,6 +13,8 @@ namespace {
 
 constexpr const char* kThrustField = "thrust_to_mass_n_per_kg";
 constexpr const char* kHistoryStepField = "history_step_s";
+constexpr const char* kStrategyField = "strategy";
+constexpr const char* kTimeLimitField = "max_transfer_time_s";
 constexpr double kMetersPerKm = 1000.0;
 
 std::string format_number(double value) {
@@ -26,6 +28,28 @@ void check_placement(const Message& message, std::vector<FieldViolation>* out) {
   if (!v1::FirstBurnPlacement_IsValid(message.first_burn_placement())) {
     out->push_back({"first_burn_placement",
                     "unknown value " + std::to_string(message.first_burn_placement())});
+  }
+}
+
+template <typename Message>
+void check_strategy(const Message& message, std::vector<FieldViolation>* out) {
+  if (!v1::Strategy_IsValid(message.strategy())) {
+    out->push_back({kStrategyField, "unknown value " + std::to_string(message.strategy())});
+  }
+}
+
+bool names(const std::vector<FieldViolation>& violations, const std::string& field) {
+  return std::any_of(violations.begin(), violations.end(),
+                     [&](const FieldViolation& v) { return v.field == field; });
+}
+
+// A time limit: 0 (no limit) or a positive finite number of seconds. Core may check it too;
+// the field is then named once.
+void check_time_limit(double limit_s, const std::string& field, std::vector<FieldViolation>* out) {
+  if (names(*out, field)) return;
+  if (!std::isfinite(limit_s) || limit_s < 0.0) {
+    out->push_back({field, "must be 0 (no limit) or a positive finite number of seconds, not " +
+                               format_number(limit_s)});
   }
 }
 
@@ -56,8 +80,10 @@ double min_transfer_time_s(const TransferRequest& request) {
 std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request) {
   std::vector<FieldViolation> violations;
   check_placement(request, &violations);
+  check_strategy(request, &violations);
   const TransferRequest core = to_core(request);
   for (FieldViolation& v : validate(core)) violations.push_back(std::move(v));
+  check_time_limit(request.max_transfer_time_s(), kTimeLimitField, &violations);
   if (violations.empty() && core.history_step_s.has_value()) {
     const double samples = min_history_samples(min_transfer_time_s(core), *core.history_step_s);
     if (samples > static_cast<double>(kMaxHistorySamplesPerPlan)) {
@@ -70,10 +96,12 @@ std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request
 std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& request) {
   std::vector<FieldViolation> violations;
   check_placement(request, &violations);
+  check_strategy(request, &violations);
   TransferRequest base = to_core_base(request);
   for (FieldViolation& v : validate(base)) {
     if (v.field != kThrustField) violations.push_back(std::move(v));
   }
+  check_time_limit(request.max_transfer_time_s(), kTimeLimitField, &violations);
   const int level_count = request.thrust_to_mass_n_per_kg_size();
   if (level_count > kMaxThrustLevelsPerSweep) {
     violations.push_back({kThrustField, std::to_string(level_count) + " levels; at most " +
@@ -102,6 +130,25 @@ std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& r
       violations.push_back(
           {kHistoryStepField, too_many_samples(samples, *base.history_step_s) + " (at level " +
                                   format_number(base.thrust_to_mass_n_per_kg) + " N/kg)"});
+    }
+  }
+  return violations;
+}
+
+std::vector<FieldViolation> validate_trade(const v1::TradePropellantAgainstTimeRequest& request) {
+  std::vector<FieldViolation> violations = validate(to_core_base(request));
+  const int limit_count = request.max_transfer_time_s_size();
+  if (limit_count > kMaxTradePoints) {
+    violations.push_back({kTimeLimitField, std::to_string(limit_count) + " limits; at most " +
+                                               std::to_string(kMaxTradePoints) + " per trade"});
+    return violations;
+  }
+  for (int i = 0; i < limit_count; ++i) {
+    const double limit_s = request.max_transfer_time_s(i);
+    if (!std::isfinite(limit_s) || limit_s <= 0.0) {
+      violations.push_back(
+          {std::string(kTimeLimitField) + "[" + std::to_string(i) + "]",
+           "must be a positive finite number of seconds, not " + format_number(limit_s)});
     }
   }
   return violations;

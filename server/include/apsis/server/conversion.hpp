@@ -23,13 +23,23 @@ TransferRequest to_core(const v1::PlanTransferRequest& request);
 // default and is set per level by the caller.
 TransferRequest to_core_base(const v1::SweepThrustLevelsRequest& request);
 
+// The core request shared by every point of a trade: its orbits, level, Isp and tolerance, the
+// paper's strategy and no time limit; the caller sets the strategy and limit per point.
+TransferRequest to_core_base(const v1::TradePropellantAgainstTimeRequest& request);
+
 // The sweep's levels: the request's, or the paper's when it lists none.
 std::vector<double> thrust_levels(const v1::SweepThrustLevelsRequest& request);
 
-// Core's enums and orbit summary as their apsis.v1 counterparts.
+// The strategy both ways; UNSPECIFIED (and any unknown value, which validation rejects) is
+// the paper's. A plan's strategy is never reported as UNSPECIFIED.
+Strategy to_core(v1::Strategy strategy);
+v1::Strategy to_proto(Strategy strategy);
+
+// Core's enums, orbit summary and bounds as their apsis.v1 counterparts.
 v1::ArcKind to_proto(ArcKind kind);
 v1::Phase to_proto(Phase phase);
 void to_proto(const OrbitSummary& orbit, v1::OrbitSummary* out);
+void to_proto(const TransferBounds& bounds, v1::TransferBounds* out);
 
 // Fills `out` from a core plan; `served_by` names this server instance.
 void to_proto(const TransferPlan& plan, const std::string& served_by,

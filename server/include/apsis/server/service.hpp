@@ -5,7 +5,8 @@
 // Every call: validate every field (INVALID_ARGUMENT + BadRequest), take one of a bounded
 // number of computation permits (RESOURCE_EXHAUSTED when none is free), run core on worker
 // threads while the handler thread watches the call's cancellation and deadline, and stop the
-// workers as soon as the call is over. One log line per call.
+// workers as soon as the call is over. One log line per call. The machinery they share is in
+// server/src/call.hpp.
 
 #include <chrono>
 #include <functional>
@@ -19,14 +20,14 @@
 
 namespace apsis::server {
 
-// The computation behind both methods; core's plan_transfer, or a fake in tests.
+// The computation behind every method; core's plan_transfer, or a fake in tests.
 using Planner = std::function<Expected<TransferPlan>(const TransferRequest&, const CancelCheck&)>;
 
 struct ServiceOptions {
-  // Calls computing at the same time (a sweep counts once); further calls get
+  // Calls computing at the same time (a sweep or a trade counts once); further calls get
   // RESOURCE_EXHAUSTED.
   int max_concurrent = 4;
-  // Worker threads of one sweep.
+  // Worker threads of one sweep or trade.
   int sweep_threads = 2;
   // Put into every PlanTransferResponse.served_by.
   std::string served_by;
@@ -58,15 +59,15 @@ class TransferPlannerServiceImpl final : public v1::TransferPlannerService::Serv
                                  const v1::FitControlHistoryRequest* request,
                                  v1::FitControlHistoryResponse* response) override;
 
+  // The minimum-propellant plan under several transfer-time limits (trade_service.cpp).
+  grpc::Status TradePropellantAgainstTime(
+      grpc::ServerContext* context, const v1::TradePropellantAgainstTimeRequest* request,
+      grpc::ServerWriter<v1::TradePropellantAgainstTimeResponse>* writer) override;
+
   // Computations in flight now (for tests and diagnostics).
   int computations_in_flight() const { return limiter_.in_use(); }
 
  private:
-  // FitControlHistory without its logging and exception guard.
-  grpc::Status fit_control_history(grpc::ServerContext* context,
-                                   const v1::FitControlHistoryRequest& request,
-                                   v1::FitControlHistoryResponse* response);
-
   ServiceOptions options_;
   ConcurrencyLimiter limiter_;
 };

@@ -4,9 +4,12 @@
 
 #include <grpcpp/support/status.h>
 
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "apsis/error.hpp"
+#include "google/rpc/error_details.pb.h"
 
 namespace apsis::server {
 
@@ -22,11 +25,25 @@ enum class StopCause {
 //   kInvalidArgument -> INVALID_ARGUMENT with a google.rpc.BadRequest detail (one
 //                       FieldViolation per core violation, field = dotted proto path);
 //   kNotConverged    -> FAILED_PRECONDITION with a google.rpc.PreconditionFailure detail
-//                       (type NOT_CONVERGED);
+//                       (type NOT_CONVERGED, subject the service);
+//   kInfeasible      -> FAILED_PRECONDITION, PreconditionFailure type INFEASIBLE, one
+//                       violation per field the error names (subject = the field, e.g.
+//                       max_transfer_time_s), the message core's;
+//   kTargetMissed    -> FAILED_PRECONDITION, PreconditionFailure type TARGET_MISSED (subject
+//                       the field when named, else the service), the message core's;
 //   kBudgetExceeded  -> OUT_OF_RANGE (a revolution, arc or history budget ran out);
 //   kCancelled       -> by `cause`: DEADLINE_EXCEEDED, CANCELLED, or ABORTED when a sibling
 //                       level of a sweep failed.
 grpc::Status to_grpc_status(const Error& error, StopCause cause = StopCause::kClientCancelled);
+
+// What a FAILED_PRECONDITION status of to_grpc_status() carries: its message and detail.
+struct PreconditionReport {
+  std::string message;
+  google::rpc::PreconditionFailure failure;
+};
+// For the errors to_grpc_status() reports as FAILED_PRECONDITION (kNotConverged, kInfeasible,
+// kTargetMissed): that status's message and detail; nullopt for every other error.
+std::optional<PreconditionReport> precondition_report(const Error& error);
 
 // INVALID_ARGUMENT with a BadRequest detail for service-level violations.
 grpc::Status invalid_argument_status(std::vector<FieldViolation> violations);

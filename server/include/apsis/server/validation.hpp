@@ -1,7 +1,8 @@
 #pragma once
 
 // Validation of apsis.v1 requests before any work: core's validate() for every physical input
-// (its field names are already the proto's dotted paths), plus the service's own limits.
+// (its field names are already the proto's dotted paths), plus what only the service sees (an
+// enum value it does not know, a time limit's 0 = no limit) and its own limits.
 
 #include <cstdint>
 #include <vector>
@@ -14,6 +15,8 @@ namespace apsis::server {
 
 // Most thrust levels one SweepThrustLevels call may ask for.
 inline constexpr int kMaxThrustLevelsPerSweep = 64;
+// Most transfer-time limits one TradePropellantAgainstTime call may ask for.
+inline constexpr int kMaxTradePoints = 64;
 // Most history samples one plan may carry (core's limit).
 inline constexpr std::int64_t kMaxHistorySamplesPerPlan = kMaxHistorySamples;
 
@@ -31,5 +34,9 @@ std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request
 // Every violation in a SweepThrustLevels request (empty = valid). A bad level is named with
 // its index, e.g. "thrust_to_mass_n_per_kg[3]".
 std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& request);
+
+// Every violation in a TradePropellantAgainstTime request (empty = valid). A bad limit is
+// named with its index, e.g. "max_transfer_time_s[2]".
+std::vector<FieldViolation> validate_trade(const v1::TradePropellantAgainstTimeRequest& request);
 
 }  // namespace apsis::server

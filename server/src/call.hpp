@@ -1,0 +1,250 @@
+#pragma once
+
+// What every TransferPlannerService call shares, in one place: the jobs run on worker threads
+// under one stop signal (Computation), the handler thread watching the call's cancellation and
+// deadline (await_job), the busy status of the concurrency limit, the status of a failed job,
+// and the per-call log line with its catch-all (run_logged). Private to server/src.
+
+#include <grpcpp/server_context.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "apsis/error.hpp"
+#include "apsis/server/logging.hpp"
+#include "apsis/server/service.hpp"
+#include "apsis/server/status.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis::server::call {
+
+using Clock = std::chrono::steady_clock;
+
+// One unit of work of a call: it polls `cancelled` and returns kCancelled when asked to stop.
+template <typename Result>
+using Job = std::function<Expected<Result>(const CancelCheck& cancelled)>;
+
+// What one job produced.
+template <typename Result>
+struct Outcome {
+  std::optional<Expected<Result>> result;
+  std::string internal_error;  // the job threw (non-empty = failed that way)
+
+  [[nodiscard]] bool ok() const { return internal_error.empty() && result && result->ok(); }
+  // The job's error, when it returned one (not when it threw).
+  [[nodiscard]] const Error* error() const {
+    return internal_error.empty() && result && !result->ok() ? &result->error() : nullptr;
+  }
+};
+
+// Which failures of a job end the whole call (the other jobs are then stopped at once). A
+// job stopped by the stop signal (kCancelled) never counts; a job that threw always does.
+using EndsCall = bool (*)(const Error& error);
+inline bool every_failure_ends_call(const Error& /*error*/) { return true; }
+
+// A job that runs `planner` on `request`.
+inline Job<TransferPlan> plan_job(const Planner& planner, TransferRequest request) {
+  return [&planner, request = std::move(request)](const CancelCheck& cancelled) {
+    return planner(request, cancelled);
+  };
+}
+
+// Runs jobs on a few worker threads. The workers only ever look at an atomic stop flag (set by
+// stop()); the call's handler thread watches the gRPC context and calls stop(). The destructor
+// stops and joins every worker, so no computation outlives the call.
+template <typename Result>
+class Computation {
+ public:
+  Computation(std::vector<Job<Result>> jobs, int threads,
+              EndsCall failure_ends_call = every_failure_ends_call)
+      : jobs_(std::move(jobs)), outcomes_(jobs_.size()), ends_call_(failure_ends_call) {
+    const int workers = std::min(std::max(threads, 1), static_cast<int>(jobs_.size()));
+    workers_.reserve(static_cast<std::size_t>(std::max(workers, 0)));
+    for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { work(); });
+  }
+  ~Computation() {
+    stop(StopCause::kClientCancelled);
+    for (std::thread& t : workers_) t.join();
+  }
+  Computation(const Computation&) = delete;
+  Computation& operator=(const Computation&) = delete;
+
+  // Asks every worker to stop; the first cause is kept.
+  void stop(StopCause cause) {
+    {
+      std::lock_guard lock(mutex_);
+      if (cause_ == StopCause::kNone) cause_ = cause;
+    }
+    stopped_.store(true, std::memory_order_relaxed);
+  }
+  StopCause cause() const {
+    std::lock_guard lock(mutex_);
+    return cause_;
+  }
+  // The first job whose failure ended the call.
+  std::optional<std::size_t> first_failure() const {
+    std::lock_guard lock(mutex_);
+    return first_failure_;
+  }
+  // That job's outcome, kept for reporting after the others were stopped.
+  const Outcome<Result>& failure_outcome() const { return failure_; }
+
+  // Waits up to `timeout` for job `index`; moves its outcome out when it is ready.
+  std::optional<Outcome<Result>> wait_for(std::size_t index, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    if (!ready(index) && !done_.wait_for(lock, timeout, [&] { return ready(index); })) {
+      return std::nullopt;
+    }
+    return std::exchange(outcomes_[index], Outcome<Result>{});
+  }
+
+ private:
+  bool ready(std::size_t index) const {
+    return outcomes_[index].result.has_value() || !outcomes_[index].internal_error.empty();
+  }
+
+  void work() {
+    const CancelCheck cancelled = [this] { return stopped_.load(std::memory_order_relaxed); };
+    for (;;) {
+      const std::size_t index = next_.fetch_add(1);
+      if (index >= jobs_.size() || stopped_.load(std::memory_order_relaxed)) {
+        // Jobs never started count as stopped.
+        for (std::size_t i = index; i < jobs_.size(); i = next_.fetch_add(1)) {
+          store(i, Outcome<Result>{Error{ErrorCode::kCancelled, "not started", {}}, {}});
+        }
+        return;
+      }
+      Outcome<Result> outcome;
+      try {
+        outcome.result = jobs_[index](cancelled);
+      } catch (const std::exception& e) {
+        outcome.internal_error = std::string("computation failed: ") + e.what();
+      } catch (...) {
+        outcome.internal_error = "computation failed";
+      }
+      store(index, std::move(outcome));
+    }
+  }
+
+  bool ends_call(const Outcome<Result>& outcome) const {
+    if (!outcome.internal_error.empty()) return true;
+    const Error* error = outcome.error();
+    return error != nullptr && error->code != ErrorCode::kCancelled && ends_call_(*error);
+  }
+
+  void store(std::size_t index, Outcome<Result> outcome) {
+    const bool failed = ends_call(outcome);
+    {
+      std::lock_guard lock(mutex_);
+      if (failed && !first_failure_) {
+        first_failure_ = index;
+        failure_ = outcome;
+      }
+      outcomes_[index] = std::move(outcome);
+    }
+    if (failed) stop(StopCause::kSiblingFailed);
+    done_.notify_all();
+  }
+
+  const std::vector<Job<Result>> jobs_;
+  std::atomic<std::size_t> next_{0};
+  std::atomic<bool> stopped_{false};
+  mutable std::mutex mutex_;
+  std::condition_variable done_;
+  std::vector<Outcome<Result>> outcomes_;
+  const EndsCall ends_call_;
+  StopCause cause_ = StopCause::kNone;
+  std::optional<std::size_t> first_failure_;
+  Outcome<Result> failure_;
+  std::vector<std::thread> workers_;  // last: started once everything above exists
+};
+
+// Why the call should stop now, if it should.
+StopCause poll_context(grpc::ServerContext* context);
+
+// Waits for job `index`, stopping the computation when the call is cancelled or its deadline
+// passes (the job then comes back as kCancelled, promptly).
+template <typename Result>
+Outcome<Result> await_job(grpc::ServerContext* context, Computation<Result>& computation,
+                          std::size_t index, std::chrono::milliseconds poll_interval) {
+  for (;;) {
+    if (std::optional<Outcome<Result>> outcome = computation.wait_for(index, poll_interval)) {
+      return std::move(*outcome);
+    }
+    if (const StopCause cause = poll_context(context); cause != StopCause::kNone) {
+      computation.stop(cause);
+    }
+  }
+}
+
+// The status of a failed job (threw: INTERNAL; else to_grpc_status); a non-empty `what`
+// prefixes the message ("thrust_to_mass_n_per_kg[7] = 0.01 N/kg: ...").
+grpc::Status failure_status(const std::string& internal_error, const Error* error, StopCause cause,
+                            const std::string& what);
+template <typename Result>
+grpc::Status failure_status(const Outcome<Result>& outcome, StopCause cause,
+                            const std::string& what) {
+  return failure_status(outcome.internal_error, outcome.error(), cause, what);
+}
+
+// RESOURCE_EXHAUSTED: `limit` computations are already in flight.
+grpc::Status busy_status(int limit);
+
+// "INVALID_ARGUMENT" etc.
+std::string status_code_name(grpc::StatusCode code);
+
+// The inputs every request message shares (orbits, Isp), absent orbits as the paper's.
+template <typename Message>
+void add_transfer_inputs(const Message& request, LogLine* line) {
+  const TransferRequest defaults;
+  const CircularOrbit initial = request.has_initial_orbit()
+                                    ? CircularOrbit{request.initial_orbit().radius_km(),
+                                                    request.initial_orbit().inclination_deg()}
+                                    : defaults.initial_orbit;
+  const CircularOrbit target = request.has_target_orbit()
+                                   ? CircularOrbit{request.target_orbit().radius_km(),
+                                                   request.target_orbit().inclination_deg()}
+                                   : defaults.target_orbit;
+  line->add("initial_radius_km", initial.radius_km)
+      .add("initial_inclination_deg", initial.inclination_deg)
+      .add("target_radius_km", target.radius_km)
+      .add("target_inclination_deg", target.inclination_deg)
+      .add("specific_impulse_s", request.specific_impulse_s());
+}
+
+// Runs `body` (which may throw: INTERNAL) and logs `line` with the peer, the duration and the
+// status.
+template <typename Body>
+grpc::Status run_logged(const ServiceOptions& options, grpc::ServerContext* context, LogLine line,
+                        Body&& body) {
+  const auto start = Clock::now();
+  grpc::Status status;
+  try {
+    status = body();
+  } catch (const std::exception& e) {
+    status = grpc::Status(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
+  } catch (...) {
+    status = grpc::Status(grpc::StatusCode::INTERNAL, "internal error");
+  }
+  const double duration_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  line.add("peer", context->peer())
+      .add("duration_ms", duration_ms)
+      .add("status", status_code_name(status.error_code()))
+      .add("status_message", status.error_message());
+  log_event(options.logger.get(), options.log_format,
+            status.ok() ? spdlog::level::info : spdlog::level::warn, line);
+  return status;
+}
+
+}  // namespace apsis::server::call
