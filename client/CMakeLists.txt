@@ -16,6 +16,8 @@ add_library(apsis_client_lib
   src/progress.cpp
   src/request.cpp
   src/status_report.cpp
+  src/svg.cpp
+  src/trade.cpp
 )
 add_library(apsis::client ALIAS apsis_client_lib)
 target_include_directories(apsis_client_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

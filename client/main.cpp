@@ -1,6 +1,7 @@
 // apsis: the command-line client of the Apsis transfer-planning service.
 //
-//   apsis [--server ADDR] [--timeout SECONDS] [--format table|json|csv] plan|sweep|fit|health ...
+//   apsis [--server ADDR] [--timeout SECONDS] [--format table|json|csv]
+//         plan|sweep|trade|fit|health ...
 //
 // Exit codes: see kExitCodesHelp below (and client/README.md).
 
@@ -23,6 +24,7 @@
 #include "apsis/client/progress.hpp"
 #include "apsis/client/request.hpp"
 #include "apsis/client/status_report.hpp"
+#include "apsis/client/trade.hpp"
 
 namespace {
 
@@ -56,8 +58,8 @@ void add_double(CLI::App* app, const std::string& name, std::optional<double>& t
       ->type_name("NUMBER");
 }
 
-void add_transfer_options(CLI::App* app, apsis::client::TransferInputs& in,
-                          std::string& placement) {
+// The orbits, Isp and eccentricity tolerance: every subcommand that plans.
+void add_orbit_options(CLI::App* app, apsis::client::TransferInputs& in) {
   add_double(app, "--initial-radius-km", in.initial_radius_km,
              "Initial circular orbit radius (default: the paper's 7000 km)");
   add_double(app, "--initial-inclination-deg", in.initial_inclination_deg,
@@ -70,12 +72,28 @@ void add_transfer_options(CLI::App* app, apsis::client::TransferInputs& in,
              "Specific impulse in seconds (default: the server's, 1000 s)");
   add_double(app, "--final-eccentricity", in.final_eccentricity_tolerance,
              "Eccentricity at which recircularization stops (default: the paper's 0.01)");
+}
+
+void add_transfer_options(CLI::App* app, apsis::client::TransferInputs& in,
+                          std::string& placement) {
+  add_orbit_options(app, in);
   add_double(app, "--history-step-s", in.history_step_s,
              "Also return the element history sampled every this many seconds");
   app->add_option("--first-burn-placement", placement,
                   "Where the first burn is placed: apsides-on-nodes (default) or "
                   "end-at-node-crossing (the paper's literal text)")
       ->check(CLI::IsMember({"apsides-on-nodes", "end-at-node-crossing"}));
+}
+
+// --strategy and --max-transfer-time-s (plan and sweep).
+void add_strategy_options(CLI::App* app, apsis::client::TransferInputs& in, std::string& strategy) {
+  app->add_option("--strategy", strategy,
+                  "How the transfer is steered: spencer-culp (the paper's, default), "
+                  "minimum-time or minimum-propellant")
+      ->check(CLI::IsMember({"spencer-culp", "minimum-time", "minimum-propellant"}));
+  add_double(app, "--max-transfer-time-s", in.max_transfer_time_s,
+             "Longest transfer time accepted, seconds (0 = no limit; minimum-propellant trades "
+             "delta-v against it)");
 }
 
 void apply_placement(const std::string& placement, apsis::client::TransferInputs& in) {
@@ -190,6 +208,39 @@ int run_fit(apsis::client::Client& client, const v1::FitControlHistoryRequest& r
   return to_int(ExitCode::kOk);
 }
 
+int run_trade(apsis::client::Client& client, const v1::TradePropellantAgainstTimeRequest& request,
+              apsis::client::OutputFormat format, const std::string& plot_path,
+              const std::string& server) {
+  apsis::client::TradePoints points;
+  const grpc::Status status = client.trade(request, [&](const auto& point) {
+    if (format == apsis::client::OutputFormat::kJson) {
+      std::cout << apsis::client::to_json_line(point) << std::flush;
+    }
+    points.push_back(point);
+  });
+  if (!status.ok()) return fail(status, server);
+  if (!plot_path.empty()) {
+    std::ofstream plot(plot_path);
+    plot << apsis::client::trade_svg(points);
+    if (!plot.flush()) {
+      std::cerr << "apsis: cannot write " << plot_path << "\n";
+      return to_int(ExitCode::kOther);
+    }
+  }
+  switch (format) {
+    case apsis::client::OutputFormat::kTable:
+      std::cout << apsis::client::trade_table(points);
+      break;
+    case apsis::client::OutputFormat::kJson:
+      break;  // printed as the points arrived
+    case apsis::client::OutputFormat::kCsv:
+      std::cout << apsis::client::trade_csv(points);
+      break;
+  }
+  std::cout << std::flush;
+  return to_int(ExitCode::kOk);
+}
+
 int run_health(apsis::client::Client& client, const std::string& service,
                apsis::client::OutputFormat format, const std::string& server) {
   grpc::health::v1::HealthCheckResponse response;
@@ -229,6 +280,7 @@ int main(int argc, char** argv) {
 
   apsis::client::TransferInputs inputs;
   std::string placement;
+  std::string strategy;
 
   auto* plan = app.add_subcommand("plan", "Plan one transfer");
   double thrust_to_mass_n_per_kg = 0.0;
@@ -236,6 +288,7 @@ int main(int argc, char** argv) {
                    "Initial thrust-to-mass ratio T/m0 in N/kg")
       ->required();
   add_transfer_options(plan, inputs, placement);
+  add_strategy_options(plan, inputs, strategy);
 
   auto* sweep = app.add_subcommand("sweep", "Plan the transfer at many thrust levels (Table 1)");
   std::vector<double> thrust_levels;
@@ -255,6 +308,30 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 256))
       ->type_name("N");
   add_transfer_options(sweep, inputs, placement);
+  add_strategy_options(sweep, inputs, strategy);
+
+  auto* trade = app.add_subcommand(
+      "trade",
+      "Minimum propellant under several transfer-time limits, from the shortest transfer "
+      "upward, beside the paper's strategy and the bounds");
+  double trade_thrust_to_mass = 0.0;
+  trade
+      ->add_option("--thrust-to-mass", trade_thrust_to_mass,
+                   "Initial thrust-to-mass ratio T/m0 in N/kg")
+      ->required();
+  std::vector<double> trade_limits;
+  trade
+      ->add_option("--max-transfer-time-s", trade_limits,
+                   "Comma-separated transfer-time limits in seconds (default: the shortest "
+                   "transfer time times 1, 1.25, 1.5, 2, 3, 5)")
+      ->delimiter(',');
+  std::string trade_plot;
+  trade
+      ->add_option("--plot", trade_plot,
+                   "Write an SVG: delta-v against transfer time, with the paper's strategy and "
+                   "the bounds marked")
+      ->type_name("FILE.svg");
+  add_orbit_options(trade, inputs);
 
   auto* fit = app.add_subcommand(
       "fit",
@@ -314,6 +391,7 @@ int main(int argc, char** argv) {
       throw apsis::client::UsageError("--timeout must be a positive number of seconds");
     }
     apply_placement(placement, inputs);
+    if (!strategy.empty()) inputs.strategy = apsis::client::parse_strategy(strategy);
     const auto format = apsis::client::parse_output_format(global.format);
     const auto target = apsis::client::parse_server(global.server);
 
@@ -335,6 +413,11 @@ int main(int argc, char** argv) {
       sweep_settings.concurrent_calls = fan_out.value_or(apsis::client::count_backends(target));
       return run_sweep(client, apsis::client::make_sweep_request(inputs, thrust_levels),
                        sweep_settings, global.server);
+    }
+    if (*trade) {
+      return run_trade(
+          client, apsis::client::make_trade_request(inputs, trade_thrust_to_mass, trade_limits),
+          format, trade_plot, global.server);
     }
     if (*fit) {
       if (!fit_inputs.coefficients && !fit_inputs.max_residual && !fit_inputs.paper_coefficients) {

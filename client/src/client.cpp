@@ -52,6 +52,16 @@ grpc::Status Client::sweep(const apsis::v1::SweepThrustLevelsRequest& request,
   return reader->Finish();
 }
 
+grpc::Status Client::trade(const apsis::v1::TradePropellantAgainstTimeRequest& request,
+                           const TradePointSink& sink) {
+  grpc::ClientContext context;
+  prepare(&context);
+  auto reader = planner_->TradePropellantAgainstTime(&context, request);
+  apsis::v1::TradePropellantAgainstTimeResponse point;
+  while (reader->Read(&point)) sink(point);
+  return reader->Finish();
+}
+
 grpc::Status Client::sweep_fan_out(const apsis::v1::SweepThrustLevelsRequest& request,
                                    int concurrent_calls, const LevelSink& sink) {
   const std::vector<double> levels = sweep_levels(request);

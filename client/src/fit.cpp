@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "apsis/client/channel.hpp"
+#include "apsis/client/svg.hpp"
 
 namespace apsis::client {
 namespace {
@@ -62,28 +63,7 @@ std::string basis_label(v1::FitBasis basis) {
   }
 }
 
-std::string xml_escape(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+using svg::xml_escape;
 
 struct Range {
   double lo = std::numeric_limits<double>::infinity();

@@ -1,5 +1,6 @@
 #include "apsis/client/request.hpp"
 
+#include "apsis/client/channel.hpp"
 #include "apsis/client/paper.hpp"
 
 namespace apsis::client {
@@ -11,9 +12,9 @@ void set_orbit(const std::optional<double>& radius_km, const std::optional<doubl
   orbit->set_inclination_deg(inclination_deg.value_or(paper.inclination_deg));
 }
 
-// The fields PlanTransferRequest and SweepThrustLevelsRequest share.
+// The fields every request message shares.
 template <typename Request>
-void fill_common(const TransferInputs& in, Request* request) {
+void fill_transfer(const TransferInputs& in, Request* request) {
   if (in.initial_radius_km || in.initial_inclination_deg) {
     set_orbit(in.initial_radius_km, in.initial_inclination_deg, kPaperInitialOrbit,
               request->mutable_initial_orbit());
@@ -26,11 +27,55 @@ void fill_common(const TransferInputs& in, Request* request) {
   if (in.final_eccentricity_tolerance) {
     request->set_final_eccentricity_tolerance(*in.final_eccentricity_tolerance);
   }
+}
+
+// The fields PlanTransferRequest and SweepThrustLevelsRequest share.
+template <typename Request>
+void fill_common(const TransferInputs& in, Request* request) {
+  fill_transfer(in, request);
+  if (in.strategy) request->set_strategy(*in.strategy);
+  if (in.max_transfer_time_s) request->set_max_transfer_time_s(*in.max_transfer_time_s);
   if (in.history_step_s) request->set_history_step_s(*in.history_step_s);
   if (in.first_burn_placement) request->set_first_burn_placement(*in.first_burn_placement);
 }
 
+struct StrategyName {
+  apsis::v1::Strategy strategy;
+  const char* name;
+};
+constexpr StrategyName kStrategyNames[] = {
+    {apsis::v1::STRATEGY_SPENCER_CULP, "spencer-culp"},
+    {apsis::v1::STRATEGY_MINIMUM_TIME, "minimum-time"},
+    {apsis::v1::STRATEGY_MINIMUM_PROPELLANT, "minimum-propellant"},
+};
+
 }  // namespace
+
+apsis::v1::Strategy parse_strategy(std::string_view name) {
+  for (const auto& entry : kStrategyNames) {
+    if (name == entry.name) return entry.strategy;
+  }
+  throw UsageError("unknown strategy '" + std::string(name) +
+                   "' (spencer-culp, minimum-time or minimum-propellant)");
+}
+
+std::string strategy_name(apsis::v1::Strategy strategy) {
+  if (strategy == apsis::v1::STRATEGY_UNSPECIFIED) strategy = apsis::v1::STRATEGY_SPENCER_CULP;
+  for (const auto& entry : kStrategyNames) {
+    if (strategy == entry.strategy) return entry.name;
+  }
+  return "strategy-" + std::to_string(static_cast<int>(strategy));
+}
+
+apsis::v1::TradePropellantAgainstTimeRequest make_trade_request(
+    const TransferInputs& inputs, double thrust_to_mass_n_per_kg,
+    const std::vector<double>& max_transfer_time_s) {
+  apsis::v1::TradePropellantAgainstTimeRequest request;
+  fill_transfer(inputs, &request);
+  request.set_thrust_to_mass_n_per_kg(thrust_to_mass_n_per_kg);
+  for (const double limit_s : max_transfer_time_s) request.add_max_transfer_time_s(limit_s);
+  return request;
+}
 
 apsis::v1::PlanTransferRequest make_plan_request(const TransferInputs& inputs,
                                                  double thrust_to_mass_n_per_kg) {
@@ -67,6 +112,8 @@ apsis::v1::PlanTransferRequest plan_request_for_level(
   request.set_final_eccentricity_tolerance(sweep.final_eccentricity_tolerance());
   request.set_history_step_s(sweep.history_step_s());
   request.set_first_burn_placement(sweep.first_burn_placement());
+  request.set_strategy(sweep.strategy());
+  request.set_max_transfer_time_s(sweep.max_transfer_time_s());
   return request;
 }
 

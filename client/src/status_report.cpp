@@ -96,6 +96,21 @@ std::vector<FieldViolation> field_violations(const grpc::Status& status) {
   return out;
 }
 
+std::vector<PreconditionViolation> precondition_violations(const grpc::Status& status) {
+  std::vector<PreconditionViolation> out;
+  if (status.error_details().empty()) return out;
+  google::rpc::Status details;
+  if (!grpc::ExtractErrorDetails(status, &details).ok()) return out;
+  for (const auto& any : details.details()) {
+    google::rpc::PreconditionFailure failure;
+    if (!any.Is<google::rpc::PreconditionFailure>() || !any.UnpackTo(&failure)) continue;
+    for (const auto& v : failure.violations()) {
+      out.push_back(PreconditionViolation{v.type(), v.subject(), v.description()});
+    }
+  }
+  return out;
+}
+
 std::string describe_failure(const grpc::Status& status, std::string_view server) {
   std::string line{status_code_name(status.error_code())};
   line += ": ";
@@ -128,6 +143,19 @@ std::string describe_failure(const grpc::Status& status, std::string_view server
     for (std::size_t i = 0; i < missing.size(); ++i) {
       if (i > 0) line += "; ";
       line += missing[i];
+    }
+    line += "]";
+  }
+  // Which precondition failed and on which field (the service itself is not a field).
+  std::vector<std::string> preconditions;
+  for (const auto& v : precondition_violations(status)) {
+    if (v.subject.empty() || v.subject == "apsis.v1.TransferPlannerService") continue;
+    preconditions.push_back(v.type + " on " + v.subject);
+  }
+  if (!preconditions.empty()) {
+    line += " [";
+    for (std::size_t i = 0; i < preconditions.size(); ++i) {
+      line += (i > 0 ? "; " : "") + preconditions[i];
     }
     line += "]";
   }

@@ -23,6 +23,8 @@ struct CallOptions {
 
 // Receives sweep levels one at a time (never concurrently), as they arrive.
 using LevelSink = std::function<void(const apsis::v1::SweepThrustLevelsResponse&)>;
+// Receives trade points one at a time, in order, as they arrive.
+using TradePointSink = std::function<void(const apsis::v1::TradePropellantAgainstTimeResponse&)>;
 
 class Client {
  public:
@@ -33,6 +35,10 @@ class Client {
 
   grpc::Status fit(const apsis::v1::FitControlHistoryRequest& request,
                    apsis::v1::FitControlHistoryResponse* response);
+  // One TradePropellantAgainstTime call; the points stream in order.
+  grpc::Status trade(const apsis::v1::TradePropellantAgainstTimeRequest& request,
+                     const TradePointSink& sink);
+
   // One SweepThrustLevels call; the server computes the levels and streams them in order.
   grpc::Status sweep(const apsis::v1::SweepThrustLevelsRequest& request, const LevelSink& sink);
 

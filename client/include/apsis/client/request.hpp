@@ -4,6 +4,8 @@
 // apsis.v1 requests built from them.
 
 #include <optional>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "apsis/v1/transfer_planner.pb.h"
@@ -20,7 +22,15 @@ struct TransferInputs {
   std::optional<double> final_eccentricity_tolerance;
   std::optional<double> history_step_s;
   std::optional<apsis::v1::FirstBurnPlacement> first_burn_placement;
+  std::optional<apsis::v1::Strategy> strategy;
+  std::optional<double> max_transfer_time_s;
 };
+
+// "spencer-culp", "minimum-time", "minimum-propellant" (the --strategy values); throws
+// UsageError otherwise.
+apsis::v1::Strategy parse_strategy(std::string_view name);
+// The --strategy value of a strategy; UNSPECIFIED is the paper's, "spencer-culp".
+std::string strategy_name(apsis::v1::Strategy strategy);
 
 // An orbit with only one of its two values given gets the paper's value for the other.
 apsis::v1::PlanTransferRequest make_plan_request(const TransferInputs& inputs,
@@ -32,6 +42,13 @@ apsis::v1::SweepThrustLevelsRequest make_sweep_request(
 
 // The thrust levels a sweep request stands for (the paper's eight when it lists none).
 std::vector<double> sweep_levels(const apsis::v1::SweepThrustLevelsRequest& sweep);
+
+// The TradePropellantAgainstTime request: the orbits, Isp and tolerance of `inputs` (its
+// history, placement, strategy and single time limit do not apply); empty
+// `max_transfer_time_s` asks for the server's default limits.
+apsis::v1::TradePropellantAgainstTimeRequest make_trade_request(
+    const TransferInputs& inputs, double thrust_to_mass_n_per_kg,
+    const std::vector<double>& max_transfer_time_s);
 
 // The PlanTransfer request for one level of a sweep (used to fan a sweep out over many calls).
 apsis::v1::PlanTransferRequest plan_request_for_level(

@@ -22,7 +22,18 @@ struct FieldViolation {
 // (grpc-status-details-bin trailer); empty when there are none or they cannot be parsed.
 std::vector<FieldViolation> field_violations(const grpc::Status& status);
 
-// One line (no newline at the end): "<CODE>: <what happened>[: field: description; ...]".
+struct PreconditionViolation {
+  std::string type;     // e.g. "INFEASIBLE", "TARGET_MISSED", "NOT_CONVERGED"
+  std::string subject;  // the request field at fault, or the service
+  std::string description;
+};
+
+// The google.rpc.PreconditionFailure violations carried in the status details; empty when
+// there are none or they cannot be parsed.
+std::vector<PreconditionViolation> precondition_violations(const grpc::Status& status);
+
+// One line (no newline at the end): "<CODE>: <what happened>[: field: description; ...]",
+// then "[INFEASIBLE on max_transfer_time_s]" for a precondition failure naming a field.
 // `server` is the address the user asked for, used to say which server could not be reached.
 std::string describe_failure(const grpc::Status& status, std::string_view server);
 
