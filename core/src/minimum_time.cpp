@@ -1,28 +1,32 @@
 // STRATEGY_MINIMUM_TIME: thrust all the way, steered by the averaged optimum (averaged.cpp).
 //
-// Three thrusting phases, all Phase::kSpiral / ArcKind::kSpiral:
-//  1. Spiral: in-plane thrust along the flight direction (against it when lowering), yaw out of
-//     the plane β = atan(σ k(V) cos u) with k from the averaged solution at the osculating
-//     circular speed V = √(μ/a), signed to move i toward the target; ends when a reaches the
-//     target radius.
-//  2. Circularize: a spiral arrives with the osculating eccentricity of its own radial drift,
-//     e ≈ 2 a_T⟨cos β⟩/(μ/r²) (0.08 at GEO at 0.01 N/kg with the optimal yaw, 0.008 at 1e-3),
-//     which no choice of cut-off removes. The in-plane component turns to the steepest descent
-//     of e (rows h, k of the Gauss matrix), which has zero mean along-track thrust and so holds a
-//     on average, while the out-of-plane component keeps the yaw law; ends when e falls below
-//     kEccentricityGoal of the tolerance. Skipped when the spiral already arrives circular.
-//  3. Plane finish: pure normal thrust, switched at the antinodes to move i toward the target.
-//     Normal thrust changes neither a nor e (their Gauss rows have no normal column), so this
-//     phase removes the inclination left over (the forced out-of-plane oscillation of a
-//     thrusting orbit, ~a_T/(4 μ/r²) rad, and the averaged-vs-osculating difference) without
-//     undoing phases 1-2; d|i − i_T|/dt = −a_T|cos u|/V ≤ 0, so the end event always comes.
-// σ (1 = the averaged optimum) is left at 1: phase 3 absorbs its error at first order cost,
-// and the plan must stay within a few flights' time.
+// One thrusting phase, Phase::kSpiral / ArcKind::kSpiral: in-plane thrust along the flight
+// direction (against it when lowering), yaw out of the plane β = atan(σ k(V) cos u) with k from
+// the averaged solution at the osculating circular speed V = √(μ/a), signed to move i toward
+// the target; it ends when a reaches the target radius.
+//
+// Why a shooting on σ: the averaged optimum (σ = 1) is exact for mean elements, but a thrusting
+// orbit carries a forced short-period response of ~a_T/(4 μ/r²) rad in its plane, so the
+// osculating inclination at the cut-off misses by up to that (0.07° at 1e-3 N/kg at GEO). σ is
+// solved (TOMS 748) on the last stretch of the spiral only (the tail, from kTailSpeedFraction
+// of the speed change on), which moves the cut-off inclination by degrees at a second-order Δv
+// cost; the stretch before it is flown once with σ = 1.
+//
+// What cannot be removed with thrust always on: the eccentricity of the spiral's own radial
+// drift, e ≈ 2 a_T⟨cos β⟩/(μ/r²) at the cut-off (0.08 at GEO at 0.01 N/kg with the optimal
+// yaw, 0.008 at 1e-3). Feedback on the osculating e chatters once e is of that size (Filippov
+// sliding), and killing it costs about e·V/2 of extra Δv, beyond the 1 % that keeps this a
+// minimum-time answer. A request whose tolerance is below it is kInfeasible, with the figures.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <functional>
+#include <unsupported/Eigen/NonLinearOptimization>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
@@ -38,41 +42,54 @@ using engine::EventDetector;
 using engine::OrbitPoint;
 using engine::PhaseSpec;
 
-// Phase 2 stops at this fraction of the requested eccentricity tolerance, so that the history
-// flight (tighter integrator tolerances than ours) cannot end above the tolerance.
-constexpr double kEccentricityGoal = 0.8;
-// Phase 3 ends when |i − i_T| falls through this: 1 % of the 0.01° acceptance.
+// The tail, where σ is solved, starts when the circular speed has covered this fraction of its
+// change from V1 to V2: late enough that σ ≠ 1 costs little, early enough that it can move the
+// inclination by more than the forced response (the averaged path still removes degrees there).
+constexpr double kTailSpeedFraction = 0.85;
+// The cut-off pole is solved to this, in radians of inclination (1 % of
+// kTargetInclinationToleranceDeg).
 constexpr double kInclinationGoalRad = 1e-4 * kRadPerDeg;
 // A thrust acceleration above local gravity at the outer orbit cannot spiral: the orbit is
 // torn open within a revolution, and no thrust-all-the-way law ends on a circle.
 constexpr double kMaxThrustToGravity = 1.0;
 
-double argument_of_latitude_rad(const OrbitPoint& pt) {
-  const double node = std::atan2(pt.el.p, pt.el.q);
-  return true_longitude_rad(pt.el, pt.eccentric_longitude_rad) - node;
-}
-
-// Unit normal sign that moves i toward the target at argument of latitude u: di/dt ∝ w cos u.
-double toward_target_sign(const OrbitPoint& pt, double target_inclination_rad, double cos_u) {
-  const double error = inclination_rad(pt.el) - target_inclination_rad;
-  return (error * cos_u > 0.0) ? -1.0 : 1.0;
+// The plane turns about the initial line of nodes, the f axis (Ω = 0 at the start): the angle
+// from it is the true longitude. Not the argument of latitude from the current node, which is
+// undefined at i = 0 and jumps by π as the pole passes through it (an equatorial target).
+double angle_from_rotation_axis_rad(const OrbitPoint& pt) {
+  return true_longitude_rad(pt.el, pt.eccentric_longitude_rad);
 }
 
 struct LawData {
   AveragedMinimumTime averaged;
   double target_inclination_rad;
+  // −1 when the plane change lowers i, +1 when it raises it. Fixed for the whole spiral, not a
+  // feedback on the current i: feedback flips at the target and leaves the cut-off on the forced
+  // oscillation, where no gain can move it; with the sign fixed, i at the cut-off is monotone
+  // in σ and the shooting has a root.
+  double plane_sign;
   double in_plane_sign;  // +1 raising (prograde), −1 lowering
   double gain_scale;     // σ
+  double phase_offset_rad = 0.0;  // ψ
+};
+
+// The two free parameters of the spiral's last stretch: β = atan(σ k(V) cos(u − ψ)). σ scales
+// the inclination removed; ψ turns the mean motion of the pole, which moves the node
+// component p. Together they place the cut-off pole on the target: the forced oscillation of
+// the pole is a circle traced at 2u, so one parameter alone leaves it in p (or in q).
+struct Steering {
+  double gain_scale = 1.0;
+  double phase_offset_rad = 0.0;
 };
 
 // Yaw out of the plane (signed toward the target) and its cosine for the spiral law.
 Vector3 combine(const LawData& law, const OrbitPoint& pt, const Vector3& in_plane) {
-  const double u = argument_of_latitude_rad(pt);
-  const double cos_u = std::cos(u);
+  const double u = angle_from_rotation_axis_rad(pt);
+  const double cos_u = std::cos(u - law.phase_offset_rad);
   const double k = law.gain_scale * law.averaged.yaw_gain_at(std::sqrt(kMuEarthKm3PerS2 / pt.el.a_km));
-  const double beta = std::atan(k * std::abs(cos_u));
-  const double sign = toward_target_sign(pt, law.target_inclination_rad, cos_u);
-  return std::cos(beta) * in_plane + std::sin(beta) * sign * Vector3::UnitZ();
+  // di/dt = a_N r cos u / h: the normal component follows cos u, signed by the plane change.
+  const double beta = std::atan(k * cos_u);
+  return std::cos(beta) * in_plane + law.plane_sign * std::sin(beta) * Vector3::UnitZ();
 }
 
 PhaseSpec spiral_phase(const LawData& law, double target_radius_km) {
@@ -94,52 +111,27 @@ PhaseSpec spiral_phase(const LawData& law, double target_radius_km) {
   return spec;
 }
 
-PhaseSpec circularize_phase(const LawData& law, double eccentricity_goal) {
-  PhaseSpec spec;
-  spec.phase = Phase::kSpiral;
-  spec.burn_kind = ArcKind::kSpiral;
-  spec.steering = [law](const OrbitPoint& pt) {
-    const GaussMatrix m = gauss_matrix(pt.el, pt.eccentric_longitude_rad);
-    // ∂e/∂(thrust direction) ∝ h·M_h + k·M_k; its in-plane part reversed is the steepest
-    // descent of e.
-    Vector3 grad = pt.el.h * m.row(1).transpose() + pt.el.k * m.row(2).transpose();
-    grad.z() = 0.0;
-    const double norm = grad.norm();
-    const Vector3 descent =
-        norm > 0.0 ? Vector3(-grad / norm)
-                   : max_semi_major_axis_rate_direction(pt.el, pt.eccentric_longitude_rad);
-    return combine(law, pt, descent);
-  };
-  spec.end = EventDetector{[eccentricity_goal](const OrbitPoint& pt) {
-                             return eccentricity(pt.el) - eccentricity_goal;
-                           },
-                           Crossing::kFalling,
-                           {}};
-  return spec;
-}
+constexpr int kMaxShootingEvaluations = 40;
 
-PhaseSpec plane_finish_phase(double target_inclination_rad) {
-  PhaseSpec spec;
-  spec.phase = Phase::kSpiral;
-  spec.burn_kind = ArcKind::kSpiral;
-  spec.steering = [target_inclination_rad](const OrbitPoint& pt) {
-    const double cos_u = std::cos(argument_of_latitude_rad(pt));
-    return Vector3(toward_target_sign(pt, target_inclination_rad, cos_u) * Vector3::UnitZ());
-  };
-  spec.end = EventDetector{[target_inclination_rad](const OrbitPoint& pt) {
-                             return std::abs(inclination_rad(pt.el) - target_inclination_rad) -
-                                    kInclinationGoalRad;
-                           },
-                           Crossing::kFalling,
-                           {}};
-  return spec;
+std::string format_number(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", value);
+  return buf;
 }
 
 Error infeasible(const std::string& why, double thrust_to_mass_n_per_kg) {
   return Error{ErrorCode::kInfeasible,
                "minimum time: thrusting all the way cannot end on the target orbit: " + why,
                {{"thrust_to_mass_n_per_kg",
-                 "thrust-to-mass " + std::to_string(thrust_to_mass_n_per_kg) + " N/kg: " + why}}};
+                 "thrust-to-mass " + format_number(thrust_to_mass_n_per_kg) + " N/kg: " + why}}};
+}
+
+// A spiral that runs out of its revolution budget (or propellant) is not a minimum-time
+// transfer at this level; other failures (cancelled) pass through.
+Error not_spiralling(const Error& error, double thrust_to_mass_n_per_kg) {
+  if (error.code != ErrorCode::kBudgetExceeded) return error;
+  return infeasible("the spiral did not reach the target (" + error.message + ")",
+                    thrust_to_mass_n_per_kg);
 }
 
 bool monotone(const std::vector<double>& v) {
@@ -156,7 +148,7 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
   const double thrust_to_gravity =
       ctx.propulsion.thrust_to_mass_kmps2 / (kMuEarthKm3PerS2 / (r_max * r_max));
   if (thrust_to_gravity >= kMaxThrustToGravity) {
-    return infeasible("the thrust acceleration is " + std::to_string(thrust_to_gravity) +
+    return infeasible("the thrust acceleration is " + format_number(thrust_to_gravity) +
                           " times gravity at the outer orbit, so the spacecraft cannot spiral "
                           "(it needs thrust well below local gravity); use another strategy",
                       request.thrust_to_mass_n_per_kg);
@@ -173,51 +165,101 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
                       request.thrust_to_mass_n_per_kg);
   }
 
-  LawData law{std::move(averaged).value(), request.target_orbit.inclination_deg * kRadPerDeg,
-              r2 >= r1 ? 1.0 : -1.0, 1.0};
-  const double e_goal = kEccentricityGoal * request.final_eccentricity_tolerance;
-  const double i_target = law.target_inclination_rad;
+  const double i1 = request.initial_orbit.inclination_deg * kRadPerDeg;
+  const double i2 = request.target_orbit.inclination_deg * kRadPerDeg;
+  LawData law{std::move(averaged).value(), i2, i2 < i1 ? -1.0 : 1.0, r2 >= r1 ? 1.0 : -1.0, 1.0};
+  const double v1 = std::sqrt(kMuEarthKm3PerS2 / r1);
+  const double v2 = std::sqrt(kMuEarthKm3PerS2 / r2);
+  const double v_tail = v1 + kTailSpeedFraction * (v2 - v1);
+  const double r_tail = kMuEarthKm3PerS2 / (v_tail * v_tail);
 
-  engine::Schedule schedule;
-  schedule.start = ctx.start;
-  schedule.phases.push_back([law, r2](const OrbitPoint& start) -> std::optional<PhaseSpec> {
-    if (start.el.a_km == r2) return std::nullopt;
-    return spiral_phase(law, r2);
-  });
-  // Not yet flown: circularize_phase and plane_finish_phase. Both are feedback laws on the
-  // osculating e and i, and both chatter (Filippov sliding, the integrator grinding at 1e-4 s
-  // steps) once e or i falls below ~a_T/(μ/r²), the size of the forced response of a
-  // thrusting orbit (0.08 at GEO at 0.01 N/kg, 0.008 at 1e-3): with thrust always on, the
-  // final orbit can only be hit by timing the cut-off (terminal shooting), not by feedback.
-  (void)e_goal;
-  (void)i_target;
-  (void)&circularize_phase;
-  (void)&plane_finish_phase;
+  auto spiral_to = [law](double radius_km, const Steering& steering) -> engine::PhaseFactory {
+    LawData tuned = law;
+    tuned.gain_scale = steering.gain_scale;
+    tuned.phase_offset_rad = steering.phase_offset_rad;
+    return [tuned, radius_km](const OrbitPoint& start) -> std::optional<PhaseSpec> {
+      if (start.el.a_km == radius_km) return std::nullopt;
+      return spiral_phase(tuned, radius_km);
+    };
+  };
 
-  auto flown = ctx.fly(schedule);
-  if (!flown) {
-    if (flown.error().code == ErrorCode::kBudgetExceeded) {
-      return infeasible("the steering law did not converge (" + flown.error().message + ")",
+  const Steering optimum{1.0, 0.0};
+  auto head = ctx.fly(engine::Schedule{ctx.start, {spiral_to(r_tail, optimum)}, 0.0});
+  if (!head) return not_spiralling(head.error(), request.thrust_to_mass_n_per_kg);
+  auto tail_with = [&](const Steering& steering) {
+    return ctx.fly(engine::Schedule{head->x, {spiral_to(r2, steering)}, head->t_s});
+  };
+
+  // The pole must end at (p, q) = (0, tan(i_T/2)) (the node stays on the f axis): residual in
+  // radians of inclination, as the paper's plane change is solved.
+  const double q_target = std::tan(i2 / 2.0);
+  auto pole_residual = [q_target](const engine::StateVector& x) {
+    const double scale = 2.0 / (1.0 + q_target * q_target);
+    return Eigen::Vector2d(scale * x[3], scale * (x[4] - q_target));
+  };
+
+  Steering steering = optimum;
+  const bool coplanar = i1 == i2;
+  if (!coplanar) {
+    std::optional<Error> failure;
+    struct Residual {
+      std::function<int(const Eigen::VectorXd&, Eigen::VectorXd&)> f;
+      int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const { return f(z, out); }
+    };
+    // Variables scaled to O(1) per unit of correction: σ − 1 and ψ in radians.
+    auto steering_of = [](const Eigen::VectorXd& z) { return Steering{1.0 + z(0), z(1)}; };
+    Residual residual{[&](const Eigen::VectorXd& z, Eigen::VectorXd& out) {
+      auto tail = tail_with(steering_of(z));
+      if (!tail) {
+        failure = tail.error();
+        return -1;
+      }
+      out = pole_residual(tail->x);
+      return 0;
+    }};
+    Eigen::HybridNonLinearSolver<Residual> solver(residual);
+    solver.parameters.xtol = 1e-12;
+    solver.parameters.maxfev = kMaxShootingEvaluations;
+    solver.parameters.epsfcn = 1e-10;
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(2);
+    solver.solveNumericalDiff(z);
+    if (failure) return not_spiralling(*failure, request.thrust_to_mass_n_per_kg);
+    Eigen::VectorXd out(2);
+    residual(z, out);
+    if (failure) return not_spiralling(*failure, request.thrust_to_mass_n_per_kg);
+    if (out.norm() > kInclinationGoalRad) {
+      return infeasible("no yaw gain and phase near the averaged optimum's end the spiral on the "
+                            "target plane (best miss " +
+                            format_number(out.norm() * kDegPerRad) + " deg after " +
+                            std::to_string(solver.nfev) + " flights of the last stretch)",
                         request.thrust_to_mass_n_per_kg);
     }
-    return flown.error();
+    steering = steering_of(z);
   }
-  spdlog::debug("minimum time: {} arcs, {:.1f} s", flown->arcs.size(), flown->t_s);
-  const Equinoctial end = engine::elements_of(flown->x);
+
+  auto tail = tail_with(steering);
+  if (!tail) return not_spiralling(tail.error(), request.thrust_to_mass_n_per_kg);
+  const Equinoctial end = engine::elements_of(tail->x);
   const double e_end = eccentricity(end);
-  const double di_end_deg = std::abs(inclination_rad(end) - i_target) * kDegPerRad;
-  if (e_end > request.final_eccentricity_tolerance || di_end_deg > 0.01) {
-    return Error{ErrorCode::kNotConverged,
-                 "minimum time: the spiral reaches the target radius with e = " +
-                     std::to_string(e_end) + ", |i - i_target| = " + std::to_string(di_end_deg) +
-                     " deg after " + std::to_string(1000.0 * ctx.propulsion.exhaust_speed_kmps *
-                                                    std::log(1.0 / flown->x[6])) +
-                     " m/s; the terminal correction is not built yet",
-                 {}};
+  if (e_end > request.final_eccentricity_tolerance) {
+    return infeasible("the spiral arrives with the eccentricity of its own radial drift, e = " +
+                          format_number(e_end) + " > final_eccentricity_tolerance " +
+                          format_number(request.final_eccentricity_tolerance) +
+                          " (about 2 a_T/g at the target radius); a lower thrust, or a larger "
+                          "tolerance, or another strategy",
+                      request.thrust_to_mass_n_per_kg);
   }
+  spdlog::debug("minimum time: σ = {:.6f}, ψ = {:.3e} rad on the tail from {:.1f} km, {:.1f} s",
+                steering.gain_scale, steering.phase_offset_rad, r_tail, tail->t_s);
+
   SolvedStrategy solved;
-  solved.schedule = std::move(schedule);
-  solved.flown = std::move(flown).value();
+  solved.schedule = engine::Schedule{ctx.start, {spiral_to(r_tail, optimum), spiral_to(r2, steering)},
+                                     0.0};
+  engine::PhaseRun flown = std::move(head).value();
+  flown.arcs.insert(flown.arcs.end(), tail->arcs.begin(), tail->arcs.end());
+  flown.x = tail->x;
+  flown.t_s = tail->t_s;
+  solved.flown = std::move(flown);
   return solved;
 }
 

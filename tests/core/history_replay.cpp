@@ -29,17 +29,30 @@ std::vector<const HistorySample*> samples_of_arc(const TransferPlan& plan, int a
   return out;
 }
 
-// Unit vectors interpolated linearly and renormalized: the yaw angle wraps through ±π every
-// revolution, its direction does not.
+// Unit vectors interpolated (then renormalized), not angles: the yaw wraps through ±π every
+// revolution, the direction does not. Cubic (Catmull–Rom) where four samples surround t, linear
+// at the arc's ends: a linear interpolation's error, (ωΔt)²/8 of the turning direction, is
+// systematic and over a many-revolution spiral it moves the final plane by 0.03° at a 30 s
+// history (measured), the cubic's is (ωΔt)⁴-small.
 Vector3 direction_at(const std::vector<const HistorySample*>& samples, double t_s) {
   const auto after = std::lower_bound(samples.begin(), samples.end(), t_s,
                                       [](const HistorySample* s, double t) { return s->t_s < t; });
   if (after == samples.begin()) return direction_of(*samples.front());
   if (after == samples.end()) return direction_of(*samples.back());
-  const HistorySample& s1 = **after;
-  const HistorySample& s0 = **(after - 1);
+  const std::size_t i1 = static_cast<std::size_t>(after - samples.begin());
+  const std::size_t i0 = i1 - 1;
+  const HistorySample& s0 = *samples[i0];
+  const HistorySample& s1 = *samples[i1];
   const double w = (t_s - s0.t_s) / (s1.t_s - s0.t_s);
-  return ((1.0 - w) * direction_of(s0) + w * direction_of(s1)).normalized();
+  const Vector3 p0 = direction_of(s0);
+  const Vector3 p1 = direction_of(s1);
+  if (i0 == 0 || i1 + 1 >= samples.size()) return ((1.0 - w) * p0 + w * p1).normalized();
+  const Vector3 pm = direction_of(*samples[i0 - 1]);
+  const Vector3 pp = direction_of(*samples[i1 + 1]);
+  const Vector3 cubic = 0.5 * ((2.0 * p0) + (-pm + p1) * w +
+                               (2.0 * pm - 5.0 * p0 + 4.0 * p1 - pp) * w * w +
+                               (-pm + 3.0 * p0 - 3.0 * p1 + pp) * w * w * w);
+  return cubic.normalized();
 }
 
 }  // namespace

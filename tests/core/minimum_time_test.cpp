@@ -1,8 +1,13 @@
-// STRATEGY_MINIMUM_TIME (core/src/minimum_time.cpp) through plan_transfer.
+// STRATEGY_MINIMUM_TIME (core/src/minimum_time.cpp) through plan_transfer, against the averaged
+// optimum (averaged.cpp, itself checked against a direct NLopt oracle in averaged_test.cpp).
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "apsis/bounds.hpp"
+#include "apsis/constants.hpp"
 #include "apsis/transfer.hpp"
+#include "history_replay.hpp"
 
 namespace apsis {
 namespace {
@@ -12,6 +17,71 @@ TransferRequest minimum_time_request(double thrust_to_mass_n_per_kg) {
   request.strategy = Strategy::kMinimumTime;
   request.thrust_to_mass_n_per_kg = thrust_to_mass_n_per_kg;
   return request;
+}
+
+// Issue 8: within 1 % of the averaged optimum. The osculating flight differs from the averaged
+// model by the short-period terms, of order a_T/(μ/r²) ≤ 0.8 % at 1e-3 N/kg (at GEO, end mass);
+// measured: −0.10 % at 1e-3 N/kg.
+constexpr double kWithinAveragedOptimum = 0.01;
+
+Expected<TransferPlan> expect_near_averaged_optimum(const TransferRequest& request) {
+  auto plan = plan_transfer(request);
+  if (!plan.ok()) {
+    ADD_FAILURE() << plan.error().message;
+    return plan;
+  }
+  const auto averaged = averaged_minimum_time(request.initial_orbit, request.target_orbit);
+  EXPECT_TRUE(averaged.ok());
+  EXPECT_NEAR(plan->effective_delta_v.total_mps, averaged->delta_v_mps,
+              kWithinAveragedOptimum * averaged->delta_v_mps);
+  EXPECT_DOUBLE_EQ(plan->bounds.low_thrust_limit_mps, averaged->delta_v_mps);
+  // Thrust all the way: every arc a spiral, no coast.
+  for (const Arc& arc : plan->arcs) EXPECT_EQ(arc.kind, ArcKind::kSpiral);
+  EXPECT_NEAR(plan->final_orbit.inclination_deg, request.target_orbit.inclination_deg, 1e-3);
+  EXPECT_NEAR(plan->final_orbit.semi_major_axis_km, request.target_orbit.radius_km, 1e-6);
+  EXPECT_LE(plan->final_orbit.eccentricity, request.final_eccentricity_tolerance);
+  std::printf("%g N/kg %g km/%g deg -> %g km/%g deg: %.1f m/s (averaged %.1f), %.2f days, e %.4f\n",
+              request.thrust_to_mass_n_per_kg, request.initial_orbit.radius_km,
+              request.initial_orbit.inclination_deg, request.target_orbit.radius_km,
+              request.target_orbit.inclination_deg, plan->effective_delta_v.total_mps,
+              averaged->delta_v_mps, plan->transfer_time_s / 86400.0,
+              plan->final_orbit.eccentricity);
+  return plan;
+}
+
+TEST(MinimumTime, WithinOnePercentOfTheAveragedOptimumAt1e3) {
+  expect_near_averaged_optimum(minimum_time_request(1e-3));
+}
+
+// At 0.01 N/kg the spiral arrives at GEO with the eccentricity of its own radial drift,
+// e ≈ 2 a_T⟨cos β⟩/(μ/r²) = 0.09: with the default tolerance (0.01) thrusting all the way cannot
+// end on the target, and the answer says so with the figure. With a tolerance above it the
+// spiral is within 1 % of the averaged optimum.
+TEST(MinimumTime, At1e2TheSpiralsOwnEccentricityIsBeyondTheDefaultTolerance) {
+  const auto plan = plan_transfer(minimum_time_request(1e-2));
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, ErrorCode::kInfeasible);
+  EXPECT_NE(plan.error().message.find("eccentricity"), std::string::npos) << plan.error().message;
+  TransferRequest tolerant = minimum_time_request(1e-2);
+  tolerant.final_eccentricity_tolerance = 0.1;
+  expect_near_averaged_optimum(tolerant);
+}
+
+TEST(MinimumTime, CoplanarIsTheDifferenceOfCircularSpeeds) {
+  TransferRequest request = minimum_time_request(1e-3);
+  request.target_orbit = {26000.0, 28.5};
+  const auto plan = expect_near_averaged_optimum(request);
+  ASSERT_TRUE(plan.ok());
+  const double v1 = std::sqrt(kMuEarthKm3PerS2 / request.initial_orbit.radius_km);
+  const double v2 = std::sqrt(kMuEarthKm3PerS2 / request.target_orbit.radius_km);
+  EXPECT_NEAR(plan->effective_delta_v.total_mps, 1000.0 * (v1 - v2),
+              kWithinAveragedOptimum * 1000.0 * (v1 - v2));
+}
+
+TEST(MinimumTime, LargePlaneChangeOf41Degrees) {
+  TransferRequest request = minimum_time_request(1e-3);
+  request.initial_orbit.inclination_deg = 41.0;
+  expect_near_averaged_optimum(request);
 }
 
 TEST(MinimumTime, HighThrustIsInfeasibleNamingTheThrust) {
@@ -26,31 +96,33 @@ TEST(MinimumTime, HighThrustIsInfeasibleNamingTheThrust) {
   }
 }
 
-// Issue 8: within 1 % of the averaged optimum at 0.01 and 1e-3 N/kg, on the target orbit.
-// Disabled: the terminal correction is not built. Measured with the spiral alone (σ = 1, a
-// reaching 42241 km): 1e-3 N/kg 5635.6 m/s (averaged 5636.5), e = 0.0093, |Δi| = 0.070°;
-// 0.01 N/kg 5524.7 m/s, e = 0.097, |Δi| = 2.67°. The misses are the forced response of a
-// thrusting orbit (~a_T/(μ/r²) in e and ~a_T/(4μ/r²) rad in the plane), which feedback on the
-// osculating elements cannot remove with thrust always on (it chatters); the cut-off must be
-// timed by a terminal shooting.
-constexpr double kWithinAveragedOptimum = 0.01;
+TEST(MinimumTime, FasterAndCheaperThanThePapersStrategyAt1e3) {
+  TransferRequest request = minimum_time_request(1e-3);
+  const auto fastest = plan_transfer(request);
+  request.strategy = Strategy::kSpencerCulp;
+  const auto paper = plan_transfer(request);
+  ASSERT_TRUE(fastest.ok() && paper.ok());
+  EXPECT_LT(fastest->transfer_time_s, paper->transfer_time_s);
+  EXPECT_LT(fastest->effective_delta_v.total_mps, paper->effective_delta_v.total_mps);
+}
 
-void expect_near_averaged_optimum(double thrust_to_mass_n_per_kg) {
-  const TransferRequest request = minimum_time_request(thrust_to_mass_n_per_kg);
+// Issue 8: the plan flown again from its own history in Cartesian coordinates reaches its final
+// orbit within 0.01° and 0.05 % in a. A 30 s history over 50 days (143,000 samples), the
+// direction interpolated by cubics (history_replay.cpp: a linear one leaves 0.03° in the plane).
+// Measured: Δi 3.5e-5°, Δa < 1 m.
+TEST(MinimumTime, FlownAgainFromItsHistoryInCartesianCoordinates) {
+  TransferRequest request = minimum_time_request(1e-3);
+  request.history_step_s = 30.0;
   const auto plan = plan_transfer(request);
   ASSERT_TRUE(plan.ok()) << plan.error().message;
-  const auto averaged = averaged_minimum_time(request.initial_orbit, request.target_orbit);
-  ASSERT_TRUE(averaged.ok());
-  EXPECT_NEAR(plan->effective_delta_v.total_mps, averaged->delta_v_mps,
-              kWithinAveragedOptimum * averaged->delta_v_mps);
-}
-
-TEST(MinimumTime, DISABLED_WithinOnePercentOfAveragedOptimumAt1e3) {
-  expect_near_averaged_optimum(1e-3);
-}
-
-TEST(MinimumTime, DISABLED_WithinOnePercentOfAveragedOptimumAt1e2) {
-  expect_near_averaged_optimum(1e-2);
+  const testing::CartesianReplay replay = testing::fly_history_cartesian(request, *plan);
+  const OrbitSummary flown = summarize(replay.final_elements);
+  std::printf("replay: Δi %.2e deg, Δa %.3f km, Δe %.2e\n",
+              flown.inclination_deg - plan->final_orbit.inclination_deg,
+              flown.semi_major_axis_km - plan->final_orbit.semi_major_axis_km,
+              flown.eccentricity - plan->final_orbit.eccentricity);
+  EXPECT_LT(std::abs(flown.inclination_deg - plan->final_orbit.inclination_deg), 0.01);
+  EXPECT_LT(std::abs(flown.semi_major_axis_km / plan->final_orbit.semi_major_axis_km - 1.0), 5e-4);
 }
 
 }  // namespace
