@@ -5,7 +5,7 @@ apsis_add_test(apsis_core_planner_test SOURCES planner_test.cpp LIBS apsis::core
 target_include_directories(apsis_core_planner_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 apsis_add_test(apsis_core_fit_test SOURCES fit_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_guidance_test SOURCES guidance_test.cpp LIBS apsis::core)
-apsis_add_test(apsis_core_cartesian_crosscheck_test SOURCES cartesian_crosscheck_test.cpp LIBS apsis::core Boost::boost)
+apsis_add_test(apsis_core_cartesian_crosscheck_test SOURCES cartesian_crosscheck_test.cpp history_replay.cpp LIBS apsis::core Boost::boost)
 apsis_add_test(apsis_core_bounds_test SOURCES bounds_test.cpp LIBS apsis::core nlopt)
 apsis_add_test(apsis_core_strategy_test SOURCES strategy_test.cpp history_replay.cpp LIBS apsis::core Boost::boost)
 apsis_add_test(apsis_core_averaged_test SOURCES averaged_test.cpp LIBS apsis::core nlopt)

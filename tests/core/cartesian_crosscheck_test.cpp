@@ -3,19 +3,16 @@
 // check of the equinoctial dynamics, the laws and the event bookkeeping.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <boost/numeric/odeint.hpp>
 #include <cmath>
 
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
 #include "apsis/steering.hpp"
 #include "apsis/transfer.hpp"
+#include "history_replay.hpp"
 
 namespace apsis {
 namespace {
-
-using CartesianVector = std::array<double, 7>;  // r_km, v_kmps, mass ratio
 
 Vector3 steering_for(const Arc& arc, const Equinoctial& el, double normal_sign) {
   const double f = eccentric_longitude_rad(el);
@@ -37,37 +34,12 @@ Vector3 steering_for(const Arc& arc, const Equinoctial& el, double normal_sign) 
 }
 
 Equinoctial propagate_cartesian(const TransferRequest& request, const TransferPlan& plan) {
-  namespace odeint = boost::numeric::odeint;
-  const CartesianState s0 = to_cartesian(plan.arcs.front().start.elements);
-  CartesianVector x{s0.r_km.x(),   s0.r_km.y(),   s0.r_km.z(), s0.v_kmps.x(),
-                    s0.v_kmps.y(), s0.v_kmps.z(), 1.0};
-  const double thrust_to_mass_kmps2 = request.thrust_to_mass_n_per_kg / 1000.0;
-  const double exhaust_kmps = request.specific_impulse_s * kStandardGravityMps2 / 1000.0;
-  for (const Arc& arc : plan.arcs) {
-    auto rhs = [&](const CartesianVector& y, CartesianVector& dy, double) {
-      const Vector3 r(y[0], y[1], y[2]);
-      const Vector3 v(y[3], y[4], y[5]);
-      Vector3 acc = -kMuEarthKm3PerS2 * r / std::pow(r.norm(), 3);
-      dy[6] = 0.0;
-      if (arc.kind != ArcKind::kCoast) {
-        const Equinoctial el = to_equinoctial({r, v});
-        const Vector3 u = steering_for(arc, el, plan.plane_change.normal_thrust_sign);
-        const EquinoctialFrame frame = equinoctial_frame(el.p, el.q);
-        acc +=
-            (thrust_to_mass_kmps2 / y[6]) * (u.x() * frame.f + u.y() * frame.g + u.z() * frame.w);
-        dy[6] = -thrust_to_mass_kmps2 / exhaust_kmps;
-      }
-      for (int i = 0; i < 3; ++i) {
-        dy[static_cast<std::size_t>(i)] = y[static_cast<std::size_t>(i + 3)];
-        dy[static_cast<std::size_t>(i + 3)] = acc(i);
-      }
-    };
-    auto stepper =
-        odeint::make_controlled(1e-13, 1e-13, odeint::runge_kutta_dopri5<CartesianVector>());
-    odeint::integrate_adaptive(stepper, rhs, x, arc.start_time_s, arc.start_time_s + arc.duration_s,
-                               std::min(1.0, arc.duration_s / 10.0));
-  }
-  return to_equinoctial({Vector3(x[0], x[1], x[2]), Vector3(x[3], x[4], x[5])});
+  return testing::fly_arcs_cartesian(request, plan,
+                                     [&](std::size_t arc, const Equinoctial& el, double) {
+                                       return steering_for(plan.arcs[arc], el,
+                                                           plan.plane_change.normal_thrust_sign);
+                                     })
+      .final_elements;
 }
 
 TEST(CartesianCrossCheck, LowThrustPlanEndsInTheSameStateInCartesianCoordinates) {

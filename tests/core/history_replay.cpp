@@ -57,7 +57,8 @@ Vector3 direction_at(const std::vector<const HistorySample*>& samples, double t_
 
 }  // namespace
 
-CartesianReplay fly_history_cartesian(const TransferRequest& request, const TransferPlan& plan) {
+CartesianReplay fly_arcs_cartesian(const TransferRequest& request, const TransferPlan& plan,
+                                   const CartesianSteering& steering) {
   namespace odeint = boost::numeric::odeint;
   const CartesianState s0 = to_cartesian(plan.arcs.front().start.elements);
   CartesianVector x{s0.r_km.x(),   s0.r_km.y(),   s0.r_km.z(), s0.v_kmps.x(),
@@ -67,11 +68,6 @@ CartesianReplay fly_history_cartesian(const TransferRequest& request, const Tran
   for (std::size_t a = 0; a < plan.arcs.size(); ++a) {
     const Arc& arc = plan.arcs[a];
     const bool burn = arc.kind != ArcKind::kCoast;
-    const std::vector<const HistorySample*> samples =
-        burn ? samples_of_arc(plan, static_cast<int>(a)) : std::vector<const HistorySample*>{};
-    if (burn && samples.empty()) {
-      throw std::invalid_argument("burn arc " + std::to_string(a) + " has no history sample");
-    }
     auto rhs = [&](const CartesianVector& y, CartesianVector& dy, double t) {
       const Vector3 r(y[0], y[1], y[2]);
       const Vector3 v(y[3], y[4], y[5]);
@@ -79,7 +75,7 @@ CartesianReplay fly_history_cartesian(const TransferRequest& request, const Tran
       dy[6] = 0.0;
       if (burn) {
         const Equinoctial el = to_equinoctial({r, v});
-        const Vector3 u = direction_at(samples, t);
+        const Vector3 u = steering(a, el, t);
         const EquinoctialFrame frame = equinoctial_frame(el.p, el.q);
         acc +=
             (thrust_to_mass_kmps2 / y[6]) * (u.x() * frame.f + u.y() * frame.g + u.z() * frame.w);
@@ -97,6 +93,20 @@ CartesianReplay fly_history_cartesian(const TransferRequest& request, const Tran
                                std::min(1.0, arc.duration_s / 10.0));
   }
   return {to_equinoctial({Vector3(x[0], x[1], x[2]), Vector3(x[3], x[4], x[5])}), x[6]};
+}
+
+CartesianReplay fly_history_cartesian(const TransferRequest& request, const TransferPlan& plan) {
+  std::vector<std::vector<const HistorySample*>> samples(plan.arcs.size());
+  for (std::size_t a = 0; a < plan.arcs.size(); ++a) {
+    if (plan.arcs[a].kind == ArcKind::kCoast) continue;
+    samples[a] = samples_of_arc(plan, static_cast<int>(a));
+    if (samples[a].empty()) {
+      throw std::invalid_argument("burn arc " + std::to_string(a) + " has no history sample");
+    }
+  }
+  return fly_arcs_cartesian(request, plan, [&](std::size_t a, const Equinoctial&, double t_s) {
+    return direction_at(samples[a], t_s);
+  });
 }
 
 }  // namespace apsis::testing
