@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <utility>
@@ -36,7 +37,82 @@ bool is_valid_count(FitBasis basis, int count) {
   return false;
 }
 
+std::int64_t fit_solve_work(std::int64_t samples, int coefficients) {
+  return samples * std::int64_t{coefficients} * std::int64_t{coefficients};
+}
+
+std::int64_t fit_solve_bytes(std::int64_t samples, int coefficients, LeastSquaresSolver solver) {
+  const int copies = solver == LeastSquaresSolver::kBdcSvd ? kSvdDesignCopies : kQrDesignCopies;
+  return samples * std::int64_t{coefficients} * std::int64_t{sizeof(double)} * copies;
+}
+
 namespace {
+
+// Rows of the design matrix built between two polls of the stop signal.
+constexpr Eigen::Index kCancelPollRows = 4096;
+
+std::string g(double x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", x);
+  return buffer;
+}
+
+Error cancelled_error() { return Error{ErrorCode::kCancelled, "fit stopped", {}}; }
+
+// The stop signal, the budget and the work observer of one fit_history call.
+class Ledger {
+ public:
+  explicit Ledger(const FitControl& control) : control_(control) {}
+
+  [[nodiscard]] bool stop_requested() const { return control_.cancelled && control_.cancelled(); }
+
+  // Whether a solve of samples × count may start now: the stop signal, then the budgets.
+  [[nodiscard]] std::optional<Error> admit(std::int64_t samples, int count,
+                                           LeastSquaresSolver solver) const {
+    if (stop_requested()) return cancelled_error();
+    const FitBudget& b = control_.budget;
+    const std::string solve =
+        "one solve of " + std::to_string(samples) + " samples x " + std::to_string(count) +
+        " coefficients";
+    const std::string advice = "; use a larger history_step_s or fewer coefficients";
+    if (const std::int64_t bytes = fit_solve_bytes(samples, count, solver);
+        b.max_solve_bytes && bytes > *b.max_solve_bytes) {
+      return Error{ErrorCode::kBudgetExceeded,
+                   "fit memory budget: " + solve + " holds " + g(static_cast<double>(bytes)) +
+                       " bytes (design matrix and solver copy), above the per-solve budget of " +
+                       g(static_cast<double>(*b.max_solve_bytes)) + " bytes" + advice,
+                   {}};
+    }
+    const std::int64_t work = fit_solve_work(samples, count);
+    if (b.max_solve_work && work > *b.max_solve_work) {
+      return Error{ErrorCode::kBudgetExceeded,
+                   "fit work budget: " + solve + " is " + g(static_cast<double>(work)) +
+                       " work units (samples x coefficients^2), above the per-solve budget of " +
+                       g(static_cast<double>(*b.max_solve_work)) + advice,
+                   {}};
+    }
+    if (b.max_request_work && spent_ + work > *b.max_request_work) {
+      return Error{ErrorCode::kBudgetExceeded,
+                   "fit work budget: " + solve + " (" + g(static_cast<double>(work)) +
+                       " work units) after " + g(static_cast<double>(spent_)) +
+                       " already spent exceeds the per-request budget of " +
+                       g(static_cast<double>(*b.max_request_work)) +
+                       " work units (samples x coefficients^2 summed over solves)" + advice,
+                   {}};
+    }
+    return std::nullopt;
+  }
+
+  void done(std::int64_t samples, int count) {
+    const std::int64_t work = fit_solve_work(samples, count);
+    spent_ += work;
+    if (control_.on_work) control_.on_work(WorkReport{1, work, 0});
+  }
+
+ private:
+  const FitControl& control_;
+  std::int64_t spent_ = 0;
+};
 
 // Phase θ = 2π(t − t0)/period of the Fourier basis.
 double fourier_phase(double t0_s, double period_s, double t_s) {
@@ -100,11 +176,14 @@ void chebyshev_row(double x, int count, Row&& row) {
   for (int j = 2; j < count; ++j) row(j) = 2.0 * x * row(j - 1) - row(j - 2);
 }
 
-Eigen::MatrixXd design_matrix(FitBasis basis, int count, double t0_s, double t1_s, double period_s,
-                              const Eigen::Ref<const Eigen::VectorXd>& t) {
+std::optional<Eigen::MatrixXd> design_matrix(FitBasis basis, int count, double t0_s, double t1_s,
+                                             double period_s,
+                                             const Eigen::Ref<const Eigen::VectorXd>& t,
+                                             const Ledger& ledger) {
   const Eigen::Index n = t.size();
   Eigen::MatrixXd a(n, count);
   for (Eigen::Index r = 0; r < n; ++r) {
+    if (r % kCancelPollRows == kCancelPollRows - 1 && ledger.stop_requested()) return std::nullopt;
     switch (basis) {
       case FitBasis::kFourier:
         fourier_row(fourier_phase(t0_s, period_s, t(r)), (count - 1) / 2, a.row(r));
@@ -135,10 +214,11 @@ int largest_count(FitBasis basis, std::int64_t samples, int requested_cap) {
   return static_cast<int>(std::max<std::int64_t>(cap, 0));
 }
 
-// One least-squares fit at a given (valid, affordable) count.
-FitResult fit_count(const Eigen::Ref<const Eigen::VectorXd>& t,
-                    const Eigen::Ref<const Eigen::VectorXd>& y, const FitOptions& options,
-                    int count) {
+// One least-squares fit at a given (valid) count, once the ledger admits it.
+Expected<FitResult> fit_count(const Eigen::Ref<const Eigen::VectorXd>& t,
+                              const Eigen::Ref<const Eigen::VectorXd>& y, const FitOptions& options,
+                              int count, Ledger& ledger) {
+  if (auto refused = ledger.admit(t.size(), count, options.solver)) return *std::move(refused);
   FitResult fit;
   fit.basis = options.basis;
   fit.t0_s = t(0);
@@ -147,8 +227,10 @@ FitResult fit_count(const Eigen::Ref<const Eigen::VectorXd>& t,
                      ? options.fourier_period_factor * (fit.t1_s - fit.t0_s)
                      : 0.0;
   fit.samples = static_cast<int>(t.size());
-  const Eigen::MatrixXd a =
-      design_matrix(options.basis, count, fit.t0_s, fit.t1_s, fit.period_s, t);
+  const std::optional<Eigen::MatrixXd> design =
+      design_matrix(options.basis, count, fit.t0_s, fit.t1_s, fit.period_s, t, ledger);
+  if (!design) return cancelled_error();
+  const Eigen::MatrixXd& a = *design;
 
   if (options.solver == LeastSquaresSolver::kBdcSvd) {
     Eigen::BDCSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
@@ -179,6 +261,7 @@ FitResult fit_count(const Eigen::Ref<const Eigen::VectorXd>& t,
       y;
   fit.max_residual = residual.cwiseAbs().maxCoeff();
   fit.rms_residual = std::sqrt(residual.squaredNorm() / static_cast<double>(residual.size()));
+  ledger.done(t.size(), count);
   return fit;
 }
 
@@ -208,16 +291,16 @@ int size_of_count(FitBasis basis, int count) {
 
 Expected<FitResult> fit_tolerance(const Eigen::Ref<const Eigen::VectorXd>& t,
                                   const Eigen::Ref<const Eigen::VectorXd>& y,
-                                  const FitOptions& options) {
+                                  const FitOptions& options, Ledger& ledger) {
   const double tol = *options.max_residual;
   const int max_count = largest_count(options.basis, t.size(), options.max_coefficients);
   const int max_size = size_of_count(options.basis, max_count);
   int trials = 0;
   std::optional<FitResult> best;  // smallest max residual seen
-  auto trial = [&](int s) {
+  auto trial = [&](int s) -> Expected<FitResult> {
     ++trials;
-    FitResult f = fit_count(t, y, options, count_of_size(options.basis, s));
-    if (!best || f.max_residual < best->max_residual) best = f;
+    auto f = fit_count(t, y, options, count_of_size(options.basis, s), ledger);
+    if (f.ok() && (!best || f->max_residual < best->max_residual)) best = *f;
     return f;
   };
   // Doubling: s = 0, 1, 2, 4, … until the tolerance is met or max_size has been tried.
@@ -226,7 +309,9 @@ Expected<FitResult> fit_tolerance(const Eigen::Ref<const Eigen::VectorXd>& t,
   int hi = 0;
   for (int s = 0;; s = (s == 0 ? 1 : 2 * s)) {
     s = std::min(s, max_size);
-    FitResult f = trial(s);
+    auto tried = trial(s);
+    if (!tried) return tried.error();
+    FitResult& f = *tried;
     if (f.max_residual <= tol) {
       hit = std::move(f);
       hi = s;
@@ -237,17 +322,19 @@ Expected<FitResult> fit_tolerance(const Eigen::Ref<const Eigen::VectorXd>& t,
   }
   if (!hit) {
     return Error{ErrorCode::kNotConverged,
-                 "max_residual: " + std::to_string(tol) + " not reached with up to " +
+                 "max_residual: " + g(tol) + " not reached with up to " +
                      std::to_string(count_of_size(options.basis, max_size)) +
                      " coefficients (limited by samples and caps); best max residual " +
-                     std::to_string(best->max_residual) + " at " + std::to_string(best->count()) +
+                     g(best->max_residual) + " at " + std::to_string(best->count()) +
                      " coefficients",
                  {}};
   }
   // Bisection on (lo, hi]: lo fails, hi meets.
   while (hi - lo > 1 && trials < kMaxToleranceTrials) {
     const int mid = lo + (hi - lo) / 2;
-    FitResult f = trial(mid);
+    auto tried = trial(mid);
+    if (!tried) return tried.error();
+    FitResult& f = *tried;
     if (f.max_residual <= tol) {
       hit = std::move(f);
       hi = mid;
@@ -321,21 +408,22 @@ std::vector<FieldViolation> validate_fit(const Eigen::Ref<const Eigen::VectorXd>
   if (options.basis == FitBasis::kFourier &&
       !(options.fourier_period_factor >= 1.0 &&
         options.fourier_period_factor <= kMaxFourierPeriodFactor)) {
-    add("fourier_period_factor", "must be in [1, " + std::to_string(kMaxFourierPeriodFactor) + "]");
+    add("fourier_period_factor", "must be in [1, " + g(kMaxFourierPeriodFactor) + "]");
   }
   return v;
 }
 
 Expected<FitResult> fit_history(const Eigen::Ref<const Eigen::VectorXd>& times_s,
                                 const Eigen::Ref<const Eigen::VectorXd>& values,
-                                const FitOptions& options) {
+                                const FitOptions& options, const FitControl& control) {
   std::vector<FieldViolation> v = validate_fit(times_s, values, options);
   if (!v.empty()) {
     std::string message = v.front().field + ": " + v.front().description;
     return Error{ErrorCode::kInvalidArgument, std::move(message), std::move(v)};
   }
-  if (options.max_residual) return fit_tolerance(times_s, values, options);
-  return fit_count(times_s, values, options, *options.coefficients);
+  Ledger ledger(control);
+  if (options.max_residual) return fit_tolerance(times_s, values, options, ledger);
+  return fit_count(times_s, values, options, *options.coefficients, ledger);
 }
 
 double evaluate_basis(FitBasis basis, const Eigen::Ref<const Eigen::VectorXd>& c, double t0_s,

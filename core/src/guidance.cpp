@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <utility>
 
@@ -190,42 +191,112 @@ Expected<ArcSamples> arc_samples(const TransferPlan& plan, int arc_index, FitQua
   return out;
 }
 
+namespace {
+
+// One selected burn arc, ready to fit.
+struct PlannedFit {
+  int index = 0;
+  ArcKind kind = ArcKind::kRaiseApogee;
+  Phase phase = Phase::kFirstBurn;
+  PhaseSelection chosen;
+  ArcSamples samples;
+  FitOptions options;
+  int requested = 0;
+};
+
+std::string g(double x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", x);
+  return buffer;
+}
+
+// "first_burn: <message> (arc 0, 2241 samples)" with the per-phase field names.
+Error on_arc(Error e, const PlannedFit& p) {
+  const std::string where = " (arc " + std::to_string(p.index) + ", " +
+                            std::to_string(p.samples.t_s.size()) + " samples)";
+  for (auto& v : e.violations) {
+    v.field = std::string(p.chosen.name) + "." + v.field;
+    v.description += where;
+  }
+  e.message = std::string(p.chosen.name) + ": " + e.message + where;
+  return e;
+}
+
+}  // namespace
+
 Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
-                                           const TransferFitOptions& options) {
-  std::vector<ArcFit> fits;
+                                           const TransferFitOptions& options,
+                                           const FitControl& control) {
+  const Error stopped{ErrorCode::kCancelled, "fit stopped", {}};
+  // Every selected arc with its samples and options, before any fit (the budget is checked on
+  // the whole request first).
+  std::vector<PlannedFit> planned;
   for (std::size_t j = 0; j < plan.arcs.size(); ++j) {
+    if (control.cancelled && control.cancelled()) return stopped;
     const Arc& arc = plan.arcs[j];
     const auto sel = selection_for(options, arc.kind);
     if (!sel || !sel->options->has_value()) continue;
     if (plan.history.empty()) {
       return invalid_argument("history", "the plan has no history; plan with history_step_s set");
     }
-    const int index = static_cast<int>(j);
-    auto samples = arc_samples(plan, index, sel->quantity);
+    PlannedFit p;
+    p.index = static_cast<int>(j);
+    p.kind = arc.kind;
+    p.phase = arc.phase;
+    p.chosen = *sel;
+    auto samples = arc_samples(plan, p.index, sel->quantity);
     if (!samples) return samples.error();
-    FitOptions fit_options = **sel->options;
-    const int requested = fit_options.coefficients.value_or(0);
-    if (options.clamp_coefficients_to_samples && fit_options.coefficients) {
-      const auto n = samples->t_s.size();
+    p.samples = *std::move(samples);
+    p.options = **sel->options;
+    p.requested = p.options.coefficients.value_or(0);
+    if (options.clamp_coefficients_to_samples && p.options.coefficients) {
+      const auto n = p.samples.t_s.size();
       std::int64_t cap = std::min<std::int64_t>({n, kMaxFitCoefficients, kMaxFitDesignEntries / n});
-      if (fit_options.basis == FitBasis::kFourier && cap % 2 == 0) --cap;
-      if (fit_options.basis != FitBasis::kLine && requested > cap) {
-        fit_options.coefficients = static_cast<int>(std::max<std::int64_t>(cap, 1));
+      if (p.options.basis == FitBasis::kFourier && cap % 2 == 0) --cap;
+      if (p.options.basis != FitBasis::kLine && p.requested > cap) {
+        p.options.coefficients = static_cast<int>(std::max<std::int64_t>(cap, 1));
       }
     }
-    auto fit = fit_history(samples->t_s, samples->values, fit_options);
+    planned.push_back(std::move(p));
+  }
+  // Count mode: the whole request's work is known before any solve.
+  std::int64_t known_work = 0;
+  for (const PlannedFit& p : planned) {
+    if (p.options.coefficients && is_valid_count(p.options.basis, *p.options.coefficients)) {
+      known_work += fit_solve_work(p.samples.t_s.size(), *p.options.coefficients);
+    }
+  }
+  if (control.budget.max_request_work && known_work > *control.budget.max_request_work) {
+    return Error{ErrorCode::kBudgetExceeded,
+                 "fit work budget: the fits of " + std::to_string(planned.size()) +
+                     " arcs need " + g(static_cast<double>(known_work)) +
+                     " work units (samples x coefficients^2 summed over arcs), above the "
+                     "per-request budget of " +
+                     g(static_cast<double>(*control.budget.max_request_work)) +
+                     "; use a larger history_step_s or fewer coefficients",
+                 {}};
+  }
+  std::vector<ArcFit> fits;
+  std::int64_t spent = 0;
+  for (const PlannedFit& p : planned) {
+    if (control.cancelled && control.cancelled()) return stopped;
+    FitControl arc_control;
+    arc_control.cancelled = control.cancelled;
+    arc_control.budget = control.budget;
+    if (control.budget.max_request_work) {
+      arc_control.budget.max_request_work = *control.budget.max_request_work - spent;
+    }
+    arc_control.on_work = [&](const WorkReport& report) {
+      spent += report.solve_work;
+      if (control.on_work) control.on_work(report);
+    };
+    auto fit = fit_history(p.samples.t_s, p.samples.values, p.options, arc_control);
     if (!fit) {
-      Error e = fit.error();
-      const std::string where = " (arc " + std::to_string(index) + ", " +
-                                std::to_string(samples->t_s.size()) + " samples)";
-      for (auto& v : e.violations) {
-        v.field = std::string(sel->name) + "." + v.field;
-        v.description += where;
-      }
-      e.message = std::string(sel->name) + ": " + e.message + where;
-      return e;
+      if (fit.error().code == ErrorCode::kCancelled) return fit.error();
+      return on_arc(fit.error(), p);
     }
-    fits.push_back(ArcFit{index, arc.kind, arc.phase, sel->quantity, requested, *std::move(fit)});
+    fits.push_back(
+        ArcFit{p.index, p.kind, p.phase, p.chosen.quantity, p.requested, *std::move(fit)});
   }
   return fits;
 }

@@ -4,6 +4,7 @@
 #include <array>
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <utility>
@@ -21,7 +22,6 @@ namespace odeint = boost::numeric::odeint;
 using State = std::array<double, 7>;
 
 constexpr int kMaxStepsPerArc = 20'000'000;
-constexpr int kCancelPollSteps = 256;
 // Rejected steps in a row before the tolerances are declared unreachable.
 constexpr int kMaxConsecutiveRejections = 200;
 // Samples this close to an arc end are the end itself (as in arc_samples).
@@ -134,7 +134,8 @@ AngleStatus status_at(const ArcGuidance& g, double t, const State& x) {
 }  // namespace
 
 Expected<ReplayResult> replay_transfer(const TransferRequest& request, const TransferPlan& plan,
-                                       const ReplayOptions& options, const CancelCheck& cancelled) {
+                                       const ReplayOptions& options, const FitControl& control) {
+  const CancelCheck& cancelled = control.cancelled;
   if (!validate(request).empty()) {
     Error e = invalid_argument("request", "the transfer request is invalid");
     e.violations = validate(request);
@@ -156,7 +157,7 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
   if (plan.history.empty()) {
     return invalid_argument("history", "the plan has no history; plan with history_step_s set");
   }
-  auto fits = fit_transfer(plan, options.fits);
+  auto fits = fit_transfer(plan, options.fits, control);
   if (!fits) return fits.error();
 
   ReplayResult out;
@@ -195,10 +196,11 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
     r.fourier_driven = fit != nullptr;
     const PlannedAngles planned(plan, index);
     if (planned.size() == 0) {
-      return invalid_argument("history_step_s",
-                              "burn arc " + std::to_string(index) + " (" +
-                                  std::to_string(arc.duration_s) +
-                                  " s) has no history sample; use a smaller step");
+      char duration[32];
+      std::snprintf(duration, sizeof duration, "%g", arc.duration_s);
+      return invalid_argument("history_step_s", "burn arc " + std::to_string(index) + " (" +
+                                                    duration +
+                                                    " s) has no history sample; use a smaller step");
     }
     const ArcGuidance guidance{planned, fit, thrust_to_mass_kmps2, options.singular_eccentricity,
                                options.feedback_time_constant_s};
@@ -208,7 +210,7 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
     double dt = std::max(1e-3, 1e-3 * std::min(arc.duration_s, orbital_period_s(x[0])));
     int failures = 0;
     while (t1 - t > 1e-12 * std::max(1.0, std::abs(t1))) {
-      if (r.steps % kCancelPollSteps == 0 && cancelled && cancelled()) {
+      if (r.steps % kReplayCancelPollSteps == 0 && cancelled && cancelled()) {
         return Error{ErrorCode::kCancelled, "replay cancelled", {}};
       }
       if (r.steps >= kMaxStepsPerArc || failures > kMaxConsecutiveRejections) {
@@ -219,7 +221,9 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
       dt = std::min(dt, t1 - t);
       const double t_before = t;
       const AngleStatus status = status_at(guidance, t, x);
-      if (stepper.try_step(rhs, x, t, dt) == odeint::success) {
+      const bool accepted = stepper.try_step(rhs, x, t, dt) == odeint::success;
+      if (control.on_work) control.on_work(WorkReport{0, 0, 1});
+      if (accepted) {
         ++r.steps;
         const double taken = t - t_before;
         if (status == AngleStatus::kSaturated) {

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <random>
 
@@ -366,6 +368,130 @@ TEST(FitValidation, RejectsADesignMatrixBeyondTheResourceCap) {
   const auto violations = validate_fit(t, y, count_options(FitBasis::kFourier, 1001));
   ASSERT_EQ(violations.size(), 1u);
   EXPECT_EQ(violations[0].field, "coefficients");
+}
+
+// ---- Stop signal and budget (FitControl) ------------------------------------------------------
+
+// A "deadline" expressed in work: the stop signal turns on once `deadline_work` units of work
+// have been reported, wherever in a solve that falls. What was reported after that is the work
+// done after the deadline: the measure of how promptly a fit stops, independent of wall time.
+struct WorkDeadline {
+  std::int64_t deadline_work = 0;
+  std::int64_t work = 0;
+  std::int64_t solves = 0;
+  std::int64_t largest_solve = 0;
+  std::int64_t solves_after_deadline = 0;
+  std::int64_t work_after_deadline = 0;
+
+  FitControl control() {
+    FitControl c;
+    c.cancelled = [this] { return work >= deadline_work; };
+    c.on_work = [this](const WorkReport& r) {
+      // The part of this solve beyond the deadline counts as done after it.
+      const std::int64_t before = std::max<std::int64_t>(deadline_work - work, 0);
+      work_after_deadline += std::max<std::int64_t>(r.solve_work - before, 0);
+      if (work >= deadline_work) solves_after_deadline += r.solves;
+      work += r.solve_work;
+      solves += r.solves;
+      largest_solve = std::max(largest_solve, r.solve_work);
+    };
+    return c;
+  }
+};
+
+// A smooth history that needs a few hundred Chebyshev coefficients: a tolerance search of many
+// trial solves.
+struct ToleranceCase {
+  Eigen::VectorXd t = uniform_times(0.0, 1000.0, 1000);
+  Eigen::VectorXd y =
+      t.unaryExpr([](double s) { return std::sin(s / 10.0) * std::exp(-s / 900.0); });
+  FitOptions options = [] {
+    FitOptions o;
+    o.basis = FitBasis::kChebyshev;
+    o.max_residual = 1e-10;
+    return o;
+  }();
+};
+
+TEST(FitControl, ToleranceSearchStopsAtTheFirstPollAfterADeadlineInWork) {
+  ToleranceCase c;
+  WorkDeadline unbounded;
+  unbounded.deadline_work = std::numeric_limits<std::int64_t>::max();
+  const auto full = fit_history(c.t, c.y, c.options, unbounded.control());
+  ASSERT_TRUE(full.ok()) << full.error().message;
+  ASSERT_GE(full->trials, 8);  // many solves: room for a deadline in the middle
+
+  WorkDeadline d;
+  d.deadline_work = unbounded.work / 3;  // inside some solve of the search
+  const auto stopped = fit_history(c.t, c.y, c.options, d.control());
+  ASSERT_FALSE(stopped.ok());
+  EXPECT_EQ(stopped.error().code, ErrorCode::kCancelled);
+  // Only the solve the deadline fell in ran on after it: no new solve started.
+  EXPECT_EQ(d.solves_after_deadline, 0);
+  EXPECT_LE(d.work_after_deadline, d.largest_solve);
+  // Its solves are at most 1000 samples × a few hundred coefficients²: under 100 ms of work at
+  // the measured rate.
+  EXPECT_LE(d.work_after_deadline, kFitWorkPer100Ms);
+  EXPECT_LT(d.work, unbounded.work);
+}
+
+TEST(FitControl, SolveOverThePerSolveBudgetIsRefusedBeforeItStartsWithTheFigures) {
+  const Eigen::VectorXd t = uniform_times(0.0, 100.0, 5000);
+  const Eigen::VectorXd y = t.array().sin();
+  FitControl control;
+  control.budget.max_solve_work = 1'000'000;
+  std::int64_t solves = 0;
+  control.on_work = [&](const WorkReport& r) { solves += r.solves; };
+  const auto fit = fit_history(t, y, count_options(FitBasis::kChebyshev, 101), control);
+  ASSERT_FALSE(fit.ok());
+  EXPECT_EQ(fit.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_EQ(solves, 0);
+  const std::string& m = fit.error().message;
+  EXPECT_NE(m.find("5000 samples x 101 coefficients"), std::string::npos) << m;
+  EXPECT_NE(m.find("5.1005e+07"), std::string::npos) << m;  // 5000 × 101², %g
+  EXPECT_NE(m.find("per-solve budget of 1e+06"), std::string::npos) << m;
+  EXPECT_EQ(m.find("000000"), std::string::npos) << m;  // no std::to_string of doubles
+}
+
+TEST(FitControl, MemoryOfOneSolveOverItsBudgetIsRefusedNamingTheBytes) {
+  const Eigen::VectorXd t = uniform_times(0.0, 100.0, 1000);
+  const Eigen::VectorXd y = t.array().cos();
+  FitControl control;
+  control.budget.max_solve_bytes = 1 << 20;
+  const auto fit = fit_history(t, y, count_options(FitBasis::kChebyshev, 100), control);
+  ASSERT_FALSE(fit.ok());
+  EXPECT_EQ(fit.error().code, ErrorCode::kBudgetExceeded);
+  // 1000 × 100 × 8 bytes × 2 copies (QR).
+  EXPECT_EQ(fit_solve_bytes(1000, 100, LeastSquaresSolver::kColPivHouseholderQr), 1'600'000);
+  EXPECT_NE(fit.error().message.find("1.6e+06 bytes"), std::string::npos) << fit.error().message;
+}
+
+TEST(FitControl, ToleranceSearchNeverSpendsBeyondTheRequestBudget) {
+  ToleranceCase c;
+  FitControl control;
+  control.budget.max_request_work = 20'000'000;
+  std::int64_t work = 0;
+  control.on_work = [&](const WorkReport& r) { work += r.solve_work; };
+  const auto fit = fit_history(c.t, c.y, c.options, control);
+  ASSERT_FALSE(fit.ok());
+  EXPECT_EQ(fit.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_LE(work, *control.budget.max_request_work);
+  EXPECT_NE(fit.error().message.find("per-request budget of 2e+07"), std::string::npos)
+      << fit.error().message;
+}
+
+TEST(FitErrors, ToleranceNotReachedPrintsNumbersInGStyle) {
+  const Eigen::VectorXd t = uniform_times(0.0, 1.0, 50);
+  const Eigen::VectorXd y = t.unaryExpr([](double s) { return s < 0.5 ? 0.0 : 1.0; });
+  FitOptions o;
+  o.basis = FitBasis::kChebyshev;
+  o.max_residual = 1e-9;
+  o.max_coefficients = 5;
+  const auto fit = fit_history(t, y, o);
+  ASSERT_FALSE(fit.ok());
+  EXPECT_NE(fit.error().message.find("max_residual: 1e-09 not reached"), std::string::npos)
+      << fit.error().message;
+  EXPECT_EQ(fit.error().message.find("0.000000"), std::string::npos);
 }
 
 }  // namespace

@@ -377,7 +377,8 @@ TEST(Replay, RejectsBadOptionsNamingTheField) {
 
 TEST(Replay, CancellationStopsTheReplay) {
   const Planned& p = planned(1.0, 1.0);
-  const auto r = replay_transfer(p.request, p.plan, ReplayOptions{}, [] { return true; });
+  const auto r =
+      replay_transfer(p.request, p.plan, ReplayOptions{}, FitControl{[] { return true; }, {}, {}});
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kCancelled);
 }
@@ -393,6 +394,56 @@ TEST(Replay, ValueFeedbackOptionStillTracksEachPhaseAlone) {
   const auto r = replay_transfer(p.request, p.plan, o);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_LT(std::abs(r->final_inclination_error_deg), kTargetInclinationDeg);
+}
+
+TEST(Replay, StopsWithinOnePollPeriodOfStepsAfterADeadlineCountedInSteps) {
+  // The deadline is a step count: the stop signal turns on after that many integrator steps;
+  // steps reported after it are the work done after the deadline.
+  const Planned& p = planned(0.1, 1.0);
+  ReplayOptions o;
+  o.fits = {};
+  std::int64_t steps = 0;
+  std::int64_t deadline_steps = std::numeric_limits<std::int64_t>::max();
+  FitControl control;
+  control.cancelled = [&] { return steps >= deadline_steps; };
+  control.on_work = [&](const WorkReport& r) { steps += r.replay_steps; };
+  ASSERT_TRUE(replay_transfer(p.request, p.plan, o, control).ok());
+  const std::int64_t total_steps = steps;
+  ASSERT_GT(total_steps, 100);
+  steps = 0;
+  deadline_steps = total_steps / 2 + 7;  // not on a poll (polls: each arc start, every 256)
+  const auto r = replay_transfer(p.request, p.plan, o, control);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kCancelled);
+  // A poll every kReplayCancelPollSteps accepted steps; the steps tried include the few
+  // rejected ones.
+  EXPECT_LE(steps - deadline_steps, kReplayCancelPollSteps + 16) << total_steps;
+}
+
+TEST(TransferFit, RequestOverItsWorkBudgetIsRefusedBeforeAnySolveNamingTheFigures) {
+  const Planned& p = planned(1.0, 1.0);
+  FitControl control;
+  control.budget.max_request_work = 100'000'000;  // the paper's fits need 5.1e8
+  std::int64_t solves = 0;
+  control.on_work = [&](const WorkReport& r) { solves += r.solves; };
+  const auto fits = fit_transfer(p.plan, paper_fit_options(), control);
+  ASSERT_FALSE(fits.ok());
+  EXPECT_EQ(fits.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_EQ(solves, 0);
+  EXPECT_NE(fits.error().message.find("per-request budget of 1e+08"), std::string::npos)
+      << fits.error().message;
+}
+
+TEST(TransferFit, StopSignalBetweenArcsEndsTheFitsAfterTheCurrentSolve) {
+  const Planned& p = planned(1.0, 1.0);
+  std::int64_t solves = 0;
+  FitControl control;
+  control.cancelled = [&] { return solves >= 1; };  // the deadline passes during the first solve
+  control.on_work = [&](const WorkReport& r) { solves += r.solves; };
+  const auto fits = fit_transfer(p.plan, paper_fit_options(), control);
+  ASSERT_FALSE(fits.ok());
+  EXPECT_EQ(fits.error().code, ErrorCode::kCancelled);
+  EXPECT_EQ(solves, 1);
 }
 
 }  // namespace

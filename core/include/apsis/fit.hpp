@@ -27,10 +27,12 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
 #include "apsis/error.hpp"
+#include "apsis/transfer.hpp"
 
 namespace apsis {
 
@@ -58,6 +60,65 @@ inline constexpr double kDefaultFourierPeriodFactor = 2.0;
 inline constexpr double kMaxFourierPeriodFactor = 64.0;
 // The tolerance search stops after this many trial fits (doubling + bisection needs ~2·log2 m).
 inline constexpr int kMaxToleranceTrials = 64;
+
+// ---- Work: stop signal, budget, accounting ----------------------------------------------------
+//
+// One least-squares solve (QR or SVD of a design matrix) cannot be interrupted, so the fits are
+// stopped between solves and their size is bounded before each solve starts. Work is counted in
+// units of samples × coefficients² per solve (Householder QR costs about 2 flops per unit).
+// Measured on the development machine (2 shared cores, loaded): ColPivHouseholderQR runs at
+// 0.8e9 to 1.6e9 units/s (2241 × 317: 0.20 s; 896 × 563: 0.17 s; 31398 × 317: 3.9 s); the
+// service budget below is set from kMeasuredFitWorkUnitsPerS. Core applies no budget unless
+// given one; the server applies service_fit_budget().
+inline constexpr double kMeasuredFitWorkUnitsPerS = 1.1e9;
+// Largest single solve: its uninterruptible time is the worst delay between a stop signal and
+// the fit noticing it. 3e8 units (~0.27 s at the measured rate) admits the paper's counts at
+// 1 N/kg sampled every second (first burn 2241 × 317² = 2.25e8, recircularization 896 × 563² =
+// 2.84e8); a solve of at most 1.1e8 units stops within 100 ms.
+inline constexpr std::int64_t kDefaultMaxFitSolveWork = 300'000'000;
+// Every solve of one request (every arc, every trial count in tolerance mode): ~5 s of work.
+inline constexpr std::int64_t kDefaultMaxFitRequestWork =
+    static_cast<std::int64_t>(5.0 * kMeasuredFitWorkUnitsPerS);
+// Work of 100 ms at the measured rate (what "stops within 100 ms" means in work).
+inline constexpr std::int64_t kFitWorkPer100Ms =
+    static_cast<std::int64_t>(0.1 * kMeasuredFitWorkUnitsPerS);
+// Memory of one solve: the design matrix and the solver's factorized copy of it (QR: 2 copies;
+// BDCSVD: 3, with its thin U), 8 bytes per entry.
+inline constexpr std::int64_t kDefaultMaxFitSolveBytes = std::int64_t{128} << 20;  // 128 MiB
+inline constexpr int kQrDesignCopies = 2;
+inline constexpr int kSvdDesignCopies = 3;
+
+// Empty: no limit.
+struct FitBudget {
+  std::optional<std::int64_t> max_solve_work;
+  std::optional<std::int64_t> max_request_work;
+  std::optional<std::int64_t> max_solve_bytes;
+};
+inline FitBudget service_fit_budget() {
+  return FitBudget{kDefaultMaxFitSolveWork, kDefaultMaxFitRequestWork, kDefaultMaxFitSolveBytes};
+}
+
+// Work reported as it is done: one finished least-squares solve, or integrator steps of a replay.
+struct WorkReport {
+  std::int64_t solves = 0;
+  std::int64_t solve_work = 0;  // samples × coefficients² of those solves
+  std::int64_t replay_steps = 0;
+};
+using WorkObserver = std::function<void(const WorkReport&)>;
+
+// How a fit (or a replay) is run: the stop signal polled between solves and in every long loop
+// (returning true stops the work with ErrorCode::kCancelled), the budget enforced before each
+// solve (ErrorCode::kBudgetExceeded, naming the budget and the figures), and an optional observer
+// of the work done.
+struct FitControl {
+  CancelCheck cancelled;
+  FitBudget budget;
+  WorkObserver on_work;
+};
+
+// The work and memory of one solve of `samples` × `coefficients`.
+std::int64_t fit_solve_work(std::int64_t samples, int coefficients);
+std::int64_t fit_solve_bytes(std::int64_t samples, int coefficients, LeastSquaresSolver solver);
 
 struct FitOptions {
   FitBasis basis = FitBasis::kFourier;
@@ -103,9 +164,11 @@ std::vector<FieldViolation> validate_fit(const Eigen::Ref<const Eigen::VectorXd>
 // input. Tolerance mode: the smallest count whose max residual ≤ the tolerance, found by doubling
 // then bisection (assumes the max residual does not grow with the count); kNotConverged, with the
 // best max residual reached in the message, when the largest allowed count does not meet it.
+// `control`: the stop signal is polled before every solve (and while the design matrix is built);
+// the budget is checked before every solve.
 Expected<FitResult> fit_history(const Eigen::Ref<const Eigen::VectorXd>& times_s,
                                 const Eigen::Ref<const Eigen::VectorXd>& values,
-                                const FitOptions& options);
+                                const FitOptions& options, const FitControl& control = {});
 
 // Evaluates a basis directly from coefficients (layout above), e.g. to build test histories.
 double evaluate_basis(FitBasis basis, const Eigen::Ref<const Eigen::VectorXd>& coefficients,

@@ -115,9 +115,14 @@ struct ArcFit {
 
 // Fits every burn arc of the selected phases. Needs the plan's history (history_step_s): field
 // "history" when it is empty. Errors of one arc's fit name "<phase>.<field>" (e.g.
-// "plane_change.coefficients") and the arc in the description.
+// "plane_change.coefficients") and the arc in the description. `control`: the stop signal is
+// polled between arcs and inside each fit (fit_history); with coefficient counts, the whole
+// request's work (samples × coefficients² summed over the arcs) is checked against
+// control.budget.max_request_work before any solve, and every solve against the per-solve
+// budgets (kBudgetExceeded naming the budget and the figures).
 Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
-                                           const TransferFitOptions& options);
+                                           const TransferFitOptions& options,
+                                           const FitControl& control = {});
 
 // ---- Replay -----------------------------------------------------------------------------------
 
@@ -181,8 +186,11 @@ struct ReplayResult {
 // from the fits of the selected phases (eq. 13 yaw given the planned pitch on e arcs, eq. 17
 // pitch with the planned yaw on i arcs) or, for unselected phases, the planned angles
 // interpolated linearly from the history. The plan needs its history (history_step_s).
+// `control` is passed to fit_transfer; its stop signal is also polled between arcs and every
+// kReplayCancelPollSteps integrator steps, and every step is reported to control.on_work.
+inline constexpr int kReplayCancelPollSteps = 256;
 Expected<ReplayResult> replay_transfer(const TransferRequest& request, const TransferPlan& plan,
                                        const ReplayOptions& options,
-                                       const CancelCheck& cancelled = {});
+                                       const FitControl& control = {});
 
 }  // namespace apsis
