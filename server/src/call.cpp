@@ -10,6 +10,15 @@ StopCause poll_context(grpc::ServerContext* context) {
   return StopCause::kNone;
 }
 
+std::optional<Clock::time_point> steady_deadline(const grpc::ServerContext* context) {
+  const auto deadline = context->deadline();
+  if (deadline == std::chrono::system_clock::time_point::max()) return std::nullopt;
+  const auto left = deadline - std::chrono::system_clock::now();
+  // Far-future deadlines (years) are none: no overflow of the steady clock.
+  if (left > std::chrono::hours(24 * 365)) return std::nullopt;
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(left);
+}
+
 grpc::Status failure_status(const std::string& internal_error, const Error* error, StopCause cause,
                             const std::string& what) {
   const std::string prefix = what.empty() ? "" : what + ": ";

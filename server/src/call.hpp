@@ -13,6 +13,8 @@
 #include <condition_variable>
 #include <exception>
 #include <functional>
+#include <limits>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -59,27 +61,14 @@ inline Job<TransferPlan> plan_job(const Planner& planner, TransferRequest reques
   };
 }
 
-// Runs jobs on a few worker threads. The workers only ever look at an atomic stop flag (set by
-// stop()); the call's handler thread watches the gRPC context and calls stop(). The destructor
-// stops and joins every worker, so no computation outlives the call.
-template <typename Result>
-class Computation {
+// The stop signal of one call, shared by its workers: a flag set by stop() (client cancel,
+// shutdown, a failed sibling) and the call's deadline, which the workers check themselves at
+// every poll, so a computation notices its deadline at its next poll, not at the handler's.
+class StopSignal {
  public:
-  Computation(std::vector<Job<Result>> jobs, int threads,
-              EndsCall failure_ends_call = every_failure_ends_call)
-      : jobs_(std::move(jobs)), outcomes_(jobs_.size()), ends_call_(failure_ends_call) {
-    const int workers = std::min(std::max(threads, 1), static_cast<int>(jobs_.size()));
-    workers_.reserve(static_cast<std::size_t>(std::max(workers, 0)));
-    for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { work(); });
-  }
-  ~Computation() {
-    stop(StopCause::kClientCancelled);
-    for (std::thread& t : workers_) t.join();
-  }
-  Computation(const Computation&) = delete;
-  Computation& operator=(const Computation&) = delete;
+  explicit StopSignal(WorkCounters* work = nullptr) : work_(work) {}
 
-  // Asks every worker to stop; the first cause is kept.
+  // Sets the flag; the first cause is kept.
   void stop(StopCause cause) {
     {
       std::lock_guard lock(mutex_);
@@ -87,10 +76,109 @@ class Computation {
     }
     stopped_.store(true, std::memory_order_relaxed);
   }
-  StopCause cause() const {
+  void stop_at(std::optional<Clock::time_point> deadline) {
+    if (deadline) deadline_ticks_.store(deadline->time_since_epoch().count());
+  }
+  // Whether the call should stop (no side effect): the flag or the deadline.
+  [[nodiscard]] bool signalled() const {
+    if (stopped_.load(std::memory_order_relaxed)) return true;
+    const Clock::rep deadline = deadline_ticks_.load(std::memory_order_relaxed);
+    return deadline != kNoDeadline && Clock::now().time_since_epoch().count() >= deadline;
+  }
+  // signalled(), and a passed deadline becomes the stop cause.
+  [[nodiscard]] bool notice() {
+    const bool stop_now = signalled();
+    if (stop_now && !stopped_.load(std::memory_order_relaxed)) stop(StopCause::kDeadline);
+    return stop_now;
+  }
+  // What a computation's CancelCheck does: counts the poll, notices the deadline.
+  [[nodiscard]] bool poll() {
+    const bool stop_now = notice();
+    if (work_ != nullptr) {
+      work_->cancel_polls.fetch_add(1, std::memory_order_relaxed);
+      if (stop_now) work_->cancel_polls_after_stop.fetch_add(1, std::memory_order_relaxed);
+    }
+    return stop_now;
+  }
+  [[nodiscard]] StopCause cause() const {
     std::lock_guard lock(mutex_);
     return cause_;
   }
+  [[nodiscard]] CancelCheck check() {
+    return [this] { return poll(); };
+  }
+
+ private:
+  static constexpr Clock::rep kNoDeadline = std::numeric_limits<Clock::rep>::max();
+  WorkCounters* const work_;
+  std::atomic<bool> stopped_{false};
+  std::atomic<Clock::rep> deadline_ticks_{kNoDeadline};
+  mutable std::mutex mutex_;
+  StopCause cause_ = StopCause::kNone;
+};
+
+// The call's deadline on the steady clock; none when it has none.
+std::optional<Clock::time_point> steady_deadline(const grpc::ServerContext* context);
+
+struct ComputationSettings {
+  int threads = 1;
+  EndsCall ends_call = every_failure_ends_call;
+  // Flow control (a sweep, whose handler takes the outcomes in order): job i starts only while
+  // i < taken + max_unsent, so at most max_unsent jobs are computed or computing and not yet
+  // taken by the handler. Empty: no limit.
+  std::optional<int> max_unsent;
+  // The stop signal, when the caller needs it too (to attribute work); made here otherwise.
+  std::shared_ptr<StopSignal> signal;
+  // Where polls and held levels are counted (may be null).
+  WorkCounters* work = nullptr;
+  // The call's deadline (steady_deadline()).
+  std::optional<Clock::time_point> deadline;
+};
+
+// Runs jobs on a few worker threads. The workers only ever look at the stop signal (set by
+// stop() or by the deadline); the call's handler thread watches the gRPC context and calls
+// stop(). The destructor stops and joins every worker, so no computation outlives the call.
+template <typename Result>
+class Computation {
+ public:
+  Computation(std::vector<Job<Result>> jobs, int threads,
+              EndsCall failure_ends_call = every_failure_ends_call)
+      : Computation(std::move(jobs),
+                    ComputationSettings{threads, failure_ends_call, {}, {}, {}, {}}) {}
+  Computation(std::vector<Job<Result>> jobs, ComputationSettings settings)
+      : jobs_(std::move(jobs)),
+        outcomes_(jobs_.size()),
+        ends_call_(settings.ends_call),
+        max_unsent_(settings.max_unsent),
+        work_(settings.work),
+        signal_(settings.signal ? std::move(settings.signal)
+                                : std::make_shared<StopSignal>(settings.work)) {
+    signal_->stop_at(settings.deadline);
+    const int workers = std::min(std::max(settings.threads, 1), static_cast<int>(jobs_.size()));
+    workers_.reserve(static_cast<std::size_t>(std::max(workers, 0)));
+    for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { work(); });
+  }
+  ~Computation() {
+    stop(StopCause::kClientCancelled);
+    for (std::thread& t : workers_) t.join();
+    if (max_unsent_ && work_ != nullptr && held_ > 0) {
+      work_->update_sweep([held = held_](WorkCounters::SweepState& s) { s.levels_held -= held; });
+    }
+  }
+  Computation(const Computation&) = delete;
+  Computation& operator=(const Computation&) = delete;
+
+  // Asks every worker to stop; the first cause is kept.
+  void stop(StopCause cause) {
+    signal_->stop(cause);
+    {
+      std::lock_guard lock(mutex_);  // no worker misses the wake-up between check and wait
+    }
+    room_.notify_all();
+  }
+  // The call's deadline: the workers stop at their next poll once it has passed.
+  void stop_at(std::optional<Clock::time_point> deadline) { signal_->stop_at(deadline); }
+  StopCause cause() const { return signal_->cause(); }
   // The first job whose failure ended the call.
   std::optional<std::size_t> first_failure() const {
     std::lock_guard lock(mutex_);
@@ -105,7 +193,16 @@ class Computation {
     if (!ready(index) && !done_.wait_for(lock, timeout, [&] { return ready(index); })) {
       return std::nullopt;
     }
-    return std::exchange(outcomes_[index], Outcome<Result>{});
+    Outcome<Result> out = std::exchange(outcomes_[index], Outcome<Result>{});
+    taken_ = std::max(taken_, index + 1);
+    const bool held = out.ok();
+    held_ -= held ? 1 : 0;
+    if (held && max_unsent_ && work_ != nullptr) {
+      work_->update_sweep([](WorkCounters::SweepState& s) { --s.levels_held; });
+    }
+    lock.unlock();
+    room_.notify_all();
+    return out;
   }
 
  private:
@@ -113,11 +210,28 @@ class Computation {
     return outcomes_[index].result.has_value() || !outcomes_[index].internal_error.empty();
   }
 
+  // Flow control: waits until job `index` may start; false when stopped meanwhile.
+  bool wait_for_room(std::size_t index) {
+    if (!max_unsent_) return true;
+    const auto window = static_cast<std::size_t>(std::max(*max_unsent_, 1));
+    std::unique_lock lock(mutex_);
+    auto has_room = [&] { return signal_->signalled() || index < taken_ + window; };
+    if (has_room()) return !signal_->notice();
+    if (work_ != nullptr) {
+      work_->update_sweep([](WorkCounters::SweepState& s) { ++s.workers_waiting_for_reader; });
+    }
+    room_.wait(lock, has_room);
+    if (work_ != nullptr) {
+      work_->update_sweep([](WorkCounters::SweepState& s) { --s.workers_waiting_for_reader; });
+    }
+    return !signal_->notice();
+  }
+
   void work() {
-    const CancelCheck cancelled = [this] { return stopped_.load(std::memory_order_relaxed); };
+    const CancelCheck cancelled = signal_->check();
     for (;;) {
       const std::size_t index = next_.fetch_add(1);
-      if (index >= jobs_.size() || stopped_.load(std::memory_order_relaxed)) {
+      if (index >= jobs_.size() || signal_->notice() || !wait_for_room(index)) {
         // Jobs never started count as stopped.
         for (std::size_t i = index; i < jobs_.size(); i = next_.fetch_add(1)) {
           store(i, Outcome<Result>{Error{ErrorCode::kCancelled, "not started", {}}, {}});
@@ -144,6 +258,8 @@ class Computation {
 
   void store(std::size_t index, Outcome<Result> outcome) {
     const bool failed = ends_call(outcome);
+    const bool holds = outcome.ok();  // a finished level (stopped ones hold no plan)
+    int max_held = 0;
     {
       std::lock_guard lock(mutex_);
       if (failed && !first_failure_) {
@@ -151,6 +267,14 @@ class Computation {
         failure_ = outcome;
       }
       outcomes_[index] = std::move(outcome);
+      held_ += holds ? 1 : 0;
+      max_held = held_;
+    }
+    if (holds && max_unsent_ && work_ != nullptr) {
+      work_->update_sweep([max_held](WorkCounters::SweepState& s) {
+        ++s.levels_held;
+        s.max_levels_held = std::max(s.max_levels_held, max_held);
+      });
     }
     if (failed) stop(StopCause::kSiblingFailed);
     done_.notify_all();
@@ -158,12 +282,16 @@ class Computation {
 
   const std::vector<Job<Result>> jobs_;
   std::atomic<std::size_t> next_{0};
-  std::atomic<bool> stopped_{false};
   mutable std::mutex mutex_;
   std::condition_variable done_;
+  std::condition_variable room_;
   std::vector<Outcome<Result>> outcomes_;
   const EndsCall ends_call_;
-  StopCause cause_ = StopCause::kNone;
+  const std::optional<int> max_unsent_;
+  WorkCounters* const work_;
+  const std::shared_ptr<StopSignal> signal_;
+  std::size_t taken_ = 0;  // outcomes [0, taken_) handed to the handler (a sweep takes in order)
+  int held_ = 0;           // finished (ok) outcomes stored and not yet taken
   std::optional<std::size_t> first_failure_;
   Outcome<Result> failure_;
   std::vector<std::thread> workers_;  // last: started once everything above exists
@@ -173,10 +301,12 @@ class Computation {
 StopCause poll_context(grpc::ServerContext* context);
 
 // Waits for job `index`, stopping the computation when the call is cancelled or its deadline
-// passes (the job then comes back as kCancelled, promptly).
+// passes (the job then comes back as kCancelled, promptly). Also hands the call's deadline to
+// the computation's stop signal, which its workers check at every poll.
 template <typename Result>
 Outcome<Result> await_job(grpc::ServerContext* context, Computation<Result>& computation,
                           std::size_t index, std::chrono::milliseconds poll_interval) {
+  computation.stop_at(steady_deadline(context));
   for (;;) {
     if (std::optional<Outcome<Result>> outcome = computation.wait_for(index, poll_interval)) {
       return std::move(*outcome);

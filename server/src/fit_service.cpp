@@ -1,5 +1,7 @@
 // TransferPlannerServiceImpl::FitControlHistory: plan, fit the selected phases, replay.
 
+#include <atomic>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -20,27 +22,52 @@ struct FitResult {
   std::optional<ReplayResult> replay;
 };
 
-// Plans, fits and (optionally) replays; the planner and the replay see the stop signal through
-// `cancelled`, the fit between stages.
+enum class Replay { kNo, kYes };
+
+// The fit's control: the call's stop signal, the service's budget, and the work counted into
+// `work` (after the stop signal too: how promptly the fit stopped).
+FitControl fit_control(const CancelCheck& cancelled, const FitBudget& budget,
+                       const std::shared_ptr<call::StopSignal>& signal, WorkCounters& work) {
+  FitControl control;
+  control.cancelled = cancelled;
+  control.budget = budget;
+  control.on_work = [signal, &work](const WorkReport& report) {
+    const bool after_stop = signal->signalled();
+    auto add = [](std::atomic<std::int64_t>& counter, std::int64_t amount) {
+      if (amount != 0) counter.fetch_add(amount, std::memory_order_relaxed);
+    };
+    add(work.fit_solves, report.solves);
+    add(work.fit_work, report.solve_work);
+    add(work.replay_steps, report.replay_steps);
+    if (after_stop) {
+      add(work.fit_solves_after_stop, report.solves);
+      add(work.fit_work_after_stop, report.solve_work);
+      add(work.replay_steps_after_stop, report.replay_steps);
+    }
+  };
+  return control;
+}
+
+// Plans, fits and (optionally) replays; each stage sees the stop signal through `cancelled`.
 Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& request,
-                                 const TransferFitOptions& options, bool replay,
-                                 const CancelCheck& cancelled) {
+                                 const TransferFitOptions& options, Replay replay,
+                                 const CancelCheck& cancelled, const FitControl& control) {
   const Error stopped{ErrorCode::kCancelled, "stopped", {}};
   auto plan = planner(request, cancelled);
   if (!plan.ok()) return plan.error();
   FitResult result;
   result.plan = std::move(*plan);
   if (cancelled()) return stopped;
-  if (replay) {
+  if (replay == Replay::kYes) {
     ReplayOptions replay_options;
     replay_options.fits = options;
-    auto replayed = replay_transfer(request, result.plan, replay_options, cancelled);
+    auto replayed = replay_transfer(request, result.plan, replay_options, control);
     if (!replayed.ok()) return map_fit_error(replayed.error());
     result.fits = replayed->fits;
     result.replay = std::move(*replayed);
     return result;
   }
-  auto fits = fit_transfer(result.plan, options);
+  auto fits = fit_transfer(result.plan, options, control);
   if (!fits.ok()) return map_fit_error(fits.error());
   result.fits = std::move(*fits);
   return result;
@@ -63,12 +90,19 @@ grpc::Status TransferPlannerServiceImpl::FitControlHistory(
     const auto permit = limiter_.try_acquire();
     if (!permit) return call::busy_status(limiter_.limit());
     const TransferRequest core = fit_transfer_request(*request);
+    auto signal = std::make_shared<call::StopSignal>(options_.work.get());
+    signal->stop_at(call::steady_deadline(context));
     std::vector<call::Job<FitResult>> jobs;
-    jobs.push_back([this, &core, options = fit_options(*request),
-                    replay = request->replay()](const CancelCheck& cancelled) {
-      return plan_and_fit(options_.planner, core, options, replay, cancelled);
+    jobs.push_back([this, &core, signal, options = fit_options(*request),
+                    replay = request->replay() ? Replay::kYes : Replay::kNo](
+                       const CancelCheck& cancelled) {
+      return plan_and_fit(options_.planner, core, options, replay, cancelled,
+                          fit_control(cancelled, options_.fit_budget, signal, *options_.work));
     });
-    call::Computation<FitResult> computation(std::move(jobs), 1);
+    call::ComputationSettings settings;
+    settings.signal = signal;
+    settings.work = options_.work.get();
+    call::Computation<FitResult> computation(std::move(jobs), std::move(settings));
     call::Outcome<FitResult> outcome =
         call::await_job(context, computation, 0, options_.cancel_poll_interval);
     if (!outcome.ok()) return call::failure_status(outcome, computation.cause(), "");

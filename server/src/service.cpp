@@ -45,7 +45,9 @@ std::string default_served_by() {
 }
 
 TransferPlannerServiceImpl::TransferPlannerServiceImpl(ServiceOptions options)
-    : options_(std::move(options)), limiter_(std::max(1, options_.max_concurrent)) {}
+    : options_(std::move(options)), limiter_(std::max(1, options_.max_concurrent)) {
+  if (!options_.work) options_.work = std::make_shared<WorkCounters>();
+}
 
 grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* context,
                                                       const v1::PlanTransferRequest* request,
@@ -62,7 +64,10 @@ grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* conte
     if (!permit) return call::busy_status(limiter_.limit());
     std::vector<call::Job<TransferPlan>> jobs;
     jobs.push_back(call::plan_job(options_.planner, to_core(*request)));
-    Computation<TransferPlan> computation(std::move(jobs), 1);
+    call::ComputationSettings settings;
+    settings.work = options_.work.get();
+    settings.deadline = call::steady_deadline(context);
+    Computation<TransferPlan> computation(std::move(jobs), std::move(settings));
     Outcome<TransferPlan> outcome =
         call::await_job(context, computation, 0, options_.cancel_poll_interval);
     if (!outcome.ok()) return call::failure_status(outcome, computation.cause(), "");
@@ -93,7 +98,12 @@ grpc::Status TransferPlannerServiceImpl::SweepThrustLevels(
       at_level.thrust_to_mass_n_per_kg = level;
       jobs.push_back(call::plan_job(options_.planner, std::move(at_level)));
     }
-    Computation<TransferPlan> computation(std::move(jobs), options_.sweep_threads);
+    call::ComputationSettings settings;
+    settings.threads = options_.sweep_threads;
+    settings.max_unsent = std::max(1, options_.sweep_max_held_levels);
+    settings.work = options_.work.get();
+    settings.deadline = call::steady_deadline(context);
+    Computation<TransferPlan> computation(std::move(jobs), std::move(settings));
     for (std::size_t i = 0; i < levels.size(); ++i) {
       Outcome<TransferPlan> outcome =
           call::await_job(context, computation, i, options_.cancel_poll_interval);
@@ -113,6 +123,7 @@ grpc::Status TransferPlannerServiceImpl::SweepThrustLevels(
         computation.stop(StopCause::kClientCancelled);
         return grpc::Status(grpc::StatusCode::CANCELLED, "client went away during the sweep");
       }
+      options_.work->update_sweep([](WorkCounters::SweepState& s) { ++s.levels_written; });
     }
     return grpc::Status::OK;
   });

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <mutex>
 
 #include "apsis/server/validation.hpp"
@@ -12,10 +13,6 @@ namespace apsis::server::testing {
 namespace {
 
 using std::chrono::milliseconds;
-
-// See service_test.cpp: the bound on how long a stopped computation may run on. Core polls
-// its cancel check every few hundred integration steps (well under a millisecond each).
-constexpr milliseconds kPromptStop{500};
 
 v1::PlanTransferResponse plan(TestServer& t, v1::PlanTransferRequest request) {
   grpc::ClientContext context;
@@ -61,19 +58,23 @@ TEST(RealPlanner, HistoryIsSampledAtTheRequestedStep) {
 
 TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
   // The slowest valid input, 1e-3 N/kg (thousands of revolutions), at the most levels a sweep
-  // may have: seconds of work for the 2 workers; the deadline is 300 ms.
+  // may have: seconds of work for the 2 workers; the deadline is 300 ms. Promptness is counted
+  // in work, not wall time: the workers check the deadline at every poll of the stop signal,
+  // which core's phase engine makes every 16 integrator steps (a few microseconds each: the
+  // whole eight-level sweep is 13 ms), so a level that polls once after the deadline and
+  // returns ran at most 16 steps past it, far under 100 ms on any machine.
+  constexpr int kThreads = 2;
   std::mutex mutex;
   int finished = 0;
   int cancelled_count = 0;
-  Clock::time_point last_return{};
   ServiceOptions options;
-  options.sweep_threads = 2;
+  options.sweep_threads = kThreads;
+  const std::shared_ptr<WorkCounters> work = options.work;
   options.planner = [&](const TransferRequest& r, const CancelCheck& cancelled) {
     auto result = plan_transfer(r, cancelled);
     std::lock_guard lock(mutex);
     ++finished;
     if (!result.ok() && result.error().code == ErrorCode::kCancelled) ++cancelled_count;
-    last_return = Clock::now();
     return result;
   };
   TestServer t(std::move(options));
@@ -82,20 +83,62 @@ TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
     request.add_thrust_to_mass_n_per_kg(kMinThrustToMassNPerKg);
   }
   grpc::ClientContext context;
-  const auto steady_deadline = Clock::now() + milliseconds(300);
   context.set_deadline(std::chrono::system_clock::now() + milliseconds(300));
   auto reader = t.stub->SweepThrustLevels(&context, request);
   v1::SweepThrustLevelsResponse response;
-  int received = 0;
-  while (reader->Read(&response)) ++received;
+  while (reader->Read(&response)) {
+  }
   EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   // The handler joins its workers before the call ends on the server, so once the server has
-  // shut down every computation has returned.
+  // shut down every computation has returned and every count is final.
   t.server->shutdown(milliseconds(0));
   std::lock_guard lock(mutex);
   EXPECT_LT(finished, kMaxThrustLevelsPerSweep);  // the later levels were never started
   EXPECT_GE(cancelled_count, 1);                  // the running ones were stopped, not finished
-  EXPECT_LT(last_return - steady_deadline, kPromptStop);
+  // At most one poll after the deadline per level running at it, then each returned.
+  EXPECT_GE(work->cancel_polls_after_stop.load(), 1);
+  EXPECT_LE(work->cancel_polls_after_stop.load(), kThreads);
+}
+
+TEST(RealPlanner, PapersStrategyPlanNamesItselfAndCarriesConsistentBounds) {
+  TestServer t(ServiceOptions{});
+  v1::PlanTransferRequest request = paper_plan_request(10.0);
+  request.set_strategy(v1::STRATEGY_SPENCER_CULP);
+  const v1::PlanTransferResponse response = plan(t, request);
+  EXPECT_EQ(response.strategy(), v1::STRATEGY_SPENCER_CULP);
+  const auto& b = response.bounds();
+  EXPECT_GT(b.impulsive_optimum_mps(), 0.0);
+  EXPECT_LT(b.impulsive_optimum_mps(), response.effective_delta_v().total_mps());
+  EXPECT_LE(b.impulsive_optimum_mps(), response.impulsive_delta_v().total_mps());
+  EXPECT_NEAR(b.gap_to_impulsive_optimum_percent(),
+              (response.effective_delta_v().total_mps() / b.impulsive_optimum_mps() - 1.0) * 100.0,
+              1e-6);
+  // UNSPECIFIED is the same plan.
+  EXPECT_EQ(plan(t, paper_plan_request(10.0)).SerializeAsString(), response.SerializeAsString());
+}
+
+TEST(RealPlanner, TradeReferenceIsThePapersPlanAndEveryPointIsAPlanOrAReason) {
+  TestServer t(ServiceOptions{});
+  const v1::PlanTransferResponse paper = plan(t, paper_plan_request(1000.0));
+  v1::TradePropellantAgainstTimeRequest request;
+  request.set_thrust_to_mass_n_per_kg(1000.0);
+  request.add_max_transfer_time_s(2.0 * paper.transfer_time_s());
+  grpc::ClientContext context;
+  auto reader = t.stub->TradePropellantAgainstTime(&context, request);
+  std::vector<v1::TradePropellantAgainstTimeResponse> points;
+  v1::TradePropellantAgainstTimeResponse point;
+  while (reader->Read(&point)) points.push_back(point);
+  const grpc::Status status = reader->Finish();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_EQ(points.size(), 1u);
+  EXPECT_EQ(points[0].reference().SerializeAsString(), paper.SerializeAsString());
+  EXPECT_EQ(points[0].bounds().impulsive_optimum_mps(), paper.bounds().impulsive_optimum_mps());
+  if (points[0].has_plan()) {
+    EXPECT_EQ(points[0].plan().strategy(), v1::STRATEGY_MINIMUM_PROPELLANT);
+    EXPECT_LE(points[0].plan().transfer_time_s(), points[0].max_transfer_time_s() * (1 + 1e-9));
+  } else {
+    EXPECT_FALSE(points[0].failure().type().empty());
+  }
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -290,6 +291,99 @@ TEST(FitControlHistory, DeadlineStopsTheComputation) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   EXPECT_TRUE(holding.wait_all_exited(1));
   EXPECT_EQ(holding.stopped_by_cancel(), 1);
+}
+
+// The fake plan of the fit-deadline tests: 100 arcs of 2000 samples; at 201 coefficients each
+// solve is 2000 × 201² = 8.1e7 work units (under 100 ms of work at kMeasuredFitWorkUnitsPerS)
+// and the 100 solves 8.1e9 units, seconds of work.
+constexpr int kManyArcs = 100;
+constexpr int kSamplesPerArc = 2000;
+constexpr int kManyArcsCoefficients = 201;
+
+Planner many_arcs_planner() {
+  auto plan = std::make_shared<TransferPlan>(fake_plan_with_history(kManyArcs, kSamplesPerArc));
+  return [plan](const TransferRequest&, const CancelCheck&) { return Expected<TransferPlan>(*plan); };
+}
+
+v1::FitControlHistoryRequest many_arcs_request() {
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, kManyArcsCoefficients);
+  request.set_basis(v1::FIT_BASIS_POLYNOMIAL);
+  return request;
+}
+
+TEST(FitControlHistory, FitStopsWithinOneSolveOfTheDeadlineCountedInWork) {
+  // Seconds of fits, a 300 ms deadline: the work counted after the deadline is at most the one
+  // solve it fell in (no solve starts after it), under 100 ms of work.
+  ServiceOptions options;
+  options.planner = many_arcs_planner();
+  options.fit_budget.max_request_work.reset();  // the request budget would refuse it up front
+  const std::shared_ptr<WorkCounters> work = options.work;
+  TestServer t(std::move(options));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(300));
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = t.stub->FitControlHistory(&context, many_arcs_request(), &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  // The handler joins its computation before the call ends: every count is final.
+  t.server->shutdown(std::chrono::milliseconds(0));
+  EXPECT_LT(work->fit_solves.load(), kManyArcs);  // stopped, not finished
+  EXPECT_LE(work->fit_solves_after_stop.load(), 1);
+  EXPECT_LE(work->fit_work_after_stop.load(),
+            fit_solve_work(kSamplesPerArc, kManyArcsCoefficients));
+  EXPECT_LE(work->fit_work_after_stop.load(), kFitWorkPer100Ms);
+}
+
+TEST(FitControlHistory, ClientCancelStopsTheFitWithinOneSolve) {
+  ServiceOptions options;
+  options.planner = many_arcs_planner();
+  options.fit_budget.max_request_work.reset();
+  const std::shared_ptr<WorkCounters> work = options.work;
+  TestServer t(std::move(options));
+  grpc::ClientContext context;
+  grpc::Status status;
+  std::thread caller([&] {
+    v1::FitControlHistoryResponse response;
+    status = t.stub->FitControlHistory(&context, many_arcs_request(), &response);
+  });
+  // Cancel once the fits are under way (a solve has been counted).
+  const auto give_up = Clock::now() + kEventTimeout;
+  while (work->fit_solves.load() == 0 && Clock::now() < give_up) std::this_thread::yield();
+  context.TryCancel();
+  caller.join();
+  t.server->shutdown(std::chrono::milliseconds(0));
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_LT(work->fit_solves.load(), kManyArcs);
+  EXPECT_LE(work->fit_solves_after_stop.load(), 1);
+}
+
+TEST(FitControlHistory, RequestOverTheWorkBudgetIsOutOfRangeBeforeAnySolveWithTheFigures) {
+  ServiceOptions options;
+  options.planner = many_arcs_planner();  // 8.1e9 units > the 5.5e9 request budget
+  const std::shared_ptr<WorkCounters> work = options.work;
+  TestServer t(std::move(options));
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, many_arcs_request(), &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  EXPECT_NE(status.error_message().find("8.0802e+09 work units"), std::string::npos)
+      << status.error_message();
+  EXPECT_NE(status.error_message().find("per-request budget of 5.5e+09"), std::string::npos)
+      << status.error_message();
+  EXPECT_EQ(work->fit_solves.load(), 0);
+}
+
+TEST(FitControlHistory, SolveOverThePerSolveBudgetIsOutOfRangeNamingIt) {
+  ServiceOptions options;
+  options.planner = [](const TransferRequest&, const CancelCheck&) {
+    return Expected<TransferPlan>(fake_plan_with_history(1, 20000));
+  };
+  TestServer t(std::move(options));
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 201);
+  request.set_basis(v1::FIT_BASIS_POLYNOMIAL);
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, request, &response);  // 20000 × 201² = 8.1e8 > 3e8
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  EXPECT_NE(status.error_message().find("per-solve budget of 3e+08"), std::string::npos)
+      << status.error_message();
 }
 
 }  // namespace

@@ -3,10 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <future>
+#include <memory>
 #include <thread>
 
 #include "apsis/server/conversion.hpp"
+#include "apsis/server/validation.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "test_support.hpp"
 
@@ -402,6 +405,88 @@ TEST(Shutdown, CallStillRunningAtTheEndOfTheGraceIsCancelledAndStops) {
   EXPECT_FALSE(in_flight.get().ok());
   ASSERT_TRUE(planner.wait_all_exited(1));
   expect_stopped_promptly(planner, 1, grace_end);
+}
+
+// ---- Flow control -----------------------------------------------------------------------------
+
+// A planner whose plans carry `samples` history samples (a ~100-byte message each): a few levels
+// fill the stream's flow-control window.
+Planner dense_planner(std::atomic<int>* entered, int samples) {
+  return [entered, samples](const TransferRequest& request, const CancelCheck&) {
+    entered->fetch_add(1);
+    TransferPlan plan = fake_plan(request);
+    plan.history.resize(static_cast<std::size_t>(samples));
+    for (int i = 0; i < samples; ++i) plan.history[static_cast<std::size_t>(i)].t_s = i;
+    return Expected<TransferPlan>(std::move(plan));
+  };
+}
+
+TEST(SweepFlowControl, AClientThatDoesNotReadHoldsAtMostTheBoundOfFinishedLevels) {
+  constexpr int kHeldLevels = 3;
+  std::atomic<int> entered{0};
+  ServiceOptions options = with_planner(dense_planner(&entered, 20000));  // ~2 MB per level
+  options.sweep_threads = 2;
+  options.sweep_max_held_levels = kHeldLevels;
+  const std::shared_ptr<WorkCounters> work = options.work;
+  TestServer t(std::move(options));
+  v1::SweepThrustLevelsRequest request;
+  for (int i = 0; i < kMaxThrustLevelsPerSweep; ++i) request.add_thrust_to_mass_n_per_kg(1.0 + i);
+  grpc::ClientContext context;
+  auto reader = t.stub->SweepThrustLevels(&context, request);  // and never read
+  // The workers run into the bound: the window of finished, unsent levels is full.
+  ASSERT_TRUE(work->wait_for_sweep(
+      [](const WorkCounters::SweepState& s) { return s.workers_waiting_for_reader > 0; },
+      kEventTimeout));
+  const int computed = entered.load();
+  const WorkCounters::SweepState state = work->sweep();
+  // Levels started <= levels written + the one being written + the bound; far from all 64.
+  EXPECT_LE(computed, state.levels_written + 1 + kHeldLevels);
+  EXPECT_LT(computed, kMaxThrustLevelsPerSweep / 2);
+  EXPECT_LE(state.max_levels_held, kHeldLevels);
+  context.TryCancel();
+  v1::SweepThrustLevelsResponse response;
+  while (reader->Read(&response)) {
+  }
+  EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_LE(work->sweep().max_levels_held, kHeldLevels);
+}
+
+TEST(SweepFlowControl, AReadingClientGetsEveryLevelInOrderThroughTheBound) {
+  std::atomic<int> entered{0};
+  ServiceOptions options = with_planner(dense_planner(&entered, 2000));
+  options.sweep_threads = 2;
+  options.sweep_max_held_levels = 1;  // tighter than the workers: still no deadlock
+  const std::shared_ptr<WorkCounters> work = options.work;
+  TestServer t(std::move(options));
+  v1::SweepThrustLevelsRequest request;
+  for (int i = 0; i < 16; ++i) request.add_thrust_to_mass_n_per_kg(1.0 + i);
+  grpc::ClientContext context;
+  auto reader = t.stub->SweepThrustLevels(&context, request);
+  const auto responses = read_all(*reader);
+  ASSERT_TRUE(reader->Finish().ok());
+  ASSERT_EQ(responses.size(), 16u);
+  for (int i = 0; i < 16; ++i) EXPECT_EQ(responses[static_cast<std::size_t>(i)].level_index(), i);
+  EXPECT_LE(work->sweep().max_levels_held, 1);
+  EXPECT_EQ(work->sweep().levels_held, 0);
+}
+
+TEST(Deadline, SweepWorkersPollOnceAfterTheDeadlineAndStop) {
+  // Work after the deadline, not wall time: each running level sees the deadline at its next
+  // poll (the workers check it themselves) and returns; no poll after that, no level started.
+  HoldingPlanner planner;
+  ServiceOptions options = with_planner(planner.planner());
+  options.sweep_threads = 2;
+  const std::shared_ptr<WorkCounters> work = options.work;
+  TestServer t(std::move(options));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + milliseconds(200));
+  auto reader = t.stub->SweepThrustLevels(&context, v1::SweepThrustLevelsRequest());
+  EXPECT_TRUE(read_all(*reader).empty());
+  EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  ASSERT_TRUE(planner.wait_all_exited(2));
+  EXPECT_EQ(planner.entered(), 2);
+  EXPECT_EQ(planner.stopped_by_cancel(), 2);
+  EXPECT_EQ(work->cancel_polls_after_stop.load(), 2);
 }
 
 }  // namespace

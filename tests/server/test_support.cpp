@@ -2,6 +2,8 @@
 
 #include <grpcpp/support/error_details.h>
 
+#include <cmath>
+
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 
@@ -25,6 +27,31 @@ TransferPlan fake_plan(const TransferRequest& request) {
   arc.phase = Phase::kFirstBurn;
   arc.duration_s = plan.transfer_time_s;
   plan.arcs.push_back(arc);
+  return plan;
+}
+
+TransferPlan fake_plan_with_history(int arcs, int samples_per_arc) {
+  TransferPlan plan;
+  const double duration_s = samples_per_arc - 1.0;
+  for (int j = 0; j < arcs; ++j) {
+    Arc arc;
+    arc.kind = ArcKind::kRecircularize;
+    arc.phase = Phase::kRecircularization;
+    arc.start_time_s = j * duration_s;
+    arc.duration_s = duration_s;
+    arc.start.elements = Equinoctial{42000.0, 0.01, 0.0, 0.0, 0.0, 0.0};
+    arc.end.elements = arc.start.elements;
+    plan.arcs.push_back(arc);
+    for (int i = 1; i + 1 < samples_per_arc; ++i) {
+      HistorySample s;
+      s.t_s = arc.start_time_s + i;
+      s.arc_index = j;
+      s.eccentricity = 0.01 + 1e-3 * std::sin(s.t_s / 50.0);
+      s.thrusting = true;
+      plan.history.push_back(s);
+    }
+  }
+  plan.transfer_time_s = arcs * duration_s;
   return plan;
 }
 

@@ -34,6 +34,10 @@ struct TestServer {
 // A plan whose content identifies its request: transfer_time_s = 1000 / T/m0 and one arc.
 TransferPlan fake_plan(const TransferRequest& request);
 
+// A plan of `arcs` recircularization burns of `samples_per_arc` one-second history samples each
+// (a smooth e(t)): fits of any size, instantly, without the real planner.
+TransferPlan fake_plan_with_history(int arcs, int samples_per_arc);
+
 // A planner that records every request and returns fake_plan() at once.
 class RecordingPlanner {
  public:

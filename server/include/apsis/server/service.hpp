@@ -8,12 +8,17 @@
 // workers as soon as the call is over. One log line per call. The machinery they share is in
 // server/src/call.hpp.
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "apsis/server/concurrency.hpp"
+#include "apsis/fit.hpp"
 #include "apsis/server/logging.hpp"
 #include "apsis/transfer.hpp"
 #include "apsis/v1/transfer_planner.grpc.pb.h"
@@ -23,12 +28,77 @@ namespace apsis::server {
 // The computation behind every method; core's plan_transfer, or a fake in tests.
 using Planner = std::function<Expected<TransferPlan>(const TransferRequest&, const CancelCheck&)>;
 
+// Work the service's computations did, counted as it is done, service-wide (for diagnostics,
+// metrics and tests). "after_stop": counted once the call's stop signal was set (its deadline
+// passed, the client cancelled, the server shut down, or a sibling level failed): the measure of
+// how promptly a computation stops, in work instead of wall time.
+//
+// Units: a cancel poll is one call of a computation's CancelCheck (core's phase engine polls
+// every 16 integrator steps, so a plan that polls once after its stop signal integrated at most
+// 16 steps after it); fit work is samples × coefficients² per least-squares solve (FitBudget);
+// replay steps are integrator steps tried.
+class WorkCounters {
+ public:
+  std::atomic<std::int64_t> cancel_polls{0};
+  std::atomic<std::int64_t> cancel_polls_after_stop{0};
+  std::atomic<std::int64_t> fit_solves{0};
+  std::atomic<std::int64_t> fit_solves_after_stop{0};
+  std::atomic<std::int64_t> fit_work{0};
+  std::atomic<std::int64_t> fit_work_after_stop{0};
+  std::atomic<std::int64_t> replay_steps{0};
+  std::atomic<std::int64_t> replay_steps_after_stop{0};
+
+  // Sweeps: finished levels held by the server (computed, not yet handed to gRPC) now, the most
+  // ever held by one sweep, levels written, and workers waiting for the reader.
+  struct SweepState {
+    int levels_held = 0;
+    int max_levels_held = 0;
+    std::int64_t levels_written = 0;
+    int workers_waiting_for_reader = 0;
+  };
+  void update_sweep(const std::function<void(SweepState&)>& change) {
+    {
+      std::lock_guard lock(mutex_);
+      change(sweep_);
+    }
+    changed_.notify_all();
+  }
+  SweepState sweep() const {
+    std::lock_guard lock(mutex_);
+    return sweep_;
+  }
+  // Waits until `condition(sweep())` holds; false on timeout.
+  template <typename Rep, typename Period>
+  bool wait_for_sweep(const std::function<bool(const SweepState&)>& condition,
+                      std::chrono::duration<Rep, Period> timeout) const {
+    std::unique_lock lock(mutex_);
+    return changed_.wait_for(lock, timeout, [&] { return condition(sweep_); });
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  SweepState sweep_;
+};
+
+// How many finished levels one sweep may hold while its reader is slow: workers start a level
+// only while fewer than this many levels are computed or computing and not yet sent, so a client
+// that stops reading holds at most this many plans in the server (plus the one being written).
+inline constexpr int kDefaultSweepMaxHeldLevels = 4;
+
 struct ServiceOptions {
   // Calls computing at the same time (a sweep or a trade counts once); further calls get
   // RESOURCE_EXHAUSTED.
   int max_concurrent = 4;
   // Worker threads of one sweep or trade.
   int sweep_threads = 2;
+  // Flow control of a sweep (see kDefaultSweepMaxHeldLevels); at least 1.
+  int sweep_max_held_levels = kDefaultSweepMaxHeldLevels;
+  // Work budget of one FitControlHistory call (apsis/fit.hpp): over it, OUT_OF_RANGE before the
+  // solve that would exceed it.
+  FitBudget fit_budget = service_fit_budget();
+  // Where the computations count their work; never null.
+  std::shared_ptr<WorkCounters> work = std::make_shared<WorkCounters>();
   // Put into every PlanTransferResponse.served_by.
   std::string served_by;
   // Where the per-call lines go; null = nowhere.
