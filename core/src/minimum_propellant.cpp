@@ -1,9 +1,522 @@
+// STRATEGY_MINIMUM_PROPELLANT: burns and coasts placed and steered for the least propellant,
+// within the caller's transfer-time limit.
+//
+// The strategy evaluates a portfolio of real families and returns the cheapest plan that meets
+// the target and the time limit (the choice is logged at debug level):
+//  1. Apsidal burns (solved here): the impulsive optimum's two impulses spread into finite arcs.
+//     A first burn centred on the ascending node, then burns in windows about the osculating
+//     perigee until the apogee reaches r_a*, all in the flight direction pitched out of plane
+//     by tan β = k1 cos u (u the argument of latitude: the yaw law that is optimal within a
+//     revolution, and at a node a constant out-of-plane angle that does part of the plane
+//     change where it is cheapest per unit of in-plane work); then windows about the apogee
+//     (on the descending node) with tan β = k2 cos u, which circularize and take out the rest
+//     of the plane change in one combined burn, until e falls to the tolerance. Narrow windows
+//     approach the impulsive optimum, wide ones are fast: the six parameters (first-burn arc,
+//     window half-widths, k1, k2, r_a*) are optimised by NLopt's COBYLA for the least Δv with
+//     the final a and i as equality constraints and the time limit as an inequality.
+//  2. The paper's schedule (solve_spencer_culp), whose plane-change windows its own solver
+//     optimises: at low thrust and a time limit equal to the paper's own time no apsidal plan
+//     fits, and this keeps the strategy never dearer than the paper's.
+//  3. The minimum-time spiral (solve_minimum_time), when it exists: at the lowest thrust it is
+//     both faster and cheaper than the paper's.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <nlopt.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "apsis/bounds.hpp"
+#include "apsis/constants.hpp"
+#include "apsis/steering.hpp"
 #include "apsis/strategy.hpp"
 
 namespace apsis {
 
-Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext&) {
-  return Error{ErrorCode::kInfeasible, "minimum propellant: not built yet", {}};
+namespace {
+
+using engine::Crossing;
+using engine::EventDetector;
+using engine::OrbitPoint;
+using engine::PhaseRun;
+using engine::PhaseSpec;
+using engine::StateVector;
+
+// The optimiser's inclination target, tighter than the driver's acceptance (0.01°) so that a
+// converged plan passes with margin; and the scale (relative) of the radius constraint.
+constexpr double kInclinationToleranceRad = 1e-3 * kRadPerDeg;
+constexpr double kSemiMajorAxisToleranceRel = 1e-4;
+// The apogee burns stop when the eccentricity along the initial apse line falls to this
+// fraction of the tolerance: the component across it (from the apse line turning during a
+// finite burn) then still fits within the tolerance.
+constexpr double kEndEccentricityFraction = 0.98;
+constexpr int kMaxApogeeWindows = 200;
+// Windows stop short of a whole revolution: at ±π the start and stop events coincide.
+constexpr double kMaxHalfWindowRad = kPi - 0.05;
+// Narrowest window: below a few degrees the Δv gain over the impulsive limit is a few m/s
+// (the loss of an arc of half-width w is ~w²/6 of its Δv), while the number of revolutions,
+// and the CPU time of every trial flight, grows as 1/w.
+constexpr double kMinHalfWindowRad = 3.0 * kRadPerDeg;
+// The number of perigee passes a trial flight may need (CPU budget: a plan under 1 s).
+constexpr double kMaxPerigeePasses = 60.0;
+// COBYLA's budget of trial flights per start and its convergence tolerance on the scaled
+// parameters.
+constexpr int kMaxEvaluations = 220;
+constexpr double kParameterTolerance = 1e-7;
+
+double signed_inclination_rad(const Equinoctial& el) {
+  // The plane is turned about the line of nodes set by the first burn (Ω ≈ 0); passing through
+  // i = 0 flips Ω to π. Signing i by q keeps the constraint smooth through a zero target.
+  const double t = std::sqrt(el.p * el.p + el.q * el.q);
+  return 2.0 * std::atan(el.q < 0.0 ? -t : t);
+}
+
+// Flight direction pitched out of the plane by tan β = k cos L, L the true longitude from the
+// equinoctial f axis, which lies on the initial line of nodes (Ω = 0) and stays there while
+// the plane turns about it. Not the osculating argument of latitude: when the plane change takes
+// i through zero (as to an equatorial target) the osculating node jumps by π, cos u flips, and
+// the law would hold i at zero in a chattering sliding mode; cos L carries on smoothly and the
+// signed inclination goes on past zero, which the constraint sees.
+engine::SteeringLaw combined_steering(double k) {
+  return [k](const OrbitPoint& pt) {
+    const Vector3 d = max_semi_major_axis_rate_direction(pt.el, pt.eccentric_longitude_rad);
+    const double t = k * std::cos(true_longitude_rad(pt.el, pt.eccentric_longitude_rad));
+    return Vector3((d + Vector3(0.0, 0.0, t)) / std::sqrt(1.0 + t * t));
+  };
+}
+
+double anomaly_from_perigee_rad(const OrbitPoint& pt) {
+  return wrap_pi(pt.eccentric_longitude_rad - longitude_of_perigee_rad(pt.el));
+}
+
+// Windows |anomaly + shift| < half, as in the paper's plane change: sin(anomaly + shift ± half)
+// rising.
+void set_windows(PhaseSpec& spec, double (*anomaly)(const OrbitPoint&), double half,
+                 double shift = 0.0) {
+  spec.start_firing = {
+      EventDetector{[=](const OrbitPoint& pt) { return std::sin(anomaly(pt) + shift + half); },
+                    Crossing::kRising,
+                    {}}};
+  spec.stop_firing = {
+      EventDetector{[=](const OrbitPoint& pt) { return std::sin(anomaly(pt) + shift - half); },
+                    Crossing::kRising,
+                    {}}};
+}
+
+double apogee_anomaly(const OrbitPoint& pt) {
+  return anomaly_from_apogee_rad(pt.el, pt.eccentric_longitude_rad);
+}
+
+// The six free parameters of the apsidal family, in physical units.
+struct ApsidalParameters {
+  double first_half_arc_rad;  // first burn from true longitude −θ to +θ (node at 0)
+  double perigee_half_rad;    // later burns: |E − E_perigee| < this
+  double k1;                  // tan β = k1 cos u on the perigee burns
+  double apogee_ratio;        // r_a*/r_target at which the perigee burns end
+  double apogee_half_rad;     // |E − E_apogee| < this
+  double k2;                  // tan β = k2 cos u on the apogee burns
+  double apogee_shift_rad;    // the apogee windows centred this far before apogee
+};
+
+engine::Schedule apsidal_schedule(const StrategyContext& ctx, const ApsidalParameters& prm) {
+  const TransferRequest& req = ctx.request;
+  const bool plane_change =
+      req.target_orbit.inclination_deg != req.initial_orbit.inclination_deg;
+  const ArcKind perigee_kind = plane_change ? ArcKind::kCombined : ArcKind::kRaiseApogee;
+  const ArcKind apogee_kind = plane_change ? ArcKind::kCombined : ArcKind::kRecircularize;
+  const double r_apogee_km = prm.apogee_ratio * req.target_orbit.radius_km;
+  const double e_stop = kEndEccentricityFraction * req.final_eccentricity_tolerance;
+  auto apogee_reached = EventDetector{
+      [r_apogee_km](const OrbitPoint& pt) { return apogee_radius_km(pt.el) - r_apogee_km; },
+      Crossing::kRising,
+      {}};
+
+  engine::Schedule schedule;
+  schedule.start =
+      engine::make_state(rotated_in_plane(engine::elements_of(ctx.start), -prm.first_half_arc_rad),
+                         ctx.start[6]);
+  const double theta = prm.first_half_arc_rad;
+  schedule.phases.emplace_back([=](const OrbitPoint&) -> std::optional<PhaseSpec> {
+    PhaseSpec spec;
+    spec.phase = Phase::kFirstBurn;
+    spec.burn_kind = perigee_kind;
+    spec.steering = combined_steering(prm.k1);
+    spec.fire_at_start = true;
+    // From −θ the only rising zero of sin(L − θ) within one revolution is L = θ.
+    spec.stop_firing = {EventDetector{
+        [theta](const OrbitPoint& pt) {
+          return std::sin(true_longitude_rad(pt.el, pt.eccentric_longitude_rad) - theta);
+        },
+        Crossing::kRising,
+        {}}};
+    spec.end = apogee_reached;
+    spec.end_after_burns = 1;
+    return spec;
+  });
+  schedule.phases.emplace_back([=](const OrbitPoint& start) -> std::optional<PhaseSpec> {
+    if (apogee_radius_km(start.el) >= r_apogee_km) return std::nullopt;
+    PhaseSpec spec;
+    spec.phase = Phase::kFirstBurn;
+    spec.burn_kind = perigee_kind;
+    spec.steering = combined_steering(prm.k1);
+    set_windows(spec, &anomaly_from_perigee_rad, prm.perigee_half_rad);
+    spec.fire_at_start = std::abs(anomaly_from_perigee_rad(start)) < prm.perigee_half_rad;
+    spec.end = apogee_reached;
+    return spec;
+  });
+  schedule.phases.emplace_back([=](const OrbitPoint& start) -> std::optional<PhaseSpec> {
+    if (eccentricity(start.el) <= e_stop) return std::nullopt;
+    PhaseSpec spec;
+    spec.phase = Phase::kRecircularization;
+    spec.burn_kind = apogee_kind;
+    spec.steering = combined_steering(prm.k2);
+    set_windows(spec, &apogee_anomaly, prm.apogee_half_rad, prm.apogee_shift_rad);
+    spec.fire_at_start =
+        std::abs(wrap_pi(apogee_anomaly(start) + prm.apogee_shift_rad)) < prm.apogee_half_rad;
+    // The end is the eccentricity vector's component along the apse line at the phase start:
+    // it falls smoothly through zero where the orbit is circular and the apsides swap, while
+    // |e| touches its minimum and rises again within a fraction of a sample interval, where a
+    // zero crossing of e − e_stop can be missed altogether.
+    const double lp = longitude_of_perigee_rad(start.el);
+    const double cl = std::cos(lp);
+    const double sl = std::sin(lp);
+    spec.end = EventDetector{
+        [=](const OrbitPoint& pt) { return pt.el.k * cl + pt.el.h * sl - e_stop; },
+        Crossing::kFalling,
+        {}};
+    // A plan that circularizes with a few windows at most: more means the burn cannot reach the
+    // circle (it overshoots), and the trial is over.
+    spec.end_after_burns = kMaxApogeeWindows;
+    return spec;
+  });
+  return schedule;
+}
+
+struct Candidate {
+  const char* family = "";
+  engine::Schedule schedule;
+  PhaseRun flown;
+  PlaneChangeSolution plane_change;
+  double delta_v_mps = 0.0;
+};
+
+double total_delta_v_mps(const StrategyContext& ctx, const PhaseRun& run) {
+  return ctx.propulsion.delta_v_mps(1.0, run.x[6]);
+}
+
+// The driver's acceptance test (transfer.cpp), applied before a candidate is offered.
+bool meets_target(const TransferRequest& req, const StateVector& x) {
+  const Equinoctial el = engine::elements_of(x);
+  const double r_t = req.target_orbit.radius_km;
+  return eccentricity(el) <= req.final_eccentricity_tolerance + kTargetEccentricitySlack &&
+         std::abs(el.a_km - r_t) / r_t <=
+             req.final_eccentricity_tolerance + kTargetSemiMajorAxisMargin &&
+         std::abs(inclination_rad(el) * kDegPerRad - req.target_orbit.inclination_deg) <=
+             kTargetInclinationToleranceDeg;
+}
+
+bool within_time(const TransferRequest& req, double t_s) {
+  return !req.max_transfer_time_s || t_s <= *req.max_transfer_time_s;
+}
+
+// The optimisation of the apsidal family: COBYLA over scaled parameters, trial flights cached
+// by parameter vector (NLopt asks for the objective and each constraint separately).
+class ApsidalProblem {
+ public:
+  static constexpr unsigned kDim = 7;
+
+  explicit ApsidalProblem(const StrategyContext& ctx) : ctx_(ctx) {
+    const TransferRequest& req = ctx.request;
+    const double mu = kMuEarthKm3PerS2;
+    const double r1 = req.initial_orbit.radius_km;
+    const double r2 = req.target_orbit.radius_km;
+    const double v1 = std::sqrt(mu / r1);
+    const double v2 = std::sqrt(mu / r2);
+    const double vp = std::sqrt(mu * (2.0 / r1 - 2.0 / (r1 + r2)));
+    const double va = std::sqrt(mu * (2.0 / r2 - 2.0 / (r1 + r2)));
+    const double di = (req.target_orbit.inclination_deg - req.initial_orbit.inclination_deg) *
+                      kRadPerDeg;
+    // The first guess: the two-impulse split of the plane change. Finite burns move it a
+    // little; the optimiser does the rest.
+    const ImpulsiveOptimum impulsive = impulsive_optimum(req.initial_orbit, req.target_orbit);
+    const double s = impulsive.impulses == 2
+                         ? impulsive.first_impulse_plane_change_deg * kRadPerDeg
+                         : 0.1 * std::abs(di);
+    const double dir = di >= 0.0 ? 1.0 : -1.0;
+    const double dv1 = std::sqrt(v1 * v1 + vp * vp - 2 * v1 * vp * std::cos(s));
+    const double dv2 = std::sqrt(va * va + v2 * v2 - 2 * va * v2 * std::cos(std::abs(di) - s));
+    k1_guess_ = dir * vp * std::sin(s) / (vp * std::cos(s) - v1);
+    k2_guess_ = dir * v2 * std::sin(std::abs(di) - s) / (v2 * std::cos(std::abs(di) - s) - va);
+    const double accel = ctx.propulsion.accel_kmps2(1.0);
+    const double n1 = mean_motion_rad_per_s(r1);
+    first_arc_ref_ = 0.5 * n1 * dv1 / accel;
+    // The apogee burn's half-arc in eccentric anomaly at the transfer orbit's apogee, where
+    // dE/dt = n/(1 + e).
+    const double at = 0.5 * (r1 + r2);
+    const double et = (r2 - r1) / (r2 + r1);
+    apogee_arc_ref_ = 0.5 * mean_motion_rad_per_s(at) / (1.0 + et) * dv2 / accel;
+    min_perigee_half_ = std::clamp(dv1 * n1 / (2.0 * accel * kMaxPerigeePasses),
+                                   kMinHalfWindowRad, kMaxHalfWindowRad);
+  }
+
+  ApsidalParameters physical(const double* z) const {
+    return {std::min(kMaxHalfWindowRad, first_arc_ref_ * z[0]),
+            z[1],
+            z[2],
+            z[3],
+            std::min(kMaxHalfWindowRad, apogee_arc_ref_ * z[4]),
+            z[5],
+            std::min(kMaxHalfWindowRad, apogee_arc_ref_ * z[4]) * z[6]};
+  }
+
+  struct Evaluation {
+    std::array<double, kDim> z{};
+    bool flown = false;
+    double delta_v_mps = 0.0;
+    double a_error = 0.0;  // (a − r_t)/r_t
+    double i_error = 0.0;  // i_signed − i_t, rad
+    double time_s = 0.0;
+    double e_excess = 0.0;  // e/e_tol − 1
+    double eccentricity = 0.0;
+  };
+
+  const Evaluation& evaluate(const double* z) {
+    if (last_ && std::equal(z, z + kDim, last_->z.begin())) return *last_;
+    Evaluation ev;
+    std::copy(z, z + kDim, ev.z.begin());
+    if (ctx_.cancelled && ctx_.cancelled()) {
+      cancelled_ = true;
+      throw nlopt::forced_stop();
+    }
+    const engine::Schedule schedule = apsidal_schedule(ctx_, physical(z));
+    auto run = ctx_.fly(schedule);
+    ++evaluations_;
+    if (!run && run.error().code == ErrorCode::kCancelled) {
+      cancelled_ = true;
+      throw nlopt::forced_stop();
+    }
+    if (run) {
+      const TransferRequest& req = ctx_.request;
+      const Equinoctial el = engine::elements_of(run->x);
+      ev.flown = true;
+      ev.delta_v_mps = total_delta_v_mps(ctx_, *run);
+      ev.a_error = el.a_km / req.target_orbit.radius_km - 1.0;
+      ev.i_error = signed_inclination_rad(el) - req.target_orbit.inclination_deg * kRadPerDeg;
+      ev.time_s = run->t_s;
+      ev.eccentricity = eccentricity(el);
+      ev.e_excess = ev.eccentricity / req.final_eccentricity_tolerance - 1.0;
+      if (run->t_s < fastest_s_ && meets_target(req, run->x)) fastest_s_ = run->t_s;
+      const bool converged = std::abs(ev.i_error) <= 2.0 * kInclinationToleranceRad &&
+                             std::abs(ev.a_error) <= ev.eccentricity + kSemiMajorAxisToleranceRel;
+      if (converged && meets_target(req, run->x) && within_time(req, run->t_s) &&
+          (!best_ || ev.delta_v_mps < best_->delta_v_mps)) {
+        best_ = Candidate{"apsidal burns", schedule, std::move(run).value(), {}, ev.delta_v_mps};
+      }
+    }
+    last_ = ev;
+    return *last_;
+  }
+
+  // One COBYLA run from z0; the best target-meeting flight seen is kept in best().
+  void optimise(std::array<double, kDim> z0) {
+    const TransferRequest& req = ctx_.request;
+    nlopt::opt opt(nlopt::LN_COBYLA, kDim);
+    const double arc_hi = std::max(0.2, std::min(5.0, kMaxHalfWindowRad / first_arc_ref_));
+    const double apo_hi = std::max(0.2, std::min(20.0, kMaxHalfWindowRad / apogee_arc_ref_));
+    const bool plane_change =
+        req.target_orbit.inclination_deg != req.initial_orbit.inclination_deg;
+    const double k_bound = plane_change ? 5.0 : 0.0;
+    // The apogee windows may move before apogee (by up to one half-width) only to finish sooner.
+    const double shift_hi = req.max_transfer_time_s ? 1.0 : 0.0;
+    opt.set_lower_bounds({0.2, min_perigee_half_, -k_bound, 0.8, 0.2, -k_bound, 0.0});
+    opt.set_upper_bounds({arc_hi, kMaxHalfWindowRad, k_bound, 1.3, apo_hi, k_bound, shift_hi});
+    opt.set_initial_step({0.2, 0.2, plane_change ? 0.05 : 0.0, 0.01, 0.3,
+                          plane_change ? 0.05 : 0.0, 0.1 * shift_hi});
+    opt.set_min_objective(
+        [](unsigned, const double* z, double*, void* self) {
+          const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
+          return ev.flown ? ev.delta_v_mps / 1000.0 : 1e3;
+        },
+        this);
+    // The target radius must lie between the final perigee and apogee, |a − r_t| ≤ a·e: the
+    // paper's own criterion (it holds r_a = r_t and stops at e = e_tol), within the driver's
+    // acceptance |a − r_t| ≤ (e_tol + 5e-4)·r_t.
+    opt.add_inequality_constraint(
+        [](unsigned, const double* z, double*, void* self) {
+          const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
+          return ev.flown ? (std::abs(ev.a_error) - ev.eccentricity) / kSemiMajorAxisToleranceRel
+                          : 1e3;
+        },
+        this, 0.0);
+    if (plane_change) {
+      opt.add_equality_constraint(
+          [](unsigned, const double* z, double*, void* self) {
+            const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
+            return ev.flown ? ev.i_error / kInclinationToleranceRad : 1e3;
+          },
+          this, 0.5);
+    }
+    opt.add_inequality_constraint(
+        [](unsigned, const double* z, double*, void* self) {
+          const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
+          return ev.flown ? ev.e_excess : 1e3;
+        },
+        this, 0.0);
+    if (req.max_transfer_time_s) {
+      opt.add_inequality_constraint(
+          [](unsigned, const double* z, double*, void* self) {
+            auto* problem = static_cast<ApsidalProblem*>(self);
+            const Evaluation& ev = problem->evaluate(z);
+            return ev.flown ? ev.time_s / *problem->ctx_.request.max_transfer_time_s - 1.0 : 1e3;
+          },
+          this, 0.0);
+    }
+    opt.set_xtol_abs(kParameterTolerance);
+    opt.set_maxeval(kMaxEvaluations);
+    std::vector<double> z(z0.begin(), z0.end());
+    const std::vector<double> lo = opt.get_lower_bounds();
+    const std::vector<double> hi = opt.get_upper_bounds();
+    for (unsigned j = 0; j < kDim; ++j) z[j] = std::clamp(z[j], lo[j], hi[j]);
+    double f = 0.0;
+    try {
+      opt.optimize(z, f);
+    } catch (const nlopt::forced_stop&) {
+    } catch (const std::exception& e) {
+      spdlog::debug("minimum propellant: COBYLA stopped: {}", e.what());
+    }
+  }
+
+  std::array<double, kDim> narrow_start() const {
+    return {1.0, min_perigee_half_, k1_guess_, 1.0, 1.0, k2_guess_, 0.0};
+  }
+  std::array<double, kDim> wide_start() const {
+    // The first burn still centred on the node; the perigee windows cover the whole orbit, so
+    // the perigee burns run on without a break until the apogee is up.
+    return {1.0, kMaxHalfWindowRad, k1_guess_, 1.0, 1.0, k2_guess_, 0.0};
+  }
+
+  bool cancelled() const { return cancelled_; }
+  int evaluations() const { return evaluations_; }
+  std::optional<Candidate>& best() { return best_; }
+  double fastest_s() const { return fastest_s_; }
+
+ private:
+  const StrategyContext& ctx_;
+  double k1_guess_ = 0.0;
+  double k2_guess_ = 0.0;
+  double first_arc_ref_ = 1.0;
+  double apogee_arc_ref_ = 1.0;
+  double min_perigee_half_ = kMinHalfWindowRad;
+  std::optional<Evaluation> last_;
+  std::optional<Candidate> best_;
+  double fastest_s_ = std::numeric_limits<double>::infinity();
+  bool cancelled_ = false;
+  int evaluations_ = 0;
+};
+
+Error cancelled_error() { return Error{ErrorCode::kCancelled, "cancelled while optimising", {}}; }
+
+// A portfolio entry from another strategy's solver: flown (again, if it did not fly itself)
+// and kept only when it meets the target. Its own errors only drop it from the portfolio.
+std::optional<Candidate> from_solver(const StrategyContext& ctx, const char* family,
+                                     Expected<SolvedStrategy> solved, bool& cancelled) {
+  if (!solved) {
+    cancelled = cancelled || solved.error().code == ErrorCode::kCancelled;
+    spdlog::debug("minimum propellant: {} unavailable: {}", family, solved.error().message);
+    return std::nullopt;
+  }
+  std::optional<PhaseRun> flown = std::move(solved->flown);
+  if (!flown) {
+    auto run = ctx.fly(solved->schedule);
+    if (!run) {
+      cancelled = cancelled || run.error().code == ErrorCode::kCancelled;
+      return std::nullopt;
+    }
+    flown = std::move(run).value();
+  }
+  if (!meets_target(ctx.request, flown->x)) return std::nullopt;
+  const double dv = total_delta_v_mps(ctx, *flown);
+  return Candidate{family, std::move(solved->schedule), std::move(*flown), solved->plane_change,
+                   dv};
+}
+
+}  // namespace
+
+Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
+  const TransferRequest& req = ctx.request;
+  std::vector<Candidate> candidates;
+  double fastest_s = std::numeric_limits<double>::infinity();
+  bool cancelled = false;
+
+  // The apsidal family raises the orbit (perigee burns first); a lowering or same-radius
+  // transfer is left to the other families.
+  if (req.target_orbit.radius_km > req.initial_orbit.radius_km) {
+    ApsidalProblem problem(ctx);
+    // Two starts: narrow windows (the impulsive limit, best with no time limit) and, when that
+    // finds nothing within a time limit, wide ones (fast, the feasible side of a tight limit).
+    problem.optimise(problem.narrow_start());
+    if (problem.cancelled()) return cancelled_error();
+    if (req.max_transfer_time_s && !problem.best()) problem.optimise(problem.wide_start());
+    if (problem.cancelled()) return cancelled_error();
+    fastest_s = problem.fastest_s();
+    spdlog::debug("minimum propellant: apsidal burns, {} trial flights, best {} m/s",
+                  problem.evaluations(),
+                  problem.best() ? problem.best()->delta_v_mps : std::nan(""));
+    if (problem.best()) candidates.push_back(std::move(*problem.best()));
+  }
+
+  // The paper's schedule costs a few trial flights: always in the portfolio.
+  if (auto c = from_solver(ctx, "paper's schedule", solve_spencer_culp(ctx), cancelled)) {
+    fastest_s = std::min(fastest_s, c->flown.t_s);
+    if (within_time(req, c->flown.t_s)) candidates.push_back(std::move(*c));
+  }
+  if (cancelled) return cancelled_error();
+  // The minimum-time spiral thrusts all the way, so it costs at least about the many-revolution
+  // averaged optimum (finite thrust only adds to it); when a candidate is already cheaper than
+  // that, the spiral cannot win and is not solved.
+  auto averaged = averaged_minimum_time(req.initial_orbit, req.target_orbit);
+  const double cheapest_mps =
+      candidates.empty()
+          ? std::numeric_limits<double>::infinity()
+          : std::min_element(candidates.begin(), candidates.end(),
+                             [](const Candidate& a, const Candidate& b) {
+                               return a.delta_v_mps < b.delta_v_mps;
+                             })->delta_v_mps;
+  if (!averaged || averaged->delta_v_mps < cheapest_mps) {
+    if (auto c = from_solver(ctx, "minimum-time spiral", solve_minimum_time(ctx), cancelled)) {
+      fastest_s = std::min(fastest_s, c->flown.t_s);
+      if (within_time(req, c->flown.t_s)) candidates.push_back(std::move(*c));
+    }
+    if (cancelled) return cancelled_error();
+  }
+
+  if (candidates.empty()) {
+    if (req.max_transfer_time_s) {
+      const std::string why =
+          "limit " + std::to_string(*req.max_transfer_time_s) +
+          " s is below the shortest transfer this strategy found, " +
+          (std::isfinite(fastest_s) ? std::to_string(fastest_s) + " s" : std::string("none"));
+      return Error{ErrorCode::kInfeasible, "max_transfer_time_s: " + why,
+                   {{"max_transfer_time_s", why}}};
+    }
+    return Error{ErrorCode::kNotConverged,
+                 "minimum propellant: no family reached the target orbit", {}};
+  }
+  auto best = std::min_element(candidates.begin(), candidates.end(),
+                               [](const Candidate& a, const Candidate& b) {
+                                 return a.delta_v_mps < b.delta_v_mps;
+                               });
+  spdlog::debug("minimum propellant: chose {} ({} m/s, {} s) of {} candidates", best->family,
+                best->delta_v_mps, best->flown.t_s, candidates.size());
+  SolvedStrategy solved;
+  solved.schedule = std::move(best->schedule);
+  solved.flown = std::move(best->flown);
+  solved.plane_change = best->plane_change;
+  return solved;
 }
 
 }  // namespace apsis

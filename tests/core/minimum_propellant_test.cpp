@@ -1,0 +1,129 @@
+// STRATEGY_MINIMUM_PROPELLANT (core/src/minimum_propellant.cpp) through plan_transfer: against
+// the impulsive optimum with no time limit, against the paper's strategy with the paper's own
+// transfer time as the limit at every Table 1 level, for the paper's orbits and two others,
+// and a time limit below the minimum.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <string>
+
+#include "apsis/bounds.hpp"
+#include "apsis/constants.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis {
+namespace {
+
+constexpr double kPaperLevelsNPerKg[] = {1e5, 1e4, 1e3, 100.0, 10.0, 1.0, 0.1, 0.01};
+
+struct Timed {
+  Expected<TransferPlan> plan;
+  double cpu_s;
+};
+
+Timed plan_timed(const TransferRequest& request) {
+  const std::clock_t c0 = std::clock();
+  auto plan = plan_transfer(request);
+  return {std::move(plan), static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC};
+}
+
+TransferRequest request_for(const CircularOrbit& from, const CircularOrbit& to, double t_over_m,
+                            Strategy strategy) {
+  TransferRequest request;
+  request.initial_orbit = from;
+  request.target_orbit = to;
+  request.thrust_to_mass_n_per_kg = t_over_m;
+  request.strategy = strategy;
+  return request;
+}
+
+const CircularOrbit kPaperFrom{7000.0, 28.5};
+const CircularOrbit kPaperTo{42241.0, 0.0};
+
+// With no time limit the strategy may spread its burns over many apsis passes; the issue's
+// targets: within 0.5 % of the impulsive optimum at T/m0 ≥ 10 N/kg, at most 4300 m/s at 1 N/kg.
+constexpr double kImpulsiveGapLimit = 0.005;
+constexpr double kOneNewtonPerKgLimitMps = 4300.0;
+
+TEST(MinimumPropellant, NoTimeLimitHighThrustIsWithinHalfAPercentOfTheImpulsiveOptimum) {
+  const double optimum = impulsive_optimum(kPaperFrom, kPaperTo).delta_v_mps;
+  for (double level : {1e5, 10.0}) {
+    const Timed t = plan_timed(request_for(kPaperFrom, kPaperTo, level,
+                                           Strategy::kMinimumPropellant));
+    ASSERT_TRUE(t.plan.ok()) << level << ": " << t.plan.error().message;
+    const double dv = t.plan->effective_delta_v.total_mps;
+    std::printf("no limit, %g N/kg: %.1f m/s (impulsive optimum %.1f, gap %.3f %%), %.0f s, "
+                "%zu arcs, cpu %.3f s\n",
+                level, dv, optimum, t.plan->bounds.gap_to_impulsive_optimum_percent,
+                t.plan->transfer_time_s, t.plan->arcs.size(), t.cpu_s);
+    EXPECT_LE(dv, optimum * (1.0 + kImpulsiveGapLimit)) << level;
+    // A lower bound at any thrust level, short only by what the eccentricity tolerance leaves
+    // undone: stopping at e instead of 0 saves at most e·V_target/2 at the last burn.
+    const double v2 = 1000.0 * std::sqrt(kMuEarthKm3PerS2 / kPaperTo.radius_km);
+    EXPECT_GE(dv, optimum - 0.5 * kPaperFinalEccentricity * v2) << level;
+  }
+}
+
+TEST(MinimumPropellant, NoTimeLimitAtOneNewtonPerKgCostsAtMost4300) {
+  const Timed t = plan_timed(request_for(kPaperFrom, kPaperTo, 1.0, Strategy::kMinimumPropellant));
+  ASSERT_TRUE(t.plan.ok()) << t.plan.error().message;
+  std::printf("no limit, 1 N/kg: %.1f m/s, %.0f s, %zu arcs, cpu %.3f s\n",
+              t.plan->effective_delta_v.total_mps, t.plan->transfer_time_s, t.plan->arcs.size(),
+              t.cpu_s);
+  EXPECT_LE(t.plan->effective_delta_v.total_mps, kOneNewtonPerKgLimitMps);
+}
+
+struct OrbitPair {
+  const char* name;
+  CircularOrbit from;
+  CircularOrbit to;
+};
+
+class AgainstThePaper : public ::testing::TestWithParam<OrbitPair> {};
+
+// At each Table 1 level, with the paper's own transfer time as the limit, never dearer than the
+// paper's strategy.
+TEST_P(AgainstThePaper, NeverDearerWithinThePapersTransferTime) {
+  const OrbitPair& pair = GetParam();
+  const double optimum = impulsive_optimum(pair.from, pair.to).delta_v_mps;
+  for (double level : kPaperLevelsNPerKg) {
+    const Timed paper = plan_timed(request_for(pair.from, pair.to, level, Strategy::kSpencerCulp));
+    ASSERT_TRUE(paper.plan.ok()) << level << ": " << paper.plan.error().message;
+    TransferRequest request = request_for(pair.from, pair.to, level, Strategy::kMinimumPropellant);
+    request.max_transfer_time_s = paper.plan->transfer_time_s;
+    const Timed ours = plan_timed(request);
+    ASSERT_TRUE(ours.plan.ok()) << level << ": " << ours.plan.error().message;
+    const double dv = ours.plan->effective_delta_v.total_mps;
+    const double dv_paper = paper.plan->effective_delta_v.total_mps;
+    std::printf("%s %g N/kg: min-prop %.1f m/s in %.0f s (%zu arcs, cpu %.3f s); paper %.1f m/s "
+                "in %.0f s; impulsive %.1f\n",
+                pair.name, level, dv, ours.plan->transfer_time_s, ours.plan->arcs.size(),
+                ours.cpu_s, dv_paper, paper.plan->transfer_time_s, optimum);
+    EXPECT_LE(dv, dv_paper) << level;
+    EXPECT_LE(ours.plan->transfer_time_s, paper.plan->transfer_time_s) << level;
+    EXPECT_EQ(ours.plan->strategy, Strategy::kMinimumPropellant);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Orbits, AgainstThePaper,
+    ::testing::Values(OrbitPair{"paper", kPaperFrom, kPaperTo},
+                      OrbitPair{"large_plane_change", {7000.0, 50.0}, {42241.0, 0.0}},
+                      OrbitPair{"coplanar_polar", {7178.0, 98.0}, {20000.0, 98.0}}),
+    [](const ::testing::TestParamInfo<OrbitPair>& p) { return p.param.name; });
+
+TEST(MinimumPropellant, TimeLimitBelowTheMinimumIsInfeasibleNamingTheField) {
+  TransferRequest request = request_for(kPaperFrom, kPaperTo, 1.0, Strategy::kMinimumPropellant);
+  request.max_transfer_time_s = 1000.0;
+  const auto plan = plan_transfer(request);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, ErrorCode::kInfeasible);
+  ASSERT_EQ(plan.error().violations.size(), 1u);
+  EXPECT_EQ(plan.error().violations[0].field, "max_transfer_time_s");
+  std::printf("%s\n", plan.error().message.c_str());
+}
+
+}  // namespace
+}  // namespace apsis
