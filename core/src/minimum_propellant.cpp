@@ -54,7 +54,7 @@ constexpr double kSemiMajorAxisToleranceRel = 1e-4;
 // fraction of the tolerance: the component across it (from the apse line turning during a
 // finite burn) then still fits within the tolerance.
 constexpr double kEndEccentricityFraction = 0.98;
-constexpr int kMaxApogeeWindows = 200;
+constexpr int kMaxApogeeWindows = 20;
 // Windows stop short of a whole revolution: at ±π the start and stop events coincide.
 constexpr double kMaxHalfWindowRad = kPi - 0.05;
 // Narrowest window: below a few degrees the Δv gain over the impulsive limit is a few m/s
@@ -63,6 +63,7 @@ constexpr double kMaxHalfWindowRad = kPi - 0.05;
 constexpr double kMinHalfWindowRad = 3.0 * kRadPerDeg;
 // The number of perigee passes a trial flight may need (CPU budget: a plan under 1 s).
 constexpr double kMaxPerigeePasses = 60.0;
+constexpr double kMaxApsidalFirstBurnRevolutions = 1.5;
 // COBYLA's budget of trial flights per start and its convergence tolerance on the scaled
 // parameters.
 constexpr int kMaxEvaluations = 220;
@@ -293,7 +294,12 @@ class ApsidalProblem {
       throw nlopt::forced_stop();
     }
     const engine::Schedule schedule = apsidal_schedule(ctx_, physical(z));
-    auto run = ctx_.fly(schedule);
+    // A trial flight that needs more arcs than the family's budget is a failed trial, not a
+    // long computation.
+    engine::IntegratorSettings settings = ctx_.integrator;
+    settings.max_arcs = std::min(
+        settings.max_arcs, static_cast<int>(4.0 * kMaxPerigeePasses) + 4 * kMaxApogeeWindows + 8);
+    auto run = engine::fly(schedule, ctx_.propulsion, settings, ctx_.cancelled, nullptr);
     ++evaluations_;
     if (!run && run.error().code == ErrorCode::kCancelled) {
       cancelled_ = true;
@@ -334,8 +340,9 @@ class ApsidalProblem {
     const double shift_hi = req.max_transfer_time_s ? 1.0 : 0.0;
     opt.set_lower_bounds({0.2, min_perigee_half_, -k_bound, 0.8, 0.2, -k_bound, 0.0});
     opt.set_upper_bounds({arc_hi, kMaxHalfWindowRad, k_bound, 1.3, apo_hi, k_bound, shift_hi});
-    opt.set_initial_step({0.2, 0.2, plane_change ? 0.05 : 0.0, 0.01, 0.3,
-                          plane_change ? 0.05 : 0.0, 0.1 * shift_hi});
+    // NLopt wants every step non-zero, also for the variables its bounds fix (k when coplanar,
+    // the shift without a time limit).
+    opt.set_initial_step({0.2, 0.2, 0.05, 0.01, 0.3, 0.05, 0.1});
     opt.set_min_objective(
         [](unsigned, const double* z, double*, void* self) {
           const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
@@ -418,6 +425,16 @@ class ApsidalProblem {
   int evaluations_ = 0;
 };
 
+// Revolutions of the initial orbit that the first burn's impulsive Δv takes at full thrust.
+double apsidal_first_burn_revolutions(const StrategyContext& ctx) {
+  const TransferRequest& req = ctx.request;
+  const double mu = kMuEarthKm3PerS2;
+  const double r1 = req.initial_orbit.radius_km;
+  const double r2 = req.target_orbit.radius_km;
+  const double dv1 = std::sqrt(mu * (2.0 / r1 - 2.0 / (r1 + r2))) - std::sqrt(mu / r1);
+  return dv1 / ctx.propulsion.accel_kmps2(1.0) / orbital_period_s(r1);
+}
+
 Error cancelled_error() { return Error{ErrorCode::kCancelled, "cancelled while optimising", {}}; }
 
 // A portfolio entry from another strategy's solver: flown (again, if it did not fly itself)
@@ -453,8 +470,12 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
   bool cancelled = false;
 
   // The apsidal family raises the orbit (perigee burns first); a lowering or same-radius
-  // transfer is left to the other families.
-  if (req.target_orbit.radius_km > req.initial_orbit.radius_km) {
+  // transfer is left to the other families. It is tried only where its first burn, flown
+  // without a break, would take at most kMaxApsidalFirstBurnRevolutions: below that thrust
+  // (about 0.3 N/kg for LEO to GEO) every trial flight is hundreds of windows, a plan takes far
+  // over the 1 s budget, and within the paper's time no apsidal plan fits anyway.
+  if (req.target_orbit.radius_km > req.initial_orbit.radius_km &&
+      apsidal_first_burn_revolutions(ctx) <= kMaxApsidalFirstBurnRevolutions) {
     ApsidalProblem problem(ctx);
     // Two starts: narrow windows (the impulsive limit, best with no time limit) and, when that
     // finds nothing within a time limit, wide ones (fast, the feasible side of a tight limit).

@@ -114,6 +114,40 @@ INSTANTIATE_TEST_SUITE_P(
                       OrbitPair{"coplanar_polar", {7178.0, 98.0}, {20000.0, 98.0}}),
     [](const ::testing::TestParamInfo<OrbitPair>& p) { return p.param.name; });
 
+// Coplanar polar 7178 km → 20000 km at 10 N/kg, no time limit, against Hohmann. Two effects
+// separate the plan from Hohmann's 2808 m/s: (1) it stops at e = e_tol with the apogee on the
+// target radius (as the paper does), which saves the last e_tol·V2/2 of the circularization,
+// 22.3 m/s; (2) a finite burn over an arc of half-width θ about its apsis loses about θ²/6 of
+// its Δv (thrust off the flight direction at the arc's ends does no work on the apsis), with
+// θ = π·τ/P for a burn of duration τ = Δv/(T/m0) on an orbit of period P: 1.6e-3 of the
+// perigee burn and 3e-5 of the apogee burn at 10 N/kg — the plan may do better by splitting
+// burns over passes, never worse.
+TEST(MinimumPropellant, CoplanarPolarAgainstHohmannWithTheFiniteBurnLoss) {
+  const CircularOrbit from{7178.0, 98.0};
+  const CircularOrbit to{20000.0, 98.0};
+  const double level = 10.0;
+  const Timed t = plan_timed(request_for(from, to, level, Strategy::kMinimumPropellant));
+  ASSERT_TRUE(t.plan.ok()) << t.plan.error().message;
+  const PhaseDeltaV hohmann = impulsive_reference(from, to);
+  const double v2 = 1000.0 * std::sqrt(kMuEarthKm3PerS2 / to.radius_km);
+  const double eccentricity_saving = 0.5 * kPaperFinalEccentricity * v2;
+  auto loss = [&](double dv_mps, double radius_km) {
+    const double period = 2.0 * kPi * std::sqrt(std::pow(radius_km, 3) / kMuEarthKm3PerS2);
+    const double theta = kPi * (dv_mps / level) / period;
+    return dv_mps * theta * theta / 6.0;
+  };
+  const double finite_loss = loss(hohmann.first_burn_mps, from.radius_km) +
+                             loss(hohmann.recircularization_mps, to.radius_km);
+  const double dv = t.plan->effective_delta_v.total_mps;
+  std::printf("coplanar polar, 10 N/kg, no limit: %.1f m/s; Hohmann %.1f, less e saving %.1f, plus "
+              "finite-burn loss bound %.1f; cpu %.3f s\n",
+              dv, hohmann.total_mps, eccentricity_saving, finite_loss, t.cpu_s);
+  // 0.5 m/s: the saving is first order in e; its second-order term (e²·V2/8) is 0.06 m/s.
+  constexpr double kSecondOrderMps = 0.5;
+  EXPECT_GE(dv, hohmann.total_mps - eccentricity_saving - kSecondOrderMps);
+  EXPECT_LE(dv, hohmann.total_mps - eccentricity_saving + finite_loss + kSecondOrderMps);
+}
+
 TEST(MinimumPropellant, TimeLimitBelowTheMinimumIsInfeasibleNamingTheField) {
   TransferRequest request = request_for(kPaperFrom, kPaperTo, 1.0, Strategy::kMinimumPropellant);
   request.max_transfer_time_s = 1000.0;
@@ -122,6 +156,8 @@ TEST(MinimumPropellant, TimeLimitBelowTheMinimumIsInfeasibleNamingTheField) {
   EXPECT_EQ(plan.error().code, ErrorCode::kInfeasible);
   ASSERT_EQ(plan.error().violations.size(), 1u);
   EXPECT_EQ(plan.error().violations[0].field, "max_transfer_time_s");
+  // The message gives the shortest transfer found, so the caller knows what limit would do.
+  EXPECT_NE(plan.error().message.find("shortest transfer this strategy found"), std::string::npos);
   std::printf("%s\n", plan.error().message.c_str());
 }
 
