@@ -13,12 +13,16 @@
 //     of the plane change in one combined burn, until e falls to the tolerance. Narrow windows
 //     approach the impulsive optimum, wide ones are fast: the six parameters (first-burn arc,
 //     window half-widths, k1, k2, r_a*) are optimised by NLopt's COBYLA for the least Δv with
-//     the final a and i as equality constraints and the time limit as an inequality.
+//     the final i as an equality constraint, r_p ≤ r_t ≤ r_a and e ≤ e_tol as inequalities, and
+//     the time limit as an inequality (with it, the apogee windows may also move before
+//     apogee). Tried only where the first burn fits in about 1.5 revolutions (above ~0.3 N/kg
+//     for LEO–GEO).
 //  2. The paper's schedule (solve_spencer_culp), whose plane-change windows its own solver
 //     optimises: at low thrust and a time limit equal to the paper's own time no apsidal plan
 //     fits, and this keeps the strategy never dearer than the paper's.
-//  3. The minimum-time spiral (solve_minimum_time), when it exists: at the lowest thrust it is
-//     both faster and cheaper than the paper's.
+//  3. The minimum-time spiral (solve_minimum_time), when it exists and when no candidate is
+//     already below the averaged many-revolution optimum (which the spiral cannot beat): at the
+//     lowest thrust it should be both faster and cheaper than the paper's.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
