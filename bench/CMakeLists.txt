@@ -9,7 +9,9 @@ endfunction()
 apsis_add_bench(apsis_fit_bench SOURCES fit_bench.cpp LIBS apsis::core)
 apsis_add_bench(apsis_planner_bench SOURCES planner_bench.cpp LIBS apsis::core)
 apsis_add_bench(apsis_strategy_bench SOURCES strategy_bench.cpp LIBS apsis::core)
-# A real port-0 server and a slow-reading client in one process (no benchmark_main).
-add_executable(apsis_sweep_memory_bench sweep_memory_bench.cpp)
-target_link_libraries(apsis_sweep_memory_bench PRIVATE apsis::server)
-apsis_target_options(apsis_sweep_memory_bench)
+if(APSIS_BUILD_SERVICE)
+  # A real port-0 server and a slow-reading client in one process (no benchmark_main).
+  add_executable(apsis_sweep_memory_bench sweep_memory_bench.cpp)
+  target_link_libraries(apsis_sweep_memory_bench PRIVATE apsis::server)
+  apsis_target_options(apsis_sweep_memory_bench)
+endif()
