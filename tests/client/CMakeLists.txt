@@ -17,6 +17,8 @@ _apsis_client_test(apsis_client_unit_test
 
 _apsis_client_test(apsis_client_fit_unit_test SOURCES fit_svg_test.cpp LIBS apsis::client)
 
+_apsis_client_test(apsis_client_trade_unit_test SOURCES trade_test.cpp LIBS apsis::client)
+
 _apsis_client_test(apsis_client_e2e_test
   SOURCES e2e_test.cpp process.cpp
   LIBS apsis::proto)

@@ -4,6 +4,8 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 
@@ -85,6 +87,56 @@ TEST_F(ClientAgainstServerTest, PlanJsonIsProtobufJsonWithProtoFieldNames) {
   EXPECT_GT(plan.arcs_size(), 0);
   EXPECT_GT(plan.effective_delta_v().total_mps(), plan.impulsive_delta_v().total_mps() * 0.9);
   EXPECT_EQ(plan.served_by(), "e2e-server");
+}
+
+TEST_F(ClientAgainstServerTest, PlanWithThePapersStrategyNamesItAndCarriesTheBounds) {
+  const auto r = apsis({"--format", "json", "plan", "--thrust-to-mass", "1000", "--strategy",
+                        "spencer-culp", "--max-transfer-time-s", "0"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  v1::PlanTransferResponse plan;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(r.out, &plan).ok()) << r.out;
+  EXPECT_EQ(plan.strategy(), v1::STRATEGY_SPENCER_CULP);
+  const auto& b = plan.bounds();
+  EXPECT_GT(b.impulsive_optimum_mps(), 0.0);
+  EXPECT_LT(b.impulsive_optimum_mps(), plan.effective_delta_v().total_mps());
+  EXPECT_GT(b.low_thrust_limit_mps(), b.impulsive_optimum_mps());
+  EXPECT_NEAR(b.gap_to_impulsive_optimum_percent(),
+              (plan.effective_delta_v().total_mps() / b.impulsive_optimum_mps() - 1.0) * 100.0,
+              1e-6);
+
+  const auto table = apsis({"plan", "--thrust-to-mass", "1000"});
+  ASSERT_EQ(table.exit_code, 0) << describe(table);
+  for (const char* text : {"Strategy          spencer-culp", "Impulsive optimum",
+                           "Low-thrust limit", "Edelbaum", "Gap to optimum"}) {
+    EXPECT_NE(table.out.find(text), std::string::npos) << text << "\n" << table.out;
+  }
+}
+
+TEST_F(ClientAgainstServerTest, NegativeTimeLimitIsRejectedNamingTheField) {
+  const auto r = apsis({"plan", "--thrust-to-mass", "1", "--max-transfer-time-s", "-5"});
+  EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
+  EXPECT_NE(r.err.find("max_transfer_time_s"), std::string::npos) << r.err;
+  const auto sweep = apsis({"sweep", "--thrust-levels", "1000", "--max-transfer-time-s", "-5"});
+  EXPECT_EQ(sweep.exit_code, kExitInvalidArgument) << describe(sweep);
+}
+
+TEST_F(ClientAgainstServerTest, TradeWithTheRealPlannerPrintsPointsReferenceBoundsAndAPlot) {
+  TempDir dir;
+  const std::string svg = (dir.path() / "trade.svg").string();
+  // One limit, twice the paper's 5.3 h at 1000 N/kg, keeps the real planner's work small.
+  const auto r = apsis({"--timeout", "240", "trade", "--thrust-to-mass", "1000",
+                        "--max-transfer-time-s", "40000", "--plot", svg});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("Paper's strategy  4571."), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("impulsive optimum"), std::string::npos) << r.out;
+  const auto lines = lines_of(r.out);
+  ASSERT_GE(lines.size(), 3u);
+  EXPECT_EQ(lines[2].rfind("  0 ", 0), 0u) << r.out;  // the one point
+  std::ifstream plot(svg);
+  const std::string text((std::istreambuf_iterator<char>(plot)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.rfind("<?xml", 0), 0u);
+  EXPECT_NE(text.find("class=\"reference-point\""), std::string::npos);
+  EXPECT_NE(text.find("class=\"bound impulsive-optimum\""), std::string::npos);
 }
 
 TEST_F(ClientAgainstServerTest, FormatOptionAlsoWorksAfterTheSubcommand) {
@@ -295,7 +347,11 @@ TEST(ClientUsageTest, MalformedCommandLinesExitWithUsageCode) {
       {"--server", "127.0.0.1:1,[::1]:2", "health"},  // mixed address families
       {"--timeout", "-1", "health"},
       {"sweep", "--fan-out", "0"},
-      {},  // no subcommand
+      {"plan", "--thrust-to-mass", "1", "--strategy", "fastest"},  // not a strategy
+      {"sweep", "--strategy", "minimum_time"},                     // CLI spelling is dashed
+      {"plan", "--thrust-to-mass", "1", "--max-transfer-time-s", "soon"},
+      {"trade"},  // --thrust-to-mass is required
+      {},         // no subcommand
   };
   for (const auto& args : cases) {
     const auto r = run_apsis(args);

@@ -6,6 +6,7 @@
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "text_lines.hpp"
@@ -51,6 +52,11 @@ v1::PlanTransferResponse sample_plan() {
   plan.set_final_mass_ratio(0.6277);
   plan.mutable_plane_change()->set_window_count(1);
   plan.set_served_by("host-a/101");
+  plan.set_strategy(v1::STRATEGY_SPENCER_CULP);
+  plan.mutable_bounds()->set_impulsive_optimum_mps(4121.5);
+  plan.mutable_bounds()->set_low_thrust_limit_mps(5636.5);
+  plan.mutable_bounds()->set_edelbaum_mps(5784.9);
+  plan.mutable_bounds()->set_gap_to_impulsive_optimum_percent(10.85);
   return plan;
 }
 
@@ -116,6 +122,60 @@ TEST(FormatTest, PlanTableListsEveryArcAndTheDeltaVSummary) {
   EXPECT_NE(table.find("4568.8"), std::string::npos) << table;   // the total
   EXPECT_NE(table.find("12.50 h"), std::string::npos) << table;  // 45000 s
   EXPECT_NE(table.find("Served by         host-a/101"), std::string::npos) << table;
+}
+
+TEST(FormatTest, PlanTableNamesTheStrategyAndPrintsTheBoundsUnderTheDeltaVTable) {
+  const std::string table = plan_table(sample_plan());
+  const auto lines = lines_of(table);
+  EXPECT_EQ(lines[0], "Strategy          spencer-culp") << table;
+  const auto row = [&](const std::string& label) {
+    for (const auto& line : lines) {
+      if (line.rfind(label, 0) == 0) return line;
+    }
+    return std::string();
+  };
+  // Under the delta-v rows, in the Total column.
+  const auto at = [&](const std::string& label) {
+    return std::find(lines.begin(), lines.end(), row(label)) - lines.begin();
+  };
+  EXPECT_GT(at("Impulsive optimum"), at("3 Impulse Approx."));
+  EXPECT_NE(row("Impulsive optimum").find("4121.5"), std::string::npos) << table;
+  EXPECT_NE(row("Low-thrust limit").find("5636.5"), std::string::npos) << table;
+  EXPECT_NE(row("Edelbaum").find("5784.9"), std::string::npos) << table;
+  EXPECT_NE(row("Gap to optimum").find("+10.85 %"), std::string::npos) << table;
+  EXPECT_EQ(row("Impulsive optimum").size(), row("Effective").size()) << "aligned with Total";
+  EXPECT_EQ(table.find("Spiral"), std::string::npos) << "no spiral column without a spiral";
+}
+
+TEST(FormatTest, PlanTableOfAMinimumTimePlanHasASpiralColumn) {
+  auto plan = sample_plan();
+  plan.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  plan.mutable_effective_delta_v()->set_spiral_mps(5650.25);
+  const std::string table = plan_table(plan);
+  EXPECT_NE(table.find("Strategy          minimum-time"), std::string::npos) << table;
+  EXPECT_NE(table.find("Spiral"), std::string::npos) << table;
+  EXPECT_NE(table.find("5650.2"), std::string::npos) << table;
+}
+
+TEST(FormatTest, PlanArcsCsvCarriesTheStrategyAndBoundsOnEveryRow) {
+  const auto lines = lines_of(plan_arcs_csv(sample_plan()));
+  const auto header = csv_fields(lines[0]);
+  const auto row = csv_fields(lines[1]);
+  ASSERT_EQ(row.size(), header.size());
+  EXPECT_EQ(header[13], "strategy");
+  EXPECT_EQ(row[13], "spencer-culp");
+  EXPECT_EQ(header[14], "impulsive_optimum_mps");
+  EXPECT_EQ(std::stod(row[14]), 4121.5);
+  EXPECT_EQ(header[17], "gap_to_impulsive_optimum_percent");
+  EXPECT_EQ(std::stod(row[17]), 10.85);
+}
+
+TEST(FormatTest, SweepTableEndsWithTheStrategyAndTheBoundsAndHasAGapColumn) {
+  const std::string table = sweep_table({sample_level(0, 1.0, 2543.0, "a")}, {});
+  EXPECT_NE(table.find("Gap"), std::string::npos) << table;
+  EXPECT_NE(table.find("10.85"), std::string::npos) << table;
+  EXPECT_NE(table.find("Strategy: spencer-culp"), std::string::npos) << table;
+  EXPECT_NE(table.find("impulsive optimum 4121.5 m/s"), std::string::npos) << table;
 }
 
 TEST(FormatTest, PlanJsonIsOneLineWithProtoFieldNamesThatParsesBackToTheSameMessage) {
@@ -214,6 +274,7 @@ TEST(FormatTest, SweepCsvRowsMatchTheHeaderAndQuoteServerNamesWithCommas) {
   const auto header =
       csv_fields(sweep_csv_header(options).substr(0, sweep_csv_header(options).size() - 1));
   auto level = sample_level(0, 0.1, 3785.5, "pod,with\"comma");
+  level.mutable_plan()->set_strategy(v1::STRATEGY_MINIMUM_TIME);
   std::string row = sweep_csv_row(level, options);
   ASSERT_EQ(row.back(), '\n');
   row.pop_back();
@@ -223,8 +284,13 @@ TEST(FormatTest, SweepCsvRowsMatchTheHeaderAndQuoteServerNamesWithCommas) {
   EXPECT_EQ(std::stod(fields[1]), 0.1);
   EXPECT_EQ(std::stod(fields[2]), 3785.5);
   EXPECT_EQ(fields[13], "pod,with\"comma");
-  EXPECT_EQ(header[14], "paper_first_burn_mps");
-  EXPECT_EQ(fields[14], "3785");
+  EXPECT_EQ(header[14], "strategy");
+  EXPECT_EQ(fields[14], "minimum-time");
+  EXPECT_EQ(header[16], "impulsive_optimum_mps");
+  EXPECT_EQ(std::stod(fields[16]), 4121.5);
+  EXPECT_EQ(header[19], "gap_to_impulsive_optimum_percent");
+  EXPECT_EQ(header[20], "paper_first_burn_mps");
+  EXPECT_EQ(fields[20], "3785");
 }
 
 TEST(FormatTest, SweepCsvLeavesPaperColumnsEmptyForLevelsNotInThePaper) {
@@ -232,8 +298,8 @@ TEST(FormatTest, SweepCsvLeavesPaperColumnsEmptyForLevelsNotInThePaper) {
   std::string row = sweep_csv_row(sample_level(0, 5.0, 2400.0, "a"), options);
   row.pop_back();
   const auto fields = csv_fields(row);
-  ASSERT_EQ(fields.size(), 18u);
-  for (std::size_t i = 14; i < 18; ++i) EXPECT_EQ(fields[i], "");
+  ASSERT_EQ(fields.size(), 24u);
+  for (std::size_t i = 20; i < 24; ++i) EXPECT_EQ(fields[i], "");
 }
 
 TEST(FormatTest, SweepLevelJsonCarriesLevelIndexAndThrust) {

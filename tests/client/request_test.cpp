@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "apsis/client/channel.hpp"
 #include "apsis/client/paper.hpp"
 
 namespace apsis::client {
@@ -65,6 +66,47 @@ TEST(RequestTest, PaperRowsMatchOnlyThePapersLevels) {
   EXPECT_EQ(paper_row(1e3)->total_mps, 4572.0);
   EXPECT_EQ(paper_row(0.1)->plane_change_mps, 1237.0);
   EXPECT_FALSE(paper_row(2.0).has_value());
+}
+
+TEST(RequestTest, StrategyNamesAreTheCliValuesBothWays) {
+  EXPECT_EQ(parse_strategy("spencer-culp"), apsis::v1::STRATEGY_SPENCER_CULP);
+  EXPECT_EQ(parse_strategy("minimum-time"), apsis::v1::STRATEGY_MINIMUM_TIME);
+  EXPECT_EQ(parse_strategy("minimum-propellant"), apsis::v1::STRATEGY_MINIMUM_PROPELLANT);
+  EXPECT_THROW(parse_strategy("fastest"), UsageError);
+  for (const auto s : {apsis::v1::STRATEGY_SPENCER_CULP, apsis::v1::STRATEGY_MINIMUM_TIME,
+                       apsis::v1::STRATEGY_MINIMUM_PROPELLANT}) {
+    EXPECT_EQ(parse_strategy(strategy_name(s)), s);
+  }
+  EXPECT_EQ(strategy_name(apsis::v1::STRATEGY_UNSPECIFIED), "spencer-culp");
+}
+
+TEST(RequestTest, StrategyAndTimeLimitReachPlanSweepAndEachFannedOutLevel) {
+  TransferInputs in;
+  in.strategy = apsis::v1::STRATEGY_MINIMUM_PROPELLANT;
+  in.max_transfer_time_s = 86400.0;
+  const auto plan = make_plan_request(in, 1.0);
+  EXPECT_EQ(plan.strategy(), apsis::v1::STRATEGY_MINIMUM_PROPELLANT);
+  EXPECT_EQ(plan.max_transfer_time_s(), 86400.0);
+  const auto sweep = make_sweep_request(in, {1.0, 0.1});
+  EXPECT_EQ(sweep.strategy(), apsis::v1::STRATEGY_MINIMUM_PROPELLANT);
+  EXPECT_EQ(sweep.max_transfer_time_s(), 86400.0);
+  const auto level = plan_request_for_level(sweep, 0.1);
+  EXPECT_EQ(level.strategy(), apsis::v1::STRATEGY_MINIMUM_PROPELLANT);
+  EXPECT_EQ(level.max_transfer_time_s(), 86400.0);
+  EXPECT_EQ(make_plan_request({}, 1.0).strategy(), apsis::v1::STRATEGY_UNSPECIFIED);
+}
+
+TEST(RequestTest, TradeRequestHasTheOrbitsLevelAndLimits) {
+  TransferInputs in;
+  in.target_radius_km = 26560.0;
+  in.specific_impulse_s = 3000.0;
+  const auto request = make_trade_request(in, 0.5, {1e5, 2e5});
+  EXPECT_EQ(request.thrust_to_mass_n_per_kg(), 0.5);
+  EXPECT_EQ(request.target_orbit().radius_km(), 26560.0);
+  EXPECT_EQ(request.specific_impulse_s(), 3000.0);
+  ASSERT_EQ(request.max_transfer_time_s_size(), 2);
+  EXPECT_EQ(request.max_transfer_time_s(1), 2e5);
+  EXPECT_EQ(make_trade_request({}, 1.0, {}).max_transfer_time_s_size(), 0);
 }
 
 }  // namespace

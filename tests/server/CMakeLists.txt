@@ -15,3 +15,5 @@ apsis_add_test(apsis_server_core_test SOURCES core_service_test.cpp
 apsis_add_test(apsis_server_logging_test SOURCES logging_test.cpp LIBS apsis::server)
 apsis_add_test(apsis_server_fit_test SOURCES fit_service_test.cpp
                LIBS apsis_server_test_support)
+apsis_add_test(apsis_server_strategy_test SOURCES strategy_service_test.cpp
+               LIBS apsis_server_test_support)

@@ -116,6 +116,14 @@ INSTANTIATE_TEST_SUITE_P(
                    r.set_history_step_s(1.0);
                  },
                  "history_step_s"},
+        PlanCase{"StrategyUnknown", [](auto& r) { r.set_strategy(static_cast<v1::Strategy>(17)); },
+                 "strategy"},
+        PlanCase{"MaxTransferTimeNegative", [](auto& r) { r.set_max_transfer_time_s(-1.0); },
+                 "max_transfer_time_s"},
+        PlanCase{"MaxTransferTimeNaN", [](auto& r) { r.set_max_transfer_time_s(kNaN); },
+                 "max_transfer_time_s"},
+        PlanCase{"MaxTransferTimeInfinite", [](auto& r) { r.set_max_transfer_time_s(kInfinity); },
+                 "max_transfer_time_s"},
         PlanCase{
             "FirstBurnPlacementUnknown",
             [](auto& r) { r.set_first_burn_placement(static_cast<v1::FirstBurnPlacement>(9)); },
@@ -193,6 +201,24 @@ TEST_F(SweepValidation, SharedInputsUseTheirPlainFieldNames) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(bad_request_fields(status),
             (std::vector<std::string>{"target_orbit.radius_km", "specific_impulse_s"}));
+}
+
+TEST_F(SweepValidation, StrategyAndTimeLimitUseTheirPlainFieldNames) {
+  v1::SweepThrustLevelsRequest request;
+  request.set_strategy(static_cast<v1::Strategy>(42));
+  request.set_max_transfer_time_s(-kInfinity);
+  const grpc::Status status = sweep(request);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(bad_request_fields(status),
+            (std::vector<std::string>{"strategy", "max_transfer_time_s"}));
+  EXPECT_TRUE(planner_.requests().empty());
+}
+
+TEST(PlanValidationReport, ZeroTimeLimitMeansNoLimitAndIsValid) {
+  v1::PlanTransferRequest request = paper_plan_request(1.0);
+  request.set_max_transfer_time_s(0.0);
+  request.set_strategy(v1::STRATEGY_MINIMUM_PROPELLANT);
+  EXPECT_TRUE(validate_plan(request).empty());
 }
 
 TEST_F(SweepValidation, HistoryStepIsCheckedAgainstTheSlowestLevel) {
