@@ -10,6 +10,15 @@
 namespace apsis::server {
 namespace {
 
+// Strings are built with append, not `"x" + std::string + "y"`: GCC 12 at -O3 reports a false
+// -Wrestrict on operator+(const char*, std::string&&) (a Release build with -Werror fails).
+std::string quoted(std::string_view text) {
+  std::string out;
+  out.reserve(text.size() + 2);
+  out.append(1, '"').append(text).append(1, '"');
+  return out;
+}
+
 std::string number_text(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.9g", value);
@@ -38,10 +47,10 @@ std::unique_ptr<spdlog::formatter> make_formatter(LogFormat format, bool structu
   if (format == LogFormat::kText) {
     formatter->set_pattern("%Y-%m-%dT%H:%M:%S.%e%z %l %n: %v");
   } else if (structured) {
-    formatter->set_pattern(std::string(kJsonPrefix) + "%v}");
+    formatter->set_pattern(std::string(kJsonPrefix).append("%v}"));
   } else {
-    formatter->add_flag<EscapedMessageFlag>('*').set_pattern(std::string(kJsonPrefix) +
-                                                             R"("msg":"%*"})");
+    formatter->add_flag<EscapedMessageFlag>('*').set_pattern(
+        std::string(kJsonPrefix).append(R"("msg":"%*"})"));
   }
   return formatter;
 }
@@ -83,15 +92,16 @@ std::string json_escape(std::string_view text) {
 
 LogLine& LogLine::add(std::string_view key, std::string_view value) {
   const bool needs_quotes = value.empty() || value.find_first_of(" \"=") != std::string_view::npos;
-  std::string text = needs_quotes ? "\"" + json_escape(value) + "\"" : std::string(value);
-  fields_.push_back({std::string(key), std::move(text), "\"" + json_escape(value) + "\""});
+  std::string json = quoted(json_escape(value));
+  std::string text = needs_quotes ? json : std::string(value);
+  fields_.push_back({std::string(key), std::move(text), std::move(json)});
   return *this;
 }
 
 LogLine& LogLine::add(std::string_view key, double value) {
   std::string text = number_text(value);
   // JSON has no NaN or infinity: those become strings.
-  std::string json = std::isfinite(value) ? text : "\"" + text + "\"";
+  std::string json = std::isfinite(value) ? text : quoted(text);
   fields_.push_back({std::string(key), std::move(text), std::move(json)});
   return *this;
 }
@@ -106,10 +116,12 @@ std::string LogLine::render(LogFormat format) const {
   std::string out;
   if (format == LogFormat::kText) {
     out = message_;
-    for (const Field& f : fields_) out += " " + f.key + "=" + f.text;
+    for (const Field& f : fields_) out.append(1, ' ').append(f.key).append(1, '=').append(f.text);
   } else {
-    out = "\"msg\":\"" + json_escape(message_) + "\"";
-    for (const Field& f : fields_) out += ",\"" + json_escape(f.key) + "\":" + f.json;
+    out.append("\"msg\":").append(quoted(json_escape(message_)));
+    for (const Field& f : fields_) {
+      out.append(1, ',').append(quoted(json_escape(f.key))).append(1, ':').append(f.json);
+    }
   }
   return out;
 }
