@@ -111,6 +111,10 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
           options_.planner, with_strategy(base, Strategy::kMinimumPropellant, limit_s)));
     }
     Computation<TransferPlan> points(std::move(point_jobs), options_.sweep_threads, ends_trade);
+    // The limits ascend, so a plan that met a tighter limit meets every looser one: each point
+    // is the cheapest plan found at or below its limit (the optimizer, started afresh per limit,
+    // can miss a solution a tighter limit found, and the curve must not rise with time).
+    std::optional<TransferPlan> cheapest;
     for (std::size_t i = 0; i < limits.size(); ++i) {
       Outcome<TransferPlan> outcome =
           call::await_job(context, points, i, options_.cancel_poll_interval);
@@ -124,8 +128,13 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
       v1::TradePropellantAgainstTimeResponse response;
       response.set_point_index(static_cast<int>(i));
       response.set_max_transfer_time_s(limits[i]);
-      if (const TransferPlan* plan = plan_of(outcome)) {
-        to_proto(*plan, options_.served_by, response.mutable_plan());
+      const TransferPlan* found = plan_of(outcome);
+      if (found != nullptr && (!cheapest || found->effective_delta_v.total_mps <
+                                                cheapest->effective_delta_v.total_mps)) {
+        cheapest = *found;
+      }
+      if (cheapest) {
+        to_proto(*cheapest, options_.served_by, response.mutable_plan());
       } else {
         to_proto(*outcome.error(), response.mutable_failure());
       }
