@@ -134,5 +134,40 @@ TEST(Strategies, ThePapersPlanFlownFromItsHistoryReachesItsFinalOrbit) {
               flown.semi_major_axis_km - plan->final_orbit.semi_major_axis_km);
 }
 
+// Issue 8: every optimized plan flown again from its own history in Cartesian coordinates reaches
+// its final orbit within 0.01° and 0.05 % in a. Minimum propellant at 10 N/kg (no time limit:
+// 4-minute burns, history every 0.5 s) and at 1 N/kg within the paper's transfer time (history
+// every 1 s); minimum time has its own in minimum_time_test.cpp.
+TEST(Strategies, MinimumPropellantPlansFlownFromTheirHistoriesReachTheirFinalOrbits) {
+  struct Case {
+    double level;
+    double step_s;
+    bool within_papers_time;
+  };
+  for (const Case c : {Case{10.0, 0.5, false}, Case{1.0, 1.0, true}}) {
+    TransferRequest request;
+    request.thrust_to_mass_n_per_kg = c.level;
+    if (c.within_papers_time) {
+      const auto paper = plan_transfer(request);
+      ASSERT_TRUE(paper.ok()) << paper.error().message;
+      request.max_transfer_time_s = paper->transfer_time_s;
+    }
+    request.strategy = Strategy::kMinimumPropellant;
+    request.history_step_s = c.step_s;
+    const auto plan = plan_transfer(request);
+    ASSERT_TRUE(plan.ok()) << c.level << ": " << plan.error().message;
+    const testing::CartesianReplay replay = testing::fly_history_cartesian(request, *plan);
+    const OrbitSummary flown = summarize(replay.final_elements);
+    std::printf("minimum propellant %g N/kg: %.1f m/s; replay Δi %.2e deg, Δa %.3f km\n", c.level,
+                plan->effective_delta_v.total_mps,
+                flown.inclination_deg - plan->final_orbit.inclination_deg,
+                flown.semi_major_axis_km - plan->final_orbit.semi_major_axis_km);
+    EXPECT_LT(std::abs(flown.inclination_deg - plan->final_orbit.inclination_deg), 0.01) << c.level;
+    EXPECT_LT(std::abs(flown.semi_major_axis_km / plan->final_orbit.semi_major_axis_km - 1.0),
+              5e-4)
+        << c.level;
+  }
+}
+
 }  // namespace
 }  // namespace apsis
