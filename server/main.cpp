@@ -57,7 +57,56 @@ int main(int argc, char** argv) {
                  "On SIGTERM/SIGINT, let calls in flight finish for this long")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
+  app.add_flag(
+      "--no-reflection", [&config](std::int64_t) { config.reflection = false; },
+      "Do not serve grpc.reflection.v1alpha (served by default)");
+  app.add_option("--tls-cert", config.tls.cert_file, "PEM certificate chain: serve TLS");
+  app.add_option("--tls-key", config.tls.key_file, "PEM private key of --tls-cert");
+  app.add_option("--tls-client-ca", config.tls.client_ca_file,
+                 "PEM CA bundle: require and verify client certificates (mutual TLS)");
+  app.add_option("--auth-token-file", config.auth_token_file,
+                 "File with a bearer token every call must send (authorization: Bearer <token>; "
+                 "health checks exempt; needs TLS)");
+  apsis::server::TransportOptions& transport = config.transport;
+  app.add_option("--max-concurrent-streams", transport.max_concurrent_streams,
+                 "HTTP/2 streams (calls) at once per connection")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
+  app.add_option("--max-header-bytes", transport.max_metadata_bytes,
+                 "Largest request header list (metadata), bytes")
+      ->check(CLI::Range(1024, 1 << 24))
+      ->capture_default_str();
+  int keepalive_time_s = transport.keepalive_time_ms / 1000;
+  int keepalive_timeout_s = transport.keepalive_timeout_ms / 1000;
+  int idle_s = transport.max_connection_idle_ms / 1000;
+  int age_s = transport.max_connection_age_ms / 1000;
+  int age_grace_s = transport.max_connection_age_grace_ms / 1000;
+  app.add_option("--keepalive-time-s", keepalive_time_s, "Ping a connection after this quiet time")
+      ->check(CLI::Range(1, 86400))
+      ->capture_default_str();
+  app.add_option("--keepalive-timeout-s", keepalive_timeout_s,
+                 "Close the connection when a ping is unanswered this long")
+      ->check(CLI::Range(1, 3600))
+      ->capture_default_str();
+  app.add_option("--max-connection-idle-s", idle_s,
+                 "Close a connection without calls after this long (0 = never)")
+      ->check(CLI::Range(0, 86400 * 7))
+      ->capture_default_str();
+  app.add_option("--max-connection-age-s", age_s,
+                 "Ask clients to reconnect (GOAWAY) after this long; spreads them over new "
+                 "replicas (0 = never)")
+      ->check(CLI::Range(0, 86400 * 7))
+      ->capture_default_str();
+  app.add_option("--max-connection-age-grace-s", age_grace_s,
+                 "After that GOAWAY, calls in flight get this long")
+      ->check(CLI::Range(0, 86400))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  transport.keepalive_time_ms = keepalive_time_s * 1000;
+  transport.keepalive_timeout_ms = keepalive_timeout_s * 1000;
+  transport.max_connection_idle_ms = idle_s * 1000;
+  transport.max_connection_age_ms = age_s * 1000;
+  transport.max_connection_age_grace_ms = age_grace_s * 1000;
   const LogFormat log_format = log_format_name == "json" ? LogFormat::kJson : LogFormat::kText;
 
   // Block the shutdown signals in every thread (gRPC's included, so set before any start);
@@ -87,6 +136,11 @@ int main(int argc, char** argv) {
                            LogLine("serving")
                                .add("listen", config.listen_address)
                                .add("port", server->port())
+                               .add("tls", config.tls.cert_file.empty()        ? "off"
+                                           : config.tls.client_ca_file.empty() ? "on"
+                                                                               : "mutual")
+                               .add("auth_token", config.auth_token_file.empty() ? "off" : "on")
+                               .add("reflection", config.reflection ? "on" : "off")
                                .add("served_by", config.service.served_by)
                                .add("max_concurrent", config.service.max_concurrent)
                                .add("sweep_threads", config.service.sweep_threads));

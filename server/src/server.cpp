@@ -1,13 +1,20 @@
 #include "apsis/server/server.hpp"
 
+#include <grpc/grpc.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/server_builder_option.h>
+#include <grpcpp/security/auth_metadata_processor.h>
 #include <grpcpp/security/server_credentials.h>
 #include <grpcpp/server_builder.h>
+#include <grpcpp/support/server_interceptor.h>
 
+#include <fstream>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 
+#include "apsis/server/status.hpp"
 #include "grpc/health/v1/health.pb.h"
 
 namespace apsis::server {
@@ -24,6 +31,146 @@ void install_global_plugins() {
   });
 }
 
+// Reflection on or off per server. Linking grpc++_reflection registers its plugin for every
+// builder (a static initializer); this option removes it, or adds it when it is missing.
+class ReflectionOption final : public grpc::ServerBuilderOption {
+ public:
+  explicit ReflectionOption(bool on) : on_(on) {}
+  void UpdateArguments(grpc::ChannelArguments* /*args*/) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    auto plugin = std::make_unique<grpc::reflection::ProtoServerReflectionPlugin>();
+    const std::string name = plugin->name();
+    std::erase_if(*plugins, [&](const auto& p) { return p != nullptr && p->name() == name; });
+    if (on_) plugins->push_back(std::move(plugin));
+  }
+
+ private:
+  const bool on_;
+};
+
+std::string read_file(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in || text.str().empty()) {
+    throw std::runtime_error(std::string("cannot read ") + what + " " + path);
+  }
+  return text.str();
+}
+
+std::string trimmed(std::string text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return {};
+  const auto last = text.find_last_not_of(" \t\r\n");
+  return text.substr(first, last - first + 1);
+}
+
+// Constant-time comparison (no early exit on the first differing byte).
+bool same_secret(std::string_view a, std::string_view b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
+  }
+  return diff == 0;
+}
+
+// `authorization: Bearer <token>` on every call. grpc.health.v1.Health is exempt: probes
+// (kubelet, load balancers) carry no secret, and the answer reveals nothing but liveness.
+class BearerTokenProcessor final : public grpc::AuthMetadataProcessor {
+ public:
+  explicit BearerTokenProcessor(std::string token) : expected_("Bearer " + std::move(token)) {}
+  bool IsBlocking() const override { return false; }
+  grpc::Status Process(const InputMetadata& metadata, grpc::AuthContext* /*context*/,
+                       OutputMetadata* consumed, OutputMetadata* /*response*/) override {
+    if (const auto path = metadata.find(":path"); path != metadata.end()) {
+      const std::string_view method(path->second.data(), path->second.size());
+      if (method.rfind("/grpc.health.v1.Health/", 0) == 0) return grpc::Status::OK;
+    }
+    const auto header = metadata.find("authorization");
+    if (header == metadata.end()) {
+      return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                          "missing 'authorization: Bearer <token>' metadata");
+    }
+    if (!same_secret(std::string_view(header->second.data(), header->second.size()), expected_)) {
+      return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "wrong bearer token");
+    }
+    consumed->insert({std::string(header->first.data(), header->first.size()),
+                      std::string(header->second.data(), header->second.size())});
+    return grpc::Status::OK;
+  }
+
+ private:
+  const std::string expected_;
+};
+
+// Every error leaves the server with a google.rpc.ErrorInfo (and RetryInfo when busy), whichever
+// handler (or gRPC's health service) produced it: the one place statuses are finished.
+class ErrorInfoInterceptor final : public grpc::experimental::Interceptor {
+ public:
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(
+            grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
+      const grpc::Status status = methods->GetSendStatus();
+      if (!status.ok()) methods->ModifySendStatus(with_error_info(status));
+    }
+    methods->Proceed();
+  }
+};
+
+class ErrorInfoInterceptorFactory final
+    : public grpc::experimental::ServerInterceptorFactoryInterface {
+ public:
+  grpc::experimental::Interceptor* CreateServerInterceptor(
+      grpc::experimental::ServerRpcInfo* /*info*/) override {
+    return new ErrorInfoInterceptor();
+  }
+};
+
+std::shared_ptr<grpc::ServerCredentials> credentials(const ServerConfig& config) {
+  const TlsOptions& tls = config.tls;
+  const bool tls_on = !tls.cert_file.empty() || !tls.key_file.empty();
+  if (!tls_on) {
+    if (!tls.client_ca_file.empty()) {
+      throw std::runtime_error("--tls-client-ca needs --tls-cert and --tls-key");
+    }
+    if (!config.auth_token_file.empty()) {
+      throw std::runtime_error("--auth-token-file needs TLS (--tls-cert and --tls-key)");
+    }
+    return grpc::InsecureServerCredentials();
+  }
+  if (tls.cert_file.empty() || tls.key_file.empty()) {
+    throw std::runtime_error("TLS needs both --tls-cert and --tls-key");
+  }
+  grpc::SslServerCredentialsOptions options(
+      tls.client_ca_file.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                                 : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  options.pem_key_cert_pairs.push_back(
+      {read_file(tls.key_file, "TLS key"), read_file(tls.cert_file, "TLS certificate")});
+  if (!tls.client_ca_file.empty()) {
+    options.pem_root_certs = read_file(tls.client_ca_file, "TLS client CA");
+  }
+  auto creds = grpc::SslServerCredentials(options);
+  if (!config.auth_token_file.empty()) {
+    const std::string token = trimmed(read_file(config.auth_token_file, "token file"));
+    if (token.empty()) throw std::runtime_error("empty token in " + config.auth_token_file);
+    creds->SetAuthMetadataProcessor(std::make_shared<BearerTokenProcessor>(token));
+  }
+  return creds;
+}
+
+void apply_transport(const TransportOptions& t, grpc::ServerBuilder& builder) {
+  const auto set = [&builder](const char* name, int value) {
+    if (value > 0) builder.AddChannelArgument(name, value);
+  };
+  set(GRPC_ARG_MAX_CONCURRENT_STREAMS, t.max_concurrent_streams);
+  set(GRPC_ARG_MAX_METADATA_SIZE, t.max_metadata_bytes);
+  set(GRPC_ARG_KEEPALIVE_TIME_MS, t.keepalive_time_ms);
+  set(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, t.keepalive_timeout_ms);
+  set(GRPC_ARG_MAX_CONNECTION_IDLE_MS, t.max_connection_idle_ms);
+  set(GRPC_ARG_MAX_CONNECTION_AGE_MS, t.max_connection_age_ms);
+  set(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, t.max_connection_age_grace_ms);
+}
+
 // The host part of HOST:PORT ("[::1]:0" -> "[::1]").
 std::string host_of(const std::string& address) {
   const auto colon = address.rfind(':');
@@ -38,10 +185,19 @@ std::unique_ptr<ApsisServer> ApsisServer::start(ServerConfig config) {
   self->config_ = std::move(config);
   self->service_ = std::make_unique<TransferPlannerServiceImpl>(self->config_.service);
   self->host_ = host_of(self->config_.listen_address);
+  // gRPC reads an empty host as "every interface, IPv4 and IPv6"; bind only what was asked.
+  if (self->host_.empty()) {
+    throw std::runtime_error("listen address '" + self->config_.listen_address +
+                             "' has no host: write 127.0.0.1:PORT, 0.0.0.0:PORT or [::]:PORT");
+  }
 
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(self->config_.listen_address, grpc::InsecureServerCredentials(),
-                           &self->port_);
+  builder.AddListeningPort(self->config_.listen_address, credentials(self->config_), &self->port_);
+  apply_transport(self->config_.transport, builder);
+  builder.SetOption(std::make_unique<ReflectionOption>(self->config_.reflection));
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(std::make_unique<ErrorInfoInterceptorFactory>());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.RegisterService(self->service_.get());
   self->server_ = builder.BuildAndStart();
   if (self->server_ == nullptr || self->port_ == 0) {

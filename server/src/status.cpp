@@ -1,6 +1,10 @@
 #include "apsis/server/status.hpp"
 
+#include <google/protobuf/unknown_field_set.h>
 #include <grpcpp/support/error_details.h>
+
+#include <cstdint>
+#include <string_view>
 
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
@@ -9,6 +13,7 @@ namespace apsis::server {
 namespace {
 
 constexpr const char* kErrorSubject = "apsis.v1.TransferPlannerService";
+constexpr const char* kErrorDomain = "apsis.v1";
 
 grpc::Status with_details(grpc::StatusCode code, const std::string& message,
                           const google::protobuf::Message& detail) {
@@ -41,7 +46,115 @@ PreconditionReport precondition(const Error& error, std::string message, const c
   return report;
 }
 
+constexpr const char* kErrorInfoType = "type.googleapis.com/google.rpc.ErrorInfo";
+
+// google.rpc.ErrorInfo on the wire (Debian's common-protos jar predates the message, so it is
+// encoded here): 1 reason, 2 domain, both strings.
+void put_varint(std::string& out, std::uint64_t value) {
+  while (value >= 0x80) {
+    out.push_back(static_cast<char>((value & 0x7f) | 0x80));
+    value >>= 7;
+  }
+  out.push_back(static_cast<char>(value));
+}
+void put_string(std::string& out, int field, std::string_view text) {
+  put_varint(out, (static_cast<std::uint64_t>(field) << 3) | 2);
+  put_varint(out, text.size());
+  out.append(text);
+}
+
+const char* reason_for(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_REQUEST";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "BUDGET_EXCEEDED";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::ABORTED:
+      return "SWEEP_LEVEL_FAILED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "SERVER_BUSY";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL_ERROR";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    default:
+      return "UNKNOWN_ERROR";
+  }
+}
+
 }  // namespace
+
+grpc::Status with_error_info(const grpc::Status& status) {
+  if (status.ok()) return status;
+  google::rpc::Status details;
+  if (!status.error_details().empty() && !details.ParseFromString(status.error_details())) {
+    details.Clear();
+  }
+  details.set_code(status.error_code());
+  details.set_message(status.error_message());
+  std::string reason = reason_for(status.error_code());
+  for (const google::protobuf::Any& any : details.details()) {
+    if (any.type_url() == kErrorInfoType) return status;  // already finished
+    google::rpc::PreconditionFailure failure;
+    if (any.UnpackTo(&failure) && failure.violations_size() > 0) {
+      reason = failure.violations(0).type();
+    }
+  }
+  google::protobuf::Any* info = details.add_details();
+  info->set_type_url(kErrorInfoType);
+  std::string value;
+  put_string(value, 1, reason);
+  put_string(value, 2, kErrorDomain);
+  info->set_value(std::move(value));
+  if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+    google::rpc::RetryInfo retry;
+    retry.mutable_retry_delay()->set_seconds(kBusyRetryDelayMs / 1000);
+    retry.mutable_retry_delay()->set_nanos((kBusyRetryDelayMs % 1000) * 1'000'000);
+    details.add_details()->PackFrom(retry);
+  }
+  grpc::Status out;
+  (void)grpc::SetErrorDetails(details, &out);
+  return out;
+}
+
+std::optional<ErrorInfoDetail> error_info(const grpc::Status& status) {
+  google::rpc::Status details;
+  if (status.error_details().empty() || !details.ParseFromString(status.error_details())) {
+    return std::nullopt;
+  }
+  for (const google::protobuf::Any& any : details.details()) {
+    if (any.type_url() != kErrorInfoType) continue;
+    google::protobuf::UnknownFieldSet fields;
+    if (!fields.ParseFromString(any.value())) return std::nullopt;
+    ErrorInfoDetail out;
+    for (int i = 0; i < fields.field_count(); ++i) {
+      const auto& field = fields.field(i);
+      if (field.type() != google::protobuf::UnknownField::TYPE_LENGTH_DELIMITED) continue;
+      if (field.number() == 1) out.reason = field.length_delimited();
+      if (field.number() == 2) out.domain = field.length_delimited();
+    }
+    return out;
+  }
+  return std::nullopt;
+}
 
 std::optional<PreconditionReport> precondition_report(const Error& error) {
   switch (error.code) {

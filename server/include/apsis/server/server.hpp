@@ -14,15 +14,42 @@
 
 namespace apsis::server {
 
+// HTTP/2 connection limits (gRPC channel arguments). A value <= 0 leaves gRPC's default.
+struct TransportOptions {
+  int max_concurrent_streams = 100;            // GRPC_ARG_MAX_CONCURRENT_STREAMS, per connection
+  int max_metadata_bytes = 16 * 1024;          // GRPC_ARG_MAX_METADATA_SIZE (header list size)
+  int keepalive_time_ms = 60 * 1000;           // server pings an idle-on-the-wire connection
+  int keepalive_timeout_ms = 20 * 1000;        // ...and closes it when the ping is not answered
+  int max_connection_idle_ms = 5 * 60 * 1000;  // close a connection without calls after this
+  int max_connection_age_ms = 30 * 60 * 1000;  // GOAWAY after this (re-balances clients)
+  int max_connection_age_grace_ms = 2 * 60 * 1000;  // calls in flight then get this long
+};
+
+// TLS: cert and key (PEM files) turn TLS on; client_ca_file additionally requires and verifies
+// a client certificate signed by that CA (mutual TLS).
+struct TlsOptions {
+  std::string cert_file;
+  std::string key_file;
+  std::string client_ca_file;
+};
+
 struct ServerConfig {
-  // HOST:PORT; port 0 picks a free port (see ApsisServer::port()).
+  // HOST:PORT with an explicit host; port 0 picks a free port (see ApsisServer::port()).
   std::string listen_address = "127.0.0.1:50051";
   ServiceOptions service;
+  TransportOptions transport;
+  TlsOptions tls;
+  // A file holding a bearer token (surrounding whitespace ignored); when set, every call but
+  // grpc.health.v1.Health must carry `authorization: Bearer <token>` or gets UNAUTHENTICATED.
+  // Requires TLS.
+  std::string auth_token_file;
+  bool reflection = true;  // grpc.reflection.v1alpha
 };
 
 class ApsisServer {
  public:
-  // Builds and starts the server. Throws std::runtime_error when it cannot listen.
+  // Builds and starts the server. Throws std::runtime_error when it cannot listen, when the
+  // listen address has no host (":0"), or when a TLS or token file cannot be read.
   static std::unique_ptr<ApsisServer> start(ServerConfig config);
   ~ApsisServer();
   ApsisServer(const ApsisServer&) = delete;

@@ -45,6 +45,22 @@ struct PreconditionReport {
 // kTargetMissed): that status's message and detail; nullopt for every other error.
 std::optional<PreconditionReport> precondition_report(const Error& error);
 
+// AIP-193: `status` (not OK) with a google.rpc.ErrorInfo detail appended when it has none:
+// domain "apsis.v1", reason an UPPER_SNAKE code (the PreconditionFailure type when there is
+// one: NOT_CONVERGED, INFEASIBLE, TARGET_MISSED; else by code: INVALID_REQUEST,
+// BUDGET_EXCEEDED, DEADLINE_EXCEEDED, CANCELLED, SWEEP_LEVEL_FAILED, SERVER_BUSY,
+// UNAUTHENTICATED, UNAVAILABLE, INTERNAL_ERROR, ...). RESOURCE_EXHAUSTED also gets a
+// google.rpc.RetryInfo (retry_delay kBusyRetryDelay). Existing details are kept. Applied to
+// every status the server sends (server.cpp), so each handler need not.
+grpc::Status with_error_info(const grpc::Status& status);
+// The ErrorInfo of a status (reason, domain); nullopt when it has none.
+struct ErrorInfoDetail {
+  std::string reason;
+  std::string domain;
+};
+std::optional<ErrorInfoDetail> error_info(const grpc::Status& status);
+inline constexpr int kBusyRetryDelayMs = 1000;
+
 // INVALID_ARGUMENT with a BadRequest detail for service-level violations.
 grpc::Status invalid_argument_status(std::vector<FieldViolation> violations);
 
