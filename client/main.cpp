@@ -35,6 +35,8 @@ namespace v1 = apsis::v1;
 constexpr const char* kDefaultServer = "127.0.0.1:50051";
 // `health` must answer promptly even without --timeout (it is a container health check).
 constexpr std::chrono::milliseconds kDefaultHealthTimeout{5000};
+// Every other command without --timeout: no call runs unbounded on the server.
+constexpr std::chrono::seconds kDefaultTimeout{300};
 
 constexpr const char* kExitCodesHelp =
     "Exit codes: 0 success; 1 other failure; 2 usage error (bad option or --server);\n"
@@ -47,6 +49,7 @@ constexpr const char* kExitCodesHelp =
 
 struct GlobalOptions {
   std::string server = kDefaultServer;
+  apsis::client::ChannelSecurity security;
   std::optional<double> timeout_s;
   std::string format = "table";
 };
@@ -273,7 +276,15 @@ int main(int argc, char** argv) {
                  "Server address: HOST:PORT, dns:///HOST:PORT or a comma-separated list")
       ->envname("APSIS_SERVER")
       ->capture_default_str();
-  add_double(&app, "--timeout", global.timeout_s, "Deadline for the whole command, in seconds");
+  add_double(&app, "--timeout", global.timeout_s,
+             "Deadline for the whole command, in seconds (default 300; health: 5)");
+  app.add_option("--tls-ca", global.security.ca_file,
+                 "PEM CA bundle to verify the server with (TLS; default roots if only "
+                 "--tls-cert/--tls-key)");
+  app.add_option("--tls-cert", global.security.cert_file, "PEM client certificate (mutual TLS)");
+  app.add_option("--tls-key", global.security.key_file, "PEM private key of --tls-cert");
+  app.add_option("--auth-token-file", global.security.token_file,
+                 "File with a bearer token sent as 'authorization: Bearer <token>' (needs TLS)");
   app.add_option("--format", global.format, "Output format: table, json or csv")
       ->check(CLI::IsMember({"table", "json", "csv"}))
       ->capture_default_str();
@@ -401,8 +412,11 @@ int main(int argc, char** argv) {
           std::chrono::milliseconds(static_cast<long long>(std::ceil(*global.timeout_s * 1000.0)));
     } else if (*health) {
       call_options.timeout = kDefaultHealthTimeout;
+    } else {
+      call_options.timeout = kDefaultTimeout;
     }
-    apsis::client::Client client(apsis::client::make_channel(target), call_options);
+    apsis::client::Client client(apsis::client::make_channel(target, global.security),
+                                 call_options);
 
     if (*plan) {
       return run_plan(client, apsis::client::make_plan_request(inputs, thrust_to_mass_n_per_kg),

@@ -10,14 +10,53 @@
 
 #include <algorithm>
 #include <charconv>
+#include <fstream>
 #include <set>
+#include <sstream>
 #include <vector>
 
 namespace apsis::client {
 namespace {
 
-constexpr std::string_view kRoundRobinServiceConfig =
-    R"({"loadBalancingConfig":[{"round_robin":{}}]})";
+std::string read_file(const std::string& path, const char* flag) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in || text.str().empty()) {
+    throw UsageError(std::string("cannot read ") + flag + " file '" + path + "'");
+  }
+  return text.str();
+}
+
+std::string trimmed(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return {};
+  const auto last = text.find_last_not_of(" \t\r\n");
+  return text.substr(first, last - first + 1);
+}
+
+std::shared_ptr<grpc::ChannelCredentials> credentials(const ChannelSecurity& security) {
+  if (!security.tls()) {
+    if (!security.token_file.empty()) {
+      throw UsageError("--auth-token-file needs TLS (--tls-ca, or --tls-cert and --tls-key)");
+    }
+    return grpc::InsecureChannelCredentials();
+  }
+  if (security.cert_file.empty() != security.key_file.empty()) {
+    throw UsageError("--tls-cert and --tls-key go together");
+  }
+  grpc::SslCredentialsOptions options;
+  if (!security.ca_file.empty()) options.pem_root_certs = read_file(security.ca_file, "--tls-ca");
+  if (!security.cert_file.empty()) {
+    options.pem_cert_chain = read_file(security.cert_file, "--tls-cert");
+    options.pem_private_key = read_file(security.key_file, "--tls-key");
+  }
+  auto creds = grpc::SslCredentials(options);
+  if (security.token_file.empty()) return creds;
+  const std::string token = trimmed(read_file(security.token_file, "--auth-token-file"));
+  if (token.empty()) throw UsageError("empty token in '" + security.token_file + "'");
+  return grpc::CompositeChannelCredentials(creds, grpc::AccessTokenCredentials(token));
+}
 
 struct HostPort {
   std::string host;
@@ -188,12 +227,24 @@ int count_backends(const ChannelTarget& target) {
   }
 }
 
-std::shared_ptr<grpc::Channel> make_channel(const ChannelTarget& target) {
+std::string service_config_json() {
+  std::string config = R"({"loadBalancingConfig":[{"round_robin":{}}],)";
+  config.append(R"("methodConfig":[{"name":[{"service":"apsis.v1.TransferPlannerService"}],)")
+      .append(R"("retryPolicy":{"maxAttempts":)")
+      .append(std::to_string(kMaxAttempts))
+      .append(R"(,"initialBackoff":"0.25s","maxBackoff":"5s","backoffMultiplier":2,)")
+      .append(R"("retryableStatusCodes":["UNAVAILABLE","RESOURCE_EXHAUSTED"]}}]})");
+  return config;
+}
+
+std::shared_ptr<grpc::Channel> make_channel(const ChannelTarget& target,
+                                            const ChannelSecurity& security) {
   grpc::ChannelArguments args;
-  args.SetServiceConfigJSON(std::string(kRoundRobinServiceConfig));
+  args.SetServiceConfigJSON(service_config_json());
   args.SetInt(GRPC_ARG_SERVICE_CONFIG_DISABLE_RESOLUTION, 1);
+  args.SetInt(GRPC_ARG_ENABLE_RETRIES, 1);
   args.SetMaxReceiveMessageSize(-1);
-  return grpc::CreateCustomChannel(target.grpc_target, grpc::InsecureChannelCredentials(), args);
+  return grpc::CreateCustomChannel(target.grpc_target, credentials(security), args);
 }
 
 }  // namespace apsis::client

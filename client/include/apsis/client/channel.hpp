@@ -36,8 +36,28 @@ ChannelTarget parse_server(std::string_view server);
 // for other targets the address_count of parse_server.
 int count_backends(const ChannelTarget& target);
 
+// How the channel authenticates. Any TLS file turns TLS on (no ca_file: the system roots);
+// cert_file and key_file (both or neither) present a client certificate (mutual TLS);
+// token_file sends `authorization: Bearer <its content, trimmed>` on every call and needs TLS.
+struct ChannelSecurity {
+  std::string ca_file;
+  std::string cert_file;
+  std::string key_file;
+  std::string token_file;
+  bool tls() const { return !ca_file.empty() || !cert_file.empty() || !key_file.empty(); }
+};
+
+// The retry policy of every TransferPlannerService method (gRPC service config): UNAVAILABLE
+// and RESOURCE_EXHAUSTED are retried up to kMaxAttempts attempts in all, with exponential
+// backoff from 0.25 s to 5 s (jittered), within the call's deadline.
+inline constexpr int kMaxAttempts = 5;
+// The service config make_channel() installs (round_robin + that retry policy).
+std::string service_config_json();
+
 // A channel over `target` whose load-balancing policy is round_robin (service config in the
-// channel arguments; DNS TXT service configs are ignored) and without a receive-size limit.
-std::shared_ptr<grpc::Channel> make_channel(const ChannelTarget& target);
+// channel arguments; DNS TXT service configs are ignored), with the retry policy above, and
+// without a receive-size limit. Throws UsageError for unreadable or inconsistent files.
+std::shared_ptr<grpc::Channel> make_channel(const ChannelTarget& target,
+                                            const ChannelSecurity& security = {});
 
 }  // namespace apsis::client
