@@ -162,6 +162,10 @@ void apply_transport(const TransportOptions& t, grpc::ServerBuilder& builder) {
   const auto set = [&builder](const char* name, int value) {
     if (value > 0) builder.AddChannelArgument(name, value);
   };
+  // gRPC 1.51 clones each listener per poller with SO_REUSEPORT; for port 0 the clone binds a
+  // second, different (unreported) port. One socket, on the port asked for, and no other
+  // process can share it.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   set(GRPC_ARG_MAX_CONCURRENT_STREAMS, t.max_concurrent_streams);
   set(GRPC_ARG_MAX_METADATA_SIZE, t.max_metadata_bytes);
   set(GRPC_ARG_KEEPALIVE_TIME_MS, t.keepalive_time_ms);

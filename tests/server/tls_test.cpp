@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -156,6 +157,42 @@ TEST(ServerConfigRules, TokenWithoutTlsAndHostlessListenAreRefused) {
   ServerConfig hostless;
   hostless.listen_address = ":0";
   EXPECT_THROW(ApsisServer::start(hostless), std::runtime_error);
+}
+
+// Listening TCP sockets of this process (LISTEN entries of /proc/net/tcp{,6} whose inode is
+// one of our descriptors).
+int listening_sockets() {
+  std::set<std::string> inodes;
+  for (const auto& entry : fs::directory_iterator("/proc/self/fd")) {
+    std::error_code error;
+    const std::string target = fs::read_symlink(entry.path(), error).string();
+    if (!error && target.rfind("socket:[", 0) == 0) {
+      inodes.insert(target.substr(8, target.size() - 9));
+    }
+  }
+  int count = 0;
+  for (const char* table : {"/proc/net/tcp", "/proc/net/tcp6"}) {
+    std::ifstream in(table);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      std::istringstream fields(line);
+      std::string slot, local, remote, state, queues, timer, retransmits, uid, timeout, inode;
+      fields >> slot >> local >> remote >> state >> queues >> timer >> retransmits >> uid >>
+          timeout >> inode;
+      if (state == "0A" && inodes.count(inode) > 0) ++count;
+    }
+  }
+  return count;
+}
+
+TEST(Listen, PortZeroOpensExactlyTheReportedPort) {
+  const int before = listening_sockets();
+  ServerConfig config;
+  config.listen_address = "127.0.0.1:0";
+  auto server = ApsisServer::start(std::move(config));
+  EXPECT_GT(server->port(), 0);
+  EXPECT_EQ(listening_sockets() - before, 1);
 }
 
 TEST(Reflection, NoReflectionLeavesTheServiceOut) {
