@@ -404,7 +404,8 @@ TEST(TradeDeadline, EveryComputationStopsPromptlyAfterTheDeadline) {
   ASSERT_TRUE(planner.wait_all_exited(2));
   EXPECT_EQ(planner.stopped_by_cancel(), 2);  // the reference and minimum time
   EXPECT_LT(planner.last_exit() - steady_deadline, milliseconds(500));
-  EXPECT_EQ(t.server->service().computations_in_flight(), 0);
+  // Not asserted here: computations_in_flight() == 0. The client's DEADLINE_EXCEEDED comes from
+  // its own timer, so the handler may still be returning (and releasing its slot) at this point.
 }
 
 }  // namespace
