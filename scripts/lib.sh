@@ -10,7 +10,7 @@ APSIS_BUF_VERSION="${APSIS_BUF_VERSION:-1.76.0}"
 
 # Everything the build, the tests and the Python example need, all from Debian 12.
 APSIS_PACKAGES=(
-  build-essential cmake ninja-build pkg-config git ca-certificates
+  build-essential cmake ninja-build pkg-config git ca-certificates openssl
   libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
   grpc-proto libgoogle-common-protos-java
   libspdlog-dev libfmt-dev libcli11-dev libeigen3-dev libboost-dev
