@@ -39,3 +39,4 @@ target_compile_definitions(apsis_client_fit_e2e_test PRIVATE
   APSIS_PYTHON3="${APSIS_PYTHON3}")
 add_dependencies(apsis_client_fit_e2e_test apsis apsis-server)
 _apsis_client_test(apsis_client_channel_tls_test SOURCES channel_tls_test.cpp LIBS apsis::client apsis::server)
+target_include_directories(apsis_client_channel_tls_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -1,6 +1,6 @@
 // make_channel(): the retry policy (UNAVAILABLE and RESOURCE_EXHAUSTED retried, nothing else),
 // TLS, mutual TLS and the bearer token against a real port-0 apsis server, and the usage errors
-// of inconsistent security flags. Certificates are generated with the openssl CLI.
+// of inconsistent security flags. Certificates come from tests/support/certificates.hpp.
 
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <string>
 
+#include "certificates.hpp"
 #include "apsis/client/channel.hpp"
 #include "apsis/server/server.hpp"
 #include "apsis/v1/transfer_planner.grpc.pb.h"
@@ -18,7 +19,6 @@
 namespace apsis::client {
 namespace {
 
-namespace fs = std::filesystem;
 constexpr std::chrono::seconds kEventTimeout{30};
 
 // Answers PlanTransfer with `failures` times `code`, then OK.
@@ -75,37 +75,6 @@ TEST(ChannelRetry, AttemptsAreBoundedAndOtherCodesAreNotRetried) {
   EXPECT_EQ(invalid.service.calls(), 1);
 }
 
-class Certificates {
- public:
-  Certificates() {
-    dir_ = fs::temp_directory_path() / ("apsis-client-tls-" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-    const std::string key = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
-    const std::string script =
-        "cd '" + dir_.string() + "' && " + "openssl req -x509 " + key +
-        " -keyout ca.key -out ca.pem -days 2 -subj /CN=apsis-ca && " + "openssl req " + key +
-        " -keyout server.key -out server.csr -subj /CN=localhost && " +
-        "printf 'subjectAltName=IP:127.0.0.1,DNS:localhost\\n' > server.ext && " +
-        "openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial -days 2 "
-        "-extfile server.ext -out server.pem && " +
-        "openssl req " + key + " -keyout client.key -out client.csr -subj /CN=client && " +
-        "openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key -CAcreateserial -days 2 "
-        "-out client.pem && printf 'the-token\\n' > token && printf 'other\\n' > wrong-token";
-    ok_ = std::system(
-              ("(" + script + ") > '" + (dir_ / "openssl.log").string() + "' 2>&1").c_str()) == 0;
-  }
-  ~Certificates() {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  bool ok() const { return ok_; }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
- private:
-  fs::path dir_;
-  bool ok_ = false;
-};
-
 grpc::Status health_and_plan(const std::string& address, const ChannelSecurity& security) {
   auto stub = v1::TransferPlannerService::NewStub(make_channel(parse_server(address), security));
   grpc::ClientContext context;
@@ -117,7 +86,8 @@ grpc::Status health_and_plan(const std::string& address, const ChannelSecurity& 
 }
 
 TEST(ChannelTls, MutualTlsWithTokenThroughMakeChannel) {
-  const Certificates certs;
+  const apsis::testing::TestCertificates certs(
+      "apsis-client-tls-", {{"token", "the-token\n"}, {"wrong-token", "other\n"}});
   ASSERT_TRUE(certs.ok());
   server::ServerConfig config;
   config.listen_address = "127.0.0.1:0";

@@ -1,6 +1,6 @@
 // Transport security of a real port-0 server: TLS, mutual TLS, the bearer token, reflection
 // switched off, the listen-address rule, and the ErrorInfo/RetryInfo every error carries.
-// Certificates are generated here with the openssl CLI in a temporary directory.
+// Certificates come from tests/support/certificates.hpp (openssl CLI, temporary directory).
 
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
@@ -20,6 +20,7 @@
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "certificates.hpp"
 #include "test_support.hpp"
 
 namespace apsis::server {
@@ -29,53 +30,8 @@ namespace fs = std::filesystem;
 using testing::paper_plan_request;
 using testing::RecordingPlanner;
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-// A CA, a server certificate for 127.0.0.1/localhost and a client certificate signed by it, and
-// a client certificate signed by an unrelated CA.
-class Certificates {
- public:
-  Certificates() {
-    dir_ = fs::temp_directory_path() / ("apsis-tls-" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-    const std::string key = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
-    const std::string script =
-        "cd '" + dir_.string() + "' && " + "openssl req -x509 " + key +
-        " -keyout ca.key -out ca.pem -days 2 -subj /CN=apsis-ca && " + "openssl req -x509 " + key +
-        " -keyout rogue.key -out rogue.pem -days 2 -subj /CN=rogue && " + "openssl req " + key +
-        " -keyout server.key -out server.csr -subj /CN=localhost && " +
-        "printf 'subjectAltName=IP:127.0.0.1,DNS:localhost\\n' > server.ext && " +
-        "openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial -days 2 "
-        "-extfile server.ext -out server.pem && " +
-        "openssl req " + key + " -keyout client.key -out client.csr -subj /CN=client && " +
-        "openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key -CAcreateserial -days 2 "
-        "-out client.pem && " +
-        "openssl req " + key + " -keyout wrong.key -out wrong.csr -subj /CN=wrong && " +
-        "openssl x509 -req -in wrong.csr -CA rogue.pem -CAkey rogue.key -CAcreateserial -days 2 "
-        "-out wrong.pem && printf 's3cret-token\\n' > token";
-    ok_ = std::system(
-              ("(" + script + ") > '" + (dir_ / "openssl.log").string() + "' 2>&1").c_str()) == 0;
-  }
-  ~Certificates() {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  bool ok() const { return ok_; }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  std::string pem(const std::string& name) const { return slurp(dir_ / name); }
-
- private:
-  fs::path dir_;
-  bool ok_ = false;
-};
-
-const Certificates& certificates() {
-  static const Certificates certs;
+const apsis::testing::TestCertificates& certificates() {
+  static const apsis::testing::TestCertificates certs("apsis-tls-", {{"token", "s3cret-token\n"}});
   return certs;
 }
 
