@@ -62,7 +62,6 @@ double angle_from_rotation_axis_rad(const OrbitPoint& pt) {
 
 struct LawData {
   AveragedMinimumTime averaged;
-  double target_inclination_rad;
   // −1 when the plane change lowers i, +1 when it raises it. Fixed for the whole spiral, not a
   // feedback on the current i: feedback flips at the target and leaves the cut-off on the forced
   // oscillation, where no gain can move it; with the sign fixed, i at the cut-off is monotone
@@ -82,7 +81,7 @@ struct Steering {
   double phase_offset_rad = 0.0;
 };
 
-// Yaw out of the plane (signed toward the target) and its cosine for the spiral law.
+// The spiral's thrust direction: `in_plane` turned out of the plane by the yaw law.
 Vector3 combine(const LawData& law, const OrbitPoint& pt, const Vector3& in_plane) {
   const double u = angle_from_rotation_axis_rad(pt);
   const double cos_u = std::cos(u - law.phase_offset_rad);
@@ -167,7 +166,7 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
 
   const double i1 = request.initial_orbit.inclination_deg * kRadPerDeg;
   const double i2 = request.target_orbit.inclination_deg * kRadPerDeg;
-  LawData law{std::move(averaged).value(), i2, i2 < i1 ? -1.0 : 1.0, r2 >= r1 ? 1.0 : -1.0, 1.0};
+  LawData law{std::move(averaged).value(), i2 < i1 ? -1.0 : 1.0, r2 >= r1 ? 1.0 : -1.0, 1.0};
   const double v1 = std::sqrt(kMuEarthKm3PerS2 / r1);
   const double v2 = std::sqrt(kMuEarthKm3PerS2 / r2);
   const double v_tail = v1 + kTailSpeedFraction * (v2 - v1);

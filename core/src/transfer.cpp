@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "apsis/bounds.hpp"
@@ -160,9 +161,10 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& request, const Cance
   plan.plane_change = solved->plane_change;
   std::optional<engine::PhaseRun> flown = std::move(solved->flown);
   if (request.history_step_s || !flown) {
-    engine::HistoryRecorder recorder(request.history_step_s.value_or(0.0), plan.history);
+    std::optional<engine::HistoryRecorder> recorder;
+    if (request.history_step_s) recorder.emplace(*request.history_step_s, plan.history);
     auto again = engine::fly(solved->schedule, ctx.propulsion, ctx.integrator, cancelled,
-                             request.history_step_s ? &recorder : nullptr);
+                             recorder ? &*recorder : nullptr);
     if (!again) return again.error();
     flown = std::move(again).value();
   }
