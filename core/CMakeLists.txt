@@ -16,6 +16,7 @@ add_library(apsis_core
   src/guidance.cpp
   src/guidance_replay.cpp
   src/time_scales.cpp
+  src/frames.cpp
 )
 add_library(apsis::core ALIAS apsis_core)
 target_include_directories(apsis_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -12,3 +12,4 @@ apsis_add_test(apsis_core_averaged_test SOURCES averaged_test.cpp LIBS apsis::co
 apsis_add_test(apsis_core_minimum_propellant_test SOURCES minimum_propellant_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_minimum_time_test SOURCES minimum_time_test.cpp history_replay.cpp LIBS apsis::core Boost::boost)
 apsis_add_test(apsis_core_time_scales_test SOURCES time_scales_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_frames_test SOURCES frames_test.cpp LIBS apsis::core)
