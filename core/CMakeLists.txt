@@ -17,6 +17,9 @@ add_library(apsis_core
   src/guidance_replay.cpp
   src/time_scales.cpp
   src/frames.cpp
+  src/ccsds_oem.cpp
+  src/ccsds_ocm.cpp
+  src/gmat_script.cpp
 )
 add_library(apsis::core ALIAS apsis_core)
 target_include_directories(apsis_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
