@@ -1,0 +1,190 @@
+// Flying the OCM again: an integration that knows only the OCM (read back by the test's own KVN
+// reader) — its first trajectory state, GM from the PERT block and the maneuver blocks'
+// acceleration rows, linear in time between rows as ACC_INTERP = ON says, zero outside the
+// blocks — must reach the plan's final orbit within 0.05 % in a, 1e-3 in e and 0.01° in i
+// (issue 11) at 1 and 0.1 N/kg.
+//
+// The history step. The rows sample a direction that turns at about the orbit rate ω (up to
+// 1.1e-3 rad/s in LEO, faster at perigee of the transfer orbit); a chord between two samples Δt
+// apart is short by (ωΔt)²/8 and off the arc by the same order, a systematic loss of thrust.
+// Over a first burn worth Δv ≈ 2.5 km/s, δa/a ≈ 2·δv/v, so keeping δa/a under a tenth of the
+// 5e-4 tolerance needs (ωΔt)²/8 ≲ 1e-5, ωΔt ≲ 9e-3, Δt ≲ 8 s in LEO: the test flies Δt = 10 s
+// (measured: 7.8e-5 in a at 1 N/kg, 1.2e-3° in i at 0.1 N/kg, the largest fractions of their
+// tolerances) and checks that halving the step cuts every error at least twofold (measured
+// 3.9-4.1x, the second order of the interpolation: nothing else limits the reflight; at 1.25 s
+// the errors are 1.8e-6 in a, 7e-7 in e, 1e-5° in i). Between 20 and 10 s the 1 N/kg a and e
+// errors do not fall: the grid's phase against the short arcs' boundaries mixes signs there.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <boost/numeric/odeint.hpp>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "apsis/ccsds.hpp"
+#include "apsis/constants.hpp"
+#include "apsis/time_scales.hpp"
+#include "apsis/transfer.hpp"
+#include "ccsds_reader.hpp"
+
+namespace apsis {
+namespace {
+
+using testing::entry;
+using testing::to_number;
+
+// Issue 11's tolerances on the final orbit.
+constexpr double kSemiMajorAxisTolerance = 5e-4;  // relative
+constexpr double kEccentricityTolerance = 1e-3;
+constexpr double kInclinationToleranceDeg = 0.01;
+
+struct AccelerationRow {
+  double t_s;
+  Vector3 acc_kmps2;
+  bool interpolate;  // ACC_INTERP = ON: linear to the next row
+};
+
+struct Reflight {
+  double a_km = 0.0;
+  double e = 0.0;
+  double i_deg = 0.0;
+};
+
+// Everything below reads only the OCM text.
+Reflight fly_ocm(const std::string& text) {
+  namespace odeint = boost::numeric::odeint;
+  const testing::OcmMessage ocm = testing::read_ocm(text);
+  double mu = 0.0;
+  std::vector<std::vector<AccelerationRow>> maneuvers;
+  std::vector<double> initial;
+  double t_end = 0.0;
+  for (const testing::KvnBlock& b : ocm.blocks) {
+    if (b.name == "PERT") {
+      if (entry(b, "GM").unit.value_or("") != "km**3/s**2") throw std::runtime_error("GM unit");
+      mu = to_number(entry(b, "GM").value);
+    } else if (b.name == "TRAJ") {
+      if (entry(b, "TRAJ_TYPE").value != "CARTPV") throw std::runtime_error("TRAJ_TYPE");
+      if (initial.empty()) {
+        for (const std::string& f : b.rows.front()) initial.push_back(to_number(f));
+      }
+      t_end = std::max(t_end, to_number(b.rows.back().front()));
+    } else if (b.name == "MAN") {
+      const auto composition = testing::split_list(entry(b, "MAN_COMPOSITION").value);
+      if (composition.at(0) != "TIME_RELATIVE") throw std::runtime_error("time column");
+      std::size_t ax = 0;
+      std::size_t interp = 0;
+      for (std::size_t i = 0; i < composition.size(); ++i) {
+        if (composition[i] == "ACC_X") ax = i;
+        if (composition[i] == "ACC_INTERP") interp = i;
+      }
+      if (ax == 0 || composition.at(ax + 1) != "ACC_Y" || composition.at(ax + 2) != "ACC_Z") {
+        throw std::runtime_error("ACC_X ACC_Y ACC_Z");
+      }
+      std::vector<AccelerationRow> rows;
+      for (const auto& row : b.rows) {
+        rows.push_back({to_number(row[0]),
+                        Vector3(to_number(row[ax]), to_number(row[ax + 1]), to_number(row[ax + 2])),
+                        interp != 0 && row[interp] == "ON"});
+      }
+      maneuvers.push_back(rows);
+    }
+  }
+  if (mu <= 0.0 || initial.size() != 7) throw std::runtime_error("no GM or initial state");
+
+  using State = std::array<double, 6>;
+  State x{initial[1], initial[2], initial[3], initial[4], initial[5], initial[6]};
+  double t = initial[0];
+  const auto fly = [&](double t1, const std::function<Vector3(double)>& thrust) {
+    if (t1 <= t) return;
+    auto rhs = [&](const State& y, State& dy, double time) {
+      const Vector3 r(y[0], y[1], y[2]);
+      const Vector3 acc = -mu * r / std::pow(r.norm(), 3) + thrust(time);
+      for (std::size_t k = 0; k < 3; ++k) {
+        dy[k] = y[k + 3];
+        dy[k + 3] = acc(static_cast<Eigen::Index>(k));
+      }
+    };
+    auto stepper = odeint::make_controlled(1e-12, 1e-12, odeint::runge_kutta_dopri5<State>());
+    odeint::integrate_adaptive(stepper, rhs, x, t, t1, std::min(10.0, (t1 - t) / 4.0));
+    t = t1;
+  };
+  const auto none = [](double) { return Vector3::Zero().eval(); };
+  // Interval by interval, so no integration step straddles a row (where the acceleration's
+  // slope jumps) or a block's edge (where it switches off).
+  for (const auto& rows : maneuvers) {
+    fly(rows.front().t_s, none);
+    for (std::size_t k = 0; k + 1 < rows.size(); ++k) {
+      const AccelerationRow& r0 = rows[k];
+      const AccelerationRow& r1 = rows[k + 1];
+      fly(r1.t_s, [&](double time) {
+        if (!r0.interpolate) return r0.acc_kmps2;
+        const double w = (time - r0.t_s) / (r1.t_s - r0.t_s);
+        return ((1.0 - w) * r0.acc_kmps2 + w * r1.acc_kmps2).eval();
+      });
+    }
+  }
+  fly(t_end, none);
+
+  // Final a, e, i from the Cartesian state directly.
+  const Vector3 r(x[0], x[1], x[2]);
+  const Vector3 v(x[3], x[4], x[5]);
+  const Vector3 h = r.cross(v);
+  Reflight out;
+  out.a_km = 1.0 / (2.0 / r.norm() - v.squaredNorm() / mu);
+  out.e = (v.cross(h) / mu - r.normalized()).norm();
+  out.i_deg = std::acos(h.z() / h.norm()) * kDegPerRad;
+  return out;
+}
+
+struct Miss {
+  double a_relative;
+  double e;
+  double i_deg;
+};
+
+Miss reflight_miss(double thrust_to_mass, double history_step_s) {
+  TransferRequest request;
+  request.thrust_to_mass_n_per_kg = thrust_to_mass;
+  request.history_step_s = history_step_s;
+  const auto plan = plan_transfer(request);
+  if (!plan) throw std::runtime_error(plan.error().message);
+  ExportOptions options;
+  options.epoch = parse_iso8601("2017-06-08T00:00:00Z", TimeSystem::kUtc).value();
+  options.initial_raan_deg = 40.0;  // the planner's own is 0: the OCM is rotated
+  options.initial_mass_kg = 1000.0;
+  const auto exported = export_from_plan(request, *plan, options);
+  if (!exported) throw std::runtime_error(exported.error().message);
+  const Reflight flown = fly_ocm(write_ocm(*exported));
+  const OrbitSummary& target = plan->final_orbit;
+  return {std::abs(flown.a_km - target.semi_major_axis_km) / target.semi_major_axis_km,
+          std::abs(flown.e - target.eccentricity), std::abs(flown.i_deg - target.inclination_deg)};
+}
+
+void expect_reflight(double thrust_to_mass) {
+  const Miss chosen = reflight_miss(thrust_to_mass, 10.0);
+  const Miss halved = reflight_miss(thrust_to_mass, 5.0);
+  std::printf(
+      "OCM reflight at %g N/kg: step 10 s: |da|/a %.3g, |de| %.3g, |di| %.3g deg; "
+      "step 5 s: %.3g, %.3g, %.3g deg\n",
+      thrust_to_mass, chosen.a_relative, chosen.e, chosen.i_deg, halved.a_relative, halved.e,
+      halved.i_deg);
+  EXPECT_LT(chosen.a_relative, kSemiMajorAxisTolerance);
+  EXPECT_LT(chosen.e, kEccentricityTolerance);
+  EXPECT_LT(chosen.i_deg, kInclinationToleranceDeg);
+  // Convergence: the interpolation error is second order, so halving the step must at least
+  // halve each miss (it quarters them).
+  EXPECT_LT(halved.a_relative, 0.5 * chosen.a_relative);
+  EXPECT_LT(halved.e, 0.5 * chosen.e);
+  EXPECT_LT(halved.i_deg, 0.5 * chosen.i_deg);
+}
+
+TEST(OcmReflight, OneNewtonPerKilogramReachesThePlansFinalOrbit) { expect_reflight(1.0); }
+
+TEST(OcmReflight, TenthNewtonPerKilogramReachesThePlansFinalOrbit) { expect_reflight(0.1); }
+
+}  // namespace
+}  // namespace apsis
