@@ -15,6 +15,9 @@ add_library(apsis_core
   src/fit.cpp
   src/guidance.cpp
   src/guidance_replay.cpp
+  src/averaged_dynamics.cpp
+  src/averaged_minimum_time.cpp
+  src/sun.cpp
   src/time_scales.cpp
   src/frames.cpp
   src/ccsds_oem.cpp

@@ -1,0 +1,115 @@
+#pragma once
+
+// Minimum-time many-revolution transfer from an elliptical (or circular) start orbit to a
+// circular equatorial target, by the indirect method on the orbit-averaged system
+// (averaged_dynamics.hpp): Pontryagin's maximum principle with the steering u* = Bᵀλ/|Bᵀλ| at
+// every quadrature node, the averaged state and costate equations integrated together, and a
+// shooting on the initial costates and the final time (Powell's hybrid method, Eigen).
+//
+// Constant thrust with mass flow: f = T/m grows as propellant is spent, and the engine is off
+// in the Earth's shadow when that is modelled. Without shadow and J2 the minimum-time path is
+// also the minimum-Δv path at any specific impulse (the dynamics in the variable s = ∫ f dt do
+// not depend on f), so the Δv of a two-body transfer is independent of the thrust level and Isp.
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "apsis/averaged_dynamics.hpp"
+#include "apsis/equinoctial.hpp"
+#include "apsis/error.hpp"
+
+namespace apsis {
+
+struct EllipticalStartOrbit {
+  double perigee_radius_km = 0.0;
+  double apogee_radius_km = 0.0;
+  double inclination_deg = 0.0;
+  double raan_deg = 0.0;
+  double argument_of_perigee_deg = 0.0;
+};
+
+struct AveragedTransferOptions {
+  // Target: circular, equatorial, of this radius (GEO is 42164.17 km; the paper's is 42241).
+  double target_radius_km = 42164.0;
+  // Initial thrust-to-mass ratio T/m0 (N/kg = m/s²); the solver accepts (0, 1e-2].
+  double thrust_to_mass_n_per_kg = 1e-4;
+  // Empty: no mass flow (constant acceleration).
+  std::optional<double> specific_impulse_s = 1500.0;
+  // Engine off in the cylindrical shadow; the Sun's direction is that of the low-precision
+  // ephemeris (sun.hpp) at epoch + t, held constant over each revolution.
+  bool earth_shadow = false;
+  double epoch_days_since_j2000_tt = 0.0;
+  bool j2 = false;
+  int quadrature_nodes = kDefaultQuadratureNodes;
+};
+
+// One point of the optimal averaged trajectory.
+struct AveragedPoint {
+  double time_s = 0.0;
+  Equinoctial elements;        // slow elements; lambda_rad is not tracked (0)
+  double mass_ratio = 1.0;     // m/m0
+  SlowVector costates = SlowVector::Zero();  // conjugate to (a km, h, k, p, q); scale arbitrary
+  double delta_v_mps = 0.0;    // ∫ f dt so far
+  double eclipse_time_s = 0.0;
+  double revolutions = 0.0;    // ∫ n dt / 2π
+};
+
+// The optimal averaged trajectory, sampled at every integrator step and interpolated between
+// them by cubic Hermite polynomials (states and rates at both ends: fourth-order accurate).
+class AveragedTrajectory {
+ public:
+  static constexpr int kStateSize = 15;
+  using State = Eigen::Matrix<double, kStateSize, 1>;
+  struct Scales {
+    double target_radius_km = 1.0;
+    double time_s = 1.0;     // t = τ · time_s
+    double speed_kmps = 1.0; // Δv = s · speed_kmps
+  };
+
+  AveragedTrajectory() = default;
+  AveragedTrajectory(Scales scales, std::vector<double> tau, std::vector<State> states,
+                     std::vector<State> rates);
+
+  [[nodiscard]] double duration_s() const;
+  [[nodiscard]] std::size_t size() const { return tau_.size(); }
+  [[nodiscard]] AveragedPoint sample(std::size_t index) const;
+  // Clamped to [0, duration].
+  [[nodiscard]] AveragedPoint at(double time_s) const;
+  // The optimal thrust direction (RTN) for an osculating engine: u* = Bᵀλ/|Bᵀλ| with B at the
+  // current osculating elements and eccentric longitude, λ the costates interpolated at t.
+  [[nodiscard]] std::optional<Vector3> steering_rtn(const Equinoctial& osculating,
+                                                    double time_s) const;
+
+ private:
+  [[nodiscard]] AveragedPoint point_of(const State& y, double tau) const;
+  Scales scales_;
+  std::vector<double> tau_;
+  std::vector<State> states_;
+  std::vector<State> rates_;
+};
+
+struct AveragedTransfer {
+  double delta_v_mps = 0.0;        // g0 Isp ln(m0/mf); ∫ f dt without mass flow
+  double time_s = 0.0;
+  double revolutions = 0.0;
+  double eclipse_time_s = 0.0;
+  double final_mass_ratio = 1.0;
+  Equinoctial final_elements;
+  // atan2(p, q) of the final pole: the node of the residual inclination (undefined at i = 0).
+  double final_raan_deg = 0.0;
+  // Scaled initial costates, conjugate to (a/a_T, h, k, p, q, m/m0) in τ = t f0 / V_T, with
+  // |(λ_a, λ_h, λ_k, λ_p, λ_q)| = 1.
+  Eigen::Matrix<double, 6, 1> initial_costates = Eigen::Matrix<double, 6, 1>::Zero();
+  // Work: averaged right-hand sides evaluated (all shootings and continuation steps), trial
+  // trajectories flown, continuation steps taken.
+  long rhs_evaluations = 0;
+  int trajectories = 0;
+  int continuation_steps = 0;
+  AveragedTrajectory trajectory;
+};
+
+Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbit& start,
+                                                       const AveragedTransferOptions& options);
+
+}  // namespace apsis

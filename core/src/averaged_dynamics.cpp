@@ -1,0 +1,540 @@
+// Orbit-averaged Gauss equations: quadrature nodes, exact shadow boundaries, J2 secular drift,
+// and the optimal-control kernel with exact derivatives.
+//
+// Why automatic differentiation: the costate equation λ̇ = −∂H̄/∂x must be the derivative of
+// the same quadrature that gives the state rates, or the shooting converges to a point that is
+// not a stationary point of the discretized problem. Forward mode with five derivative slots
+// (Eigen's AutoDiffScalar) through the node formulas gives that derivative exactly; the shadow
+// boundaries F_b(x), where S(F_b, x) = 0, carry dF_b/dx = −S_x/S_F (implicit function theorem)
+// into the node positions, which supplies the Leibniz boundary terms.
+#include "apsis/averaged_dynamics.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <complex>
+#include <mutex>
+#include <unsupported/Eigen/AutoDiff>
+
+namespace apsis {
+
+namespace {
+
+using Ad = Eigen::AutoDiffScalar<Eigen::Matrix<double, 5, 1>>;
+
+double value_of(double x) { return x; }
+double value_of(const Ad& x) { return x.value(); }
+
+template <class T>
+struct Slow {
+  T a, h, k, p, q;
+};
+
+Slow<double> slow_of(const Equinoctial& el) { return {el.a_km, el.h, el.k, el.p, el.q}; }
+
+// The elements as independent variables: derivative slot i is d/dx_i.
+Slow<Ad> seeded(const Equinoctial& el) {
+  using D = Eigen::Matrix<double, 5, 1>;
+  return {Ad(el.a_km, D::Unit(0)), Ad(el.h, D::Unit(1)), Ad(el.k, D::Unit(2)),
+          Ad(el.p, D::Unit(3)), Ad(el.q, D::Unit(4))};
+}
+
+// Geometry at eccentric longitude F (Broucke & Cefola): position (x, y) in the f–g plane.
+template <class T>
+struct NodeTerms {
+  T x, y;
+  T r;
+  T cos_l, sin_l;
+  T one_minus_e2;
+  T r_over_a;  // dM/dF: the time weight
+};
+
+template <class T, class F>
+NodeTerms<T> node_terms(const Slow<T>& s, const F& f_ecc) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  NodeTerms<T> t;
+  t.one_minus_e2 = 1.0 - s.h * s.h - s.k * s.k;
+  const T beta = 1.0 / (1.0 + sqrt(t.one_minus_e2));
+  const F cf = cos(f_ecc);
+  const F sf = sin(f_ecc);
+  t.x = s.a * ((1.0 - s.h * s.h * beta) * cf + s.h * s.k * beta * sf - s.k);
+  t.y = s.a * (s.h * s.k * beta * cf + (1.0 - s.k * s.k * beta) * sf - s.h);
+  t.r_over_a = 1.0 - s.k * cf - s.h * sf;
+  t.r = s.a * t.r_over_a;
+  t.cos_l = t.x / t.r;
+  t.sin_l = t.y / t.r;
+  return t;
+}
+
+// RTN Gauss equations (modified equinoctial form with MEE f = k, g = h, h = q, k = p, and
+// da/dt = 2a²/h_ang · (e sin ν a_r + (p/r) a_t), e sin ν = k sin L − h cos L).
+template <class T>
+Eigen::Matrix<T, 5, 3> rtn_rows(const Slow<T>& s, const NodeTerms<T>& t) {
+  using std::sqrt;
+  const T semi_latus = s.a * t.one_minus_e2;
+  const T sq = sqrt(semi_latus / kMuEarthKm3PerS2);
+  const T w = 1.0 + s.k * t.cos_l + s.h * t.sin_l;
+  const T a2_over_hang = s.a * s.a / (kMuEarthKm3PerS2 * sq);
+  const T s2 = 1.0 + s.p * s.p + s.q * s.q;
+  const T node_term = (s.q * t.sin_l - s.p * t.cos_l) / w;
+  Eigen::Matrix<T, 5, 3> b;
+  b(0, 0) = 2.0 * a2_over_hang * (s.k * t.sin_l - s.h * t.cos_l);
+  b(0, 1) = 2.0 * a2_over_hang * w;
+  b(0, 2) = T(0.0);
+  b(1, 0) = -sq * t.cos_l;
+  b(1, 1) = sq * ((w + 1.0) * t.sin_l + s.h) / w;
+  b(1, 2) = sq * s.k * node_term;
+  b(2, 0) = sq * t.sin_l;
+  b(2, 1) = sq * ((w + 1.0) * t.cos_l + s.k) / w;
+  b(2, 2) = -sq * s.h * node_term;
+  b(3, 0) = T(0.0);
+  b(3, 1) = T(0.0);
+  b(3, 2) = sq * s2 * t.sin_l / (2.0 * w);
+  b(4, 0) = T(0.0);
+  b(4, 1) = T(0.0);
+  b(4, 2) = sq * s2 * t.cos_l / (2.0 * w);
+  return b;
+}
+
+template <class T>
+std::array<T, 5> j2_rates(const Slow<T>& s, double j2) {
+  using std::sqrt;
+  const T n = sqrt(kMuEarthKm3PerS2 / (s.a * s.a * s.a));
+  const T one_minus_e2 = 1.0 - s.h * s.h - s.k * s.k;
+  const T semi_latus = s.a * one_minus_e2;
+  const T rho2 = s.p * s.p + s.q * s.q;
+  const T cos_i = (1.0 - rho2) / (1.0 + rho2);
+  const T ratio = kEarthEquatorialRadiusKm / semi_latus;
+  const T factor = 1.5 * j2 * n * ratio * ratio;
+  const T raan_rate = -factor * cos_i;
+  const T perigee_rate = 0.5 * factor * (5.0 * cos_i * cos_i - 1.0);
+  const T varpi_rate = raan_rate + perigee_rate;
+  return {T(0.0), s.k * varpi_rate, -s.h * varpi_rate, s.q * raan_rate, -s.p * raan_rate};
+}
+
+// Shadow function S = R² − |r_⊥|² (positive inside the cylinder) and D = r·ŝ at F.
+template <class T, class F>
+std::pair<T, T> shadow_terms(const Slow<T>& s, const F& f_ecc, const Vector3& sun,
+                             double radius_km) {
+  const T scale = 1.0 / (1.0 + s.p * s.p + s.q * s.q);
+  const T sun_f = scale * ((1.0 - s.p * s.p + s.q * s.q) * sun.x() + 2.0 * s.p * s.q * sun.y() -
+                           2.0 * s.p * sun.z());
+  const T sun_g = scale * (2.0 * s.p * s.q * sun.x() + (1.0 + s.p * s.p - s.q * s.q) * sun.y() +
+                           2.0 * s.q * sun.z());
+  NodeTerms<T> t = node_terms(s, f_ecc);
+  const T d = t.x * sun_f + t.y * sun_g;
+  return {radius_km * radius_km - t.r * t.r + d * d, d};
+}
+
+// Gauss–Legendre rules on [−1, 1], computed once per node count (Newton on P_n from the
+// Chebyshev-like initial guesses, to machine precision).
+struct Rule {
+  std::vector<double> x, w;
+};
+
+Rule compute_rule(int n) {
+  Rule rule;
+  rule.x.resize(n);
+  rule.w.resize(n);
+  for (int i = 0; i < n; ++i) {
+    double z = std::cos(kPi * (i + 0.75) / (n + 0.5));
+    double dp = 1.0;
+    for (int iteration = 0; iteration < 100; ++iteration) {
+      double p0 = 1.0;
+      double p1 = z;
+      for (int j = 2; j <= n; ++j) {
+        const double p2 = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j;
+        p0 = p1;
+        p1 = p2;
+      }
+      if (n == 1) p0 = 1.0;
+      dp = n * (z * p1 - p0) / (z * z - 1.0);
+      const double step = p1 / dp;
+      z -= step;
+      if (std::abs(step) < 1e-16) break;
+    }
+    rule.x[i] = z;
+    rule.w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+  }
+  return rule;
+}
+
+const Rule& gauss_legendre(int n) {
+  static std::array<Rule, kMaxQuadratureNodes + 1> rules;
+  static std::array<std::once_flag, kMaxQuadratureNodes + 1> once;
+  const int clamped = std::clamp(n, 1, kMaxQuadratureNodes);
+  std::call_once(once[clamped], [clamped] { rules[clamped] = compute_rule(clamped); });
+  return rules[clamped];
+}
+
+constexpr double kTwoPi = 2.0 * kPi;
+
+// Roots in [0, 2π) of S(F) = c0 + a1 cos F + b1 sin F + a2 cos 2F + b2 sin 2F. With z = e^{iF},
+// z² S is a quartic in z; its roots on the unit circle are the real roots. Each is polished by
+// Newton on S itself, so a root's accuracy does not depend on the eigenvalue solver's.
+template <class Fn>
+std::vector<double> trig_quadratic_roots(const Fn& s_of) {
+  constexpr int kSamples = 8;  // exact DFT of a degree-2 trigonometric polynomial
+  std::array<double, kSamples> v{};
+  for (int j = 0; j < kSamples; ++j) v[j] = s_of(kTwoPi * j / kSamples);
+  double c0 = 0.0;
+  std::array<double, 3> ac{}, bc{};
+  for (int j = 0; j < kSamples; ++j) {
+    c0 += v[j] / kSamples;
+    for (int m = 1; m <= 2; ++m) {
+      ac[m] += 2.0 * v[j] * std::cos(m * kTwoPi * j / kSamples) / kSamples;
+      bc[m] += 2.0 * v[j] * std::sin(m * kTwoPi * j / kSamples) / kSamples;
+    }
+  }
+  using C = std::complex<double>;
+  const double scale = std::abs(c0) + std::hypot(ac[1], bc[1]) + std::hypot(ac[2], bc[2]);
+  std::vector<double> guesses;
+  const double lead = std::hypot(ac[2], bc[2]);
+  // Below this the quartic's leading coefficient is noise and the companion matrix's roots are
+  // meaningless; the polynomial is then of degree 1 (a circular orbit with the Sun normal to it).
+  constexpr double kDegenerateLead = 1e-13;
+  if (lead > kDegenerateLead * scale) {
+    // Monic: z⁴ + c3 z³ + c2 z² + c1 z + c0.
+    const C c4 = 0.5 * C(ac[2], -bc[2]);
+    const std::array<C, 4> coeff{0.5 * C(ac[2], bc[2]) / c4, 0.5 * C(ac[1], bc[1]) / c4, C(c0) / c4,
+                                 0.5 * C(ac[1], -bc[1]) / c4};
+    Eigen::Matrix4cd companion = Eigen::Matrix4cd::Zero();
+    for (int i = 1; i < 4; ++i) companion(i, i - 1) = 1.0;
+    for (int i = 0; i < 4; ++i) companion(i, 3) = -coeff[i];
+    const Eigen::ComplexEigenSolver<Eigen::Matrix4cd> solver(companion, false);
+    for (int i = 0; i < 4; ++i) {
+      const C z = solver.eigenvalues()(i);
+      // A near-double root (a grazing arc) can sit off the circle by ~√ε; Newton decides.
+      if (std::abs(std::abs(z) - 1.0) < 1e-3) guesses.push_back(std::arg(z));
+    }
+  } else {
+    const double amp = std::hypot(ac[1], bc[1]);
+    if (amp > std::abs(c0)) {
+      const double phase = std::atan2(bc[1], ac[1]);
+      const double half = std::acos(-c0 / amp);
+      guesses = {phase - half, phase + half};
+    }
+  }
+  auto eval = [&](double f) {
+    return c0 + ac[1] * std::cos(f) + bc[1] * std::sin(f) + ac[2] * std::cos(2.0 * f) +
+           bc[2] * std::sin(2.0 * f);
+  };
+  auto slope = [&](double f) {
+    return -ac[1] * std::sin(f) + bc[1] * std::cos(f) - 2.0 * ac[2] * std::sin(2.0 * f) +
+           2.0 * bc[2] * std::cos(2.0 * f);
+  };
+  std::vector<double> roots;
+  for (double f : guesses) {
+    bool converged = false;
+    for (int iteration = 0; iteration < 20; ++iteration) {
+      const double d = slope(f);
+      if (d == 0.0) break;
+      const double step = eval(f) / d;
+      f -= step;
+      if (std::abs(step) < 1e-15) {
+        converged = true;
+        break;
+      }
+    }
+    if (!converged && std::abs(eval(f)) > 1e-12 * scale) continue;
+    f = std::fmod(f, kTwoPi);
+    if (f < 0.0) f += kTwoPi;
+    roots.push_back(f);
+  }
+  std::sort(roots.begin(), roots.end());
+  roots.erase(std::unique(roots.begin(), roots.end(),
+                          [](double x, double y) { return std::abs(x - y) < 1e-9; }),
+              roots.end());
+  if (roots.size() > 1 && roots.back() - roots.front() > kTwoPi - 1e-9) roots.pop_back();
+  return roots;
+}
+
+// Firing arcs with endpoints of type T (the shadow boundaries depend on the elements).
+template <class T>
+struct Arc {
+  T begin, end;
+};
+
+// Boundary F_b as a function of the elements: dF_b/dx = −S_x / S_F.
+Ad boundary(const Slow<Ad>& s, double f_b, const Vector3& sun, double radius_km) {
+  using D = Eigen::Matrix<double, 5, 1>;
+  const Ad s_x = shadow_terms(s, f_b, sun, radius_km).first;
+  const Slow<Ad> fixed{Ad(s.a.value(), D::Zero()), Ad(s.h.value(), D::Zero()),
+                       Ad(s.k.value(), D::Zero()), Ad(s.p.value(), D::Zero()),
+                       Ad(s.q.value(), D::Zero())};
+  const Ad s_f = shadow_terms(fixed, Ad(f_b, D::Unit(0)), sun, radius_km).first;
+  return Ad(f_b, -s_x.derivatives() / s_f.derivatives()(0));
+}
+
+double boundary(const Slow<double>& /*s*/, double f_b, const Vector3& /*sun*/,
+                double /*radius_km*/) {
+  return f_b;
+}
+
+std::vector<LongitudeArc> shadow_arcs_of(const Slow<double>& s, const Vector3& sun,
+                                         double radius_km) {
+  const std::vector<double> roots = trig_quadratic_roots(
+      [&](double f) { return shadow_terms(s, f, sun, radius_km).first; });
+  std::vector<LongitudeArc> arcs;
+  if (roots.size() < 2) return arcs;  // never crosses the cylinder (perigee above it: outside)
+  for (std::size_t i = 0; i < roots.size(); ++i) {
+    const double begin = roots[i];
+    const double end = i + 1 < roots.size() ? roots[i + 1] : roots.front() + kTwoPi;
+    const auto [inside, d] = shadow_terms(s, 0.5 * (begin + end), sun, radius_km);
+    if (inside > 0.0 && d < 0.0) arcs.push_back({begin, end});
+  }
+  return arcs;
+}
+
+template <class T>
+std::vector<Arc<T>> firing_arcs(const Slow<T>& s, const AveragingOptions& options) {
+  const Slow<double> v{value_of(s.a), value_of(s.h), value_of(s.k), value_of(s.p), value_of(s.q)};
+  const std::vector<LongitudeArc> shadow =
+      shadow_arcs_of(v, options.sun_direction, options.shadow_radius_km);
+  if (shadow.empty()) return {Arc<T>{T(0.0), T(kTwoPi)}};
+  std::vector<Arc<T>> lit;
+  for (std::size_t i = 0; i < shadow.size(); ++i) {
+    const LongitudeArc& next = shadow[(i + 1) % shadow.size()];
+    const double wrap = i + 1 < shadow.size() ? 0.0 : kTwoPi;
+    const double exit_rad = shadow[i].end_rad;
+    const double entry_rad = next.begin_rad + wrap;
+    if (entry_rad <= exit_rad) continue;
+    // The exit may lie past 2π (arc wrapped); the boundary derivative is the same at F ± 2π.
+    T begin = boundary(s, exit_rad, options.sun_direction, options.shadow_radius_km);
+    T end = boundary(s, entry_rad, options.sun_direction, options.shadow_radius_km);
+    lit.push_back({begin, end});
+  }
+  return lit;
+}
+
+// Eccentric longitude of true longitude L.
+double eccentric_of_true(const Slow<double>& s, double true_longitude_rad) {
+  const double e2 = s.h * s.h + s.k * s.k;
+  const double varpi = std::atan2(s.h, s.k);
+  const double nu = true_longitude_rad - varpi;
+  return varpi + std::atan2(std::sqrt(1.0 - e2) * std::sin(nu), std::sqrt(e2) + std::cos(nu));
+}
+
+// Where the quadrature panels are cut (eccentric longitudes). Why cuts: the integrands are
+// analytic in F but for complex singularities near the real axis — the poles where r = 0, at
+// F = ϖ ± i·acosh(1/e) (0.82 from the axis for a GTO), and, under the optimal steering, the
+// branch points of |Bᵀλ| where the normal component of Bᵀλ changes sign while the in-plane
+// part is small (δ ≈ 1/k off the axis for the yaw law tan β = k cos u). Inside a Gauss–Legendre
+// panel such a point limits convergence to ~(1 + δ)^(−2N); at a panel's end, where the nodes
+// cluster, it does far better. The cuts move smoothly with the state (a cut that jumped would
+// make the rates jump by the quadrature error and stall the integrator); the perigee cut is
+// used only above kPerigeeCutEccentricity, where the pole is close enough to matter.
+constexpr double kPerigeeCutEccentricity = 0.05;
+
+std::vector<double> panel_cuts(const Slow<double>& s, const SlowVector* costates) {
+  std::vector<double> cuts;
+  const bool eccentric = std::hypot(s.h, s.k) > kPerigeeCutEccentricity;
+  if (eccentric) cuts.push_back(std::atan2(s.h, s.k));
+  // A caller's law has no known switch points: the apogee cut halves the panels instead, so
+  // each panel has the pole at one end.
+  if (eccentric && costates == nullptr) cuts.push_back(std::atan2(s.h, s.k) + kPi);
+  if (costates != nullptr) {
+    // Normal component of Bᵀλ ∝ C1 sin L + C2 cos L (rows h, k, p, q of the w column).
+    const SlowVector& l = *costates;
+    const double s2 = 1.0 + s.p * s.p + s.q * s.q;
+    const double eh = l(1) * s.k - l(2) * s.h;
+    const double c1 = eh * s.q + 0.5 * s2 * l(3);
+    const double c2 = -eh * s.p + 0.5 * s2 * l(4);
+    if (std::hypot(c1, c2) > 0.0) {
+      const double l_switch = std::atan2(-c2, c1);
+      cuts.push_back(eccentric_of_true(s, l_switch));
+      cuts.push_back(eccentric_of_true(s, l_switch + kPi));
+    }
+  }
+  for (double& c : cuts) {
+    c = std::fmod(c, kTwoPi);
+    if (c < 0.0) c += kTwoPi;
+  }
+  std::sort(cuts.begin(), cuts.end());
+  return cuts;
+}
+
+// Calls visit(F, time weight) at every node of the firing arcs, cut into panels at `cuts`;
+// weights sum to the lit fraction (up to the quadrature error). Cuts are held fixed under
+// differentiation (they move the nodes, not the integral).
+template <class T, class Visit>
+void for_each_node(const Slow<T>& s, const AveragingOptions& options, const SlowVector* costates,
+                   Visit&& visit) {
+  const int nodes = std::clamp(options.quadrature_nodes, 1, kMaxQuadratureNodes);
+  const Slow<double> v{value_of(s.a), value_of(s.h), value_of(s.k), value_of(s.p), value_of(s.q)};
+  std::vector<double> cuts = panel_cuts(v, costates);
+  if (cuts.empty()) cuts.push_back(0.0);
+  // The same node count on every panel, whatever its length: a count that followed the length
+  // would jump, and the rates with it.
+  const Rule& rule = gauss_legendre(nodes);
+  auto panel = [&](const T& begin, const T& end) {
+    const T half = 0.5 * (end - begin);
+    const T mid = 0.5 * (end + begin);
+    for (std::size_t j = 0; j < rule.x.size(); ++j) visit(T(mid + half * rule.x[j]), T(half * (rule.w[j] / kTwoPi)));
+  };
+  std::vector<Arc<T>> arcs;
+  if (options.earth_shadow) {
+    arcs = firing_arcs(s, options);
+  } else {
+    arcs.push_back({T(cuts.front()), T(cuts.front() + kTwoPi)});
+  }
+  for (const Arc<T>& arc : arcs) {
+    const double begin = value_of(arc.begin);
+    const double end = value_of(arc.end);
+    std::vector<double> inner;
+    for (double c : cuts) {
+      for (double x = c + kTwoPi * std::ceil((begin - c) / kTwoPi); x < end; x += kTwoPi) {
+        if (x > begin) inner.push_back(x);
+      }
+    }
+    std::sort(inner.begin(), inner.end());
+    T from = arc.begin;
+    for (double x : inner) {
+      panel(from, T(x));
+      from = T(x);
+    }
+    panel(from, arc.end);
+  }
+}
+
+}  // namespace
+
+RtnGaussMatrix rtn_gauss_matrix(const Equinoctial& el, double eccentric_longitude_rad) {
+  const Slow<double> s = slow_of(el);
+  return rtn_rows(s, node_terms(s, eccentric_longitude_rad));
+}
+
+std::optional<Vector3> optimal_direction_rtn(const Equinoctial& el, double eccentric_longitude_rad,
+                                             const SlowVector& costates) {
+  const Vector3 v = rtn_gauss_matrix(el, eccentric_longitude_rad).transpose() * costates;
+  const double norm = v.norm();
+  if (!(norm > 0.0)) return std::nullopt;
+  return Vector3(v / norm);
+}
+
+Vector3 rtn_to_fgw(const Vector3& u_rtn, double true_longitude_rad) {
+  const LocalFrame frame = local_frame_fgw(true_longitude_rad);
+  return u_rtn.x() * frame.radial + u_rtn.y() * frame.transverse + u_rtn.z() * frame.normal;
+}
+
+std::vector<LongitudeArc> shadow_arcs(const Equinoctial& el, const Vector3& sun_direction,
+                                      double shadow_radius_km) {
+  return shadow_arcs_of(slow_of(el), sun_direction.normalized(), shadow_radius_km);
+}
+
+double eclipse_fraction(const Equinoctial& el, const Vector3& sun_direction,
+                        double shadow_radius_km) {
+  AveragingOptions options;
+  options.earth_shadow = true;
+  options.sun_direction = sun_direction.normalized();
+  options.shadow_radius_km = shadow_radius_km;
+  double lit = 0.0;
+  const Slow<double> s = slow_of(el);
+  for_each_node(s, options, nullptr, [&](double f, double w) { lit += w * node_terms(s, f).r_over_a; });
+  return 1.0 - lit;
+}
+
+J2SecularRates j2_secular_rates(const Equinoctial& el, double j2) {
+  const double n = mean_motion_rad_per_s(el.a_km);
+  const double one_minus_e2 = 1.0 - el.h * el.h - el.k * el.k;
+  const double ratio = kEarthEquatorialRadiusKm / (el.a_km * one_minus_e2);
+  const double cos_i = std::cos(inclination_rad(el));
+  const double factor = 1.5 * j2 * n * ratio * ratio;
+  return {-factor * cos_i, 0.5 * factor * (5.0 * cos_i * cos_i - 1.0),
+          0.5 * factor * std::sqrt(one_minus_e2) * (3.0 * cos_i * cos_i - 1.0)};
+}
+
+namespace detail {
+
+FiringNodes firing_nodes(const Equinoctial& el, const AveragingOptions& options) {
+  FiringNodes out;
+  const Slow<double> s = slow_of(el);
+  out.lit_fraction = 0.0;
+  for_each_node(s, options, nullptr, [&](double f, double w) {
+    const NodeTerms<double> t = node_terms(s, f);
+    out.nodes.push_back({f, std::atan2(t.sin_l, t.cos_l), t.r});
+    out.weights.push_back(w * t.r_over_a);
+    out.lit_fraction += w * t.r_over_a;
+  });
+  return out;
+}
+
+Vector3 mean_longitude_row_rtn(const Equinoctial& el, const OrbitNode& node) {
+  const GaussMatrix m = gauss_matrix(el, node.eccentric_longitude_rad);
+  const LocalFrame frame = local_frame_fgw(node.true_longitude_rad);
+  const Eigen::RowVector3d row = m.row(5);
+  return {row.dot(frame.radial), row.dot(frame.transverse), row.dot(frame.normal)};
+}
+
+AveragedRates finish_rates(const Equinoctial& el, double thrust_accel_kmps2,
+                           const SlowVector& thrust_rates, double thrust_mean_longitude_rate,
+                           double lit_fraction, const AveragingOptions& options) {
+  AveragedRates out;
+  out.elements_per_s = thrust_rates;
+  out.mean_longitude_rad_per_s = mean_motion_rad_per_s(el.a_km) + thrust_mean_longitude_rate;
+  out.lit_fraction = lit_fraction;
+  if (options.j2) {
+    const double j2 = kJ2Earth * options.j2_scale;
+    const std::array<double, 5> drift = j2_rates(slow_of(el), j2);
+    for (int i = 0; i < 5; ++i) out.elements_per_s(i) += drift[i];
+    const J2SecularRates secular = j2_secular_rates(el, j2);
+    out.mean_longitude_rad_per_s += secular.mean_anomaly_drift_rad_per_s +
+                                    secular.argument_of_perigee_rad_per_s +
+                                    secular.raan_rad_per_s;
+  }
+  if (options.specific_impulse_s) {
+    const double exhaust_kmps = kStandardGravityMps2 * 1e-3 * *options.specific_impulse_s;
+    out.mass_rate_per_s = -thrust_accel_kmps2 * lit_fraction / exhaust_kmps;
+  }
+  return out;
+}
+
+}  // namespace detail
+
+OptimalAveragedRates optimal_averaged_rates(const Equinoctial& el, const SlowVector& costates,
+                                            double thrust_accel_kmps2,
+                                            const AveragingOptions& options) {
+  using std::sqrt;
+  const Slow<Ad> s = seeded(el);
+  Ad primer(0.0, Eigen::Matrix<double, 5, 1>::Zero());
+  Ad lit(0.0, Eigen::Matrix<double, 5, 1>::Zero());
+  OptimalAveragedRates out;
+  for_each_node(s, options, &costates, [&](const Ad& f_ecc, const Ad& w) {
+    const NodeTerms<Ad> t = node_terms(s, f_ecc);
+    const Eigen::Matrix<Ad, 5, 3> b = rtn_rows(s, t);
+    std::array<Ad, 3> v;
+    for (int c = 0; c < 3; ++c) {
+      v[c] = b(0, c) * costates(0);
+      for (int i = 1; i < 5; ++i) v[c] += b(i, c) * costates(i);
+    }
+    const Ad norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    const Ad weight = w * t.r_over_a;
+    lit += weight;
+    if (!(norm.value() > 0.0)) return;
+    primer += weight * norm;
+    const double scale = weight.value() / norm.value();
+    for (int i = 0; i < 5; ++i) {
+      out.elements_per_s(i) +=
+          scale * (b(i, 0).value() * v[0].value() + b(i, 1).value() * v[1].value() +
+                   b(i, 2).value() * v[2].value());
+    }
+  });
+  out.elements_per_s *= thrust_accel_kmps2;
+  out.primer = primer.value();
+  out.hamiltonian_gradient = thrust_accel_kmps2 * primer.derivatives();
+  out.lit_fraction = lit.value();
+  out.lit_fraction_gradient = lit.derivatives();
+  if (options.j2) {
+    const std::array<Ad, 5> drift = j2_rates(s, kJ2Earth * options.j2_scale);
+    for (int i = 0; i < 5; ++i) {
+      out.elements_per_s(i) += drift[i].value();
+      out.hamiltonian_gradient += costates(i) * drift[i].derivatives();
+    }
+  }
+  return out;
+}
+
+}  // namespace apsis

@@ -1,0 +1,523 @@
+// Indirect minimum-time solver on the orbit-averaged system.
+//
+// Scaled variables: a/a_T, h, k, p, q, mass ratio η = m/m0, and τ = t f0/V_T (f0 = T/m0, V_T
+// the target's circular speed), so a LEO–GEO transfer lasts τ ≈ 0.7 and every state rate is
+// O(1) at any thrust level. State (15): x (5), η, λ_x (5), λ_η, Δv/V_T, eclipse time/t_ref,
+// revolutions.
+//
+// Costate equations: H_τ = t_ref·(λᵀ⟨ẋ⟩ + λ_η η̇), with ⟨ẋ⟩ and ∂⟨ẋ⟩/∂x under u* from the AD
+// kernel (optimal_averaged_rates), and η̇ = −f0·lit/c: in shadow the lit fraction depends on
+// the orbit, so λ_η feeds back into λ_x. The thrust part of H is (f0/η)·primer, hence
+// λ̇_η = t_ref f0 primer/η².
+//
+// Shooting: unknowns λ_x(0) (5), τ_f and, with shadow, λ_η(0); residuals a/a_T − 1, h, k, p,
+// q at τ_f, |λ_x(0)|² − 1 (the costates are defined up to a positive scale, and the free final
+// time's transversality H(τ_f) = λ0 > 0 then holds for some scale), and λ_η(τ_f) = 0 (the
+// final mass is free). Without shadow λ_η does not act on anything; λ_η(0) = −λ_η(τ_f)|_{λ_η(0)=0}
+// is set after convergence so the reported costates satisfy the transversality condition.
+//
+// Continuation: the circular start of the same semi-major axis and inclination is solved from
+// the exact circular averaged optimum (averaged.cpp: tan β = k cos u maps to λ_a = 1/(2 a k),
+// λ_i = −1, λ_h = λ_k = 0), then the eccentricity is raised to the requested one, then J2 is
+// scaled in, then the shadow cylinder's radius is grown from zero (arcs appear continuously).
+// Each step starts from a secant prediction of the last two solutions and halves on failure.
+#include "apsis/averaged_minimum_time.hpp"
+
+#include <algorithm>
+#include <array>
+#include <boost/numeric/odeint.hpp>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <unsupported/Eigen/NonLinearOptimization>
+#include <utility>
+
+#include "apsis/bounds.hpp"
+#include "apsis/constants.hpp"
+#include "apsis/sun.hpp"
+
+namespace apsis {
+
+namespace {
+
+namespace odeint = boost::numeric::odeint;
+using State = AveragedTrajectory::State;
+// odeint's state: a std::array (Eigen fixed-size vectors trip GCC's maybe-uninitialized analysis
+// inside the dopri5 stepper's copies).
+using OdeState = std::array<double, AveragedTrajectory::kStateSize>;
+State to_state(const OdeState& x) { return Eigen::Map<const State>(x.data()); }
+
+// The averaged ODE's tolerance (relative and absolute, on O(1) scaled states). The Jacobian's
+// forward differences (steps kJacobianStep) see integration noise of ~kOdeTol/kJacobianStep =
+// 1e-3 of a column, which Powell's method absorbs (it updates the Jacobian by Broyden steps);
+// measured: tightening to 1e-11 changes no Δv of the tests in the fourth decimal (m/s) and
+// costs 2.3x the right-hand sides.
+constexpr double kOdeTol = 1e-9;
+constexpr double kJacobianStep = 1e-6;
+// Converged when every residual is below this: a within 1e-8 relative, e and i within 1e-8 rad,
+// far inside the 0.05 % / 1e-3 / 0.01° the transfer is checked against.
+constexpr double kShootingTol = 1e-8;
+constexpr int kMaxTrajectoriesPerSolve = 60;
+// Continuation: first step (the whole way: it converges for every case tested, and a failure
+// only halves it), smallest step, growth after a success.
+constexpr double kFirstStep = 1.0;
+constexpr double kMinStep = 1.0 / 256.0;
+constexpr double kStepGrowth = 2.0;
+// Thrust-to-mass above this is not many-revolution at LEO (f/g ~ 1e-3): refused.
+constexpr double kMaxThrustToMassNPerKg = 1e-2;
+// A trial costate that drives the orbit below this perigee (or e ≥ 1) has left the physical
+// domain; the trajectory is stopped there and the residual capped.
+constexpr double kMinPerigeeKm = kEarthEquatorialRadiusKm;
+constexpr double kMaxEccentricity = 0.98;
+constexpr double kFailedResidual = 10.0;
+constexpr double kSecondsPerDay = 86400.0;
+
+struct Homotopy {
+  double eccentricity_scale = 0.0;
+  double j2_scale = 0.0;
+  double shadow_scale = 0.0;
+};
+
+std::string format_number(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", value);
+  return buf;
+}
+
+class Problem {
+ public:
+  Problem(const EllipticalStartOrbit& start, const AveragedTransferOptions& options)
+      : start_(start), options_(options) {
+    a_target_ = options.target_radius_km;
+    v_target_ = std::sqrt(kMuEarthKm3PerS2 / a_target_);
+    f0_ = options.thrust_to_mass_n_per_kg * 1e-3;
+    t_ref_ = v_target_ / f0_;
+    if (options.specific_impulse_s) exhaust_kmps_ = kStandardGravityMps2 * 1e-3 * *options.specific_impulse_s;
+  }
+
+  void set_homotopy(const Homotopy& h) { homotopy_ = h; }
+  [[nodiscard]] bool shadow_active() const { return options_.earth_shadow && homotopy_.shadow_scale > 0.0; }
+  [[nodiscard]] double t_ref() const { return t_ref_; }
+  [[nodiscard]] double a_target() const { return a_target_; }
+  [[nodiscard]] double v_target() const { return v_target_; }
+  [[nodiscard]] std::optional<double> exhaust_kmps() const { return exhaust_kmps_; }
+  [[nodiscard]] long rhs_evaluations() const { return rhs_evaluations_; }
+
+  [[nodiscard]] Equinoctial start_elements() const {
+    const double a = 0.5 * (start_.perigee_radius_km + start_.apogee_radius_km);
+    const double e = homotopy_.eccentricity_scale * (start_.apogee_radius_km - start_.perigee_radius_km) /
+                     (start_.apogee_radius_km + start_.perigee_radius_km);
+    const double raan = start_.raan_deg * kRadPerDeg;
+    const double varpi = raan + start_.argument_of_perigee_deg * kRadPerDeg;
+    const double rho = std::tan(0.5 * start_.inclination_deg * kRadPerDeg);
+    return {a, e * std::sin(varpi), e * std::cos(varpi), rho * std::sin(raan), rho * std::cos(raan), 0.0};
+  }
+
+  [[nodiscard]] State initial_state(const Eigen::Matrix<double, 5, 1>& costates, double mass_costate) const {
+    const Equinoctial el = start_elements();
+    State y = State::Zero();
+    y << el.a_km / a_target_, el.h, el.k, el.p, el.q, 1.0, costates, mass_costate, 0.0, 0.0, 0.0;
+    return y;
+  }
+
+  // The averaged right-hand side in τ. Leaves `domain_error_` set (and the state frozen) when
+  // the trial orbit leaves the physical domain.
+  void operator()(const State& y, State& dy, double tau) {
+    ++rhs_evaluations_;
+    evaluate(y, dy, tau);
+  }
+  void operator()(const OdeState& y, OdeState& dy, double tau) {
+    ++rhs_evaluations_;
+    evaluate(Eigen::Map<const State>(y.data()), Eigen::Map<State>(dy.data()), tau);
+  }
+
+ private:
+  void evaluate(const Eigen::Ref<const State>& y, Eigen::Ref<State> dy, double tau) {
+    dy.setZero();
+    const Equinoctial el{y[0] * a_target_, y[1], y[2], y[3], y[4], 0.0};
+    const double e = std::hypot(el.h, el.k);
+    if (!(el.a_km > 0.0) || !(e < kMaxEccentricity) || !(el.a_km * (1.0 - e) > kMinPerigeeKm) ||
+        !(y[5] > 0.0) || !y.allFinite()) {
+      domain_error_ = true;
+      return;
+    }
+    AveragingOptions avg;
+    avg.quadrature_nodes = options_.quadrature_nodes;
+    avg.j2 = options_.j2 && homotopy_.j2_scale > 0.0;
+    avg.j2_scale = homotopy_.j2_scale;
+    avg.earth_shadow = shadow_active();
+    if (avg.earth_shadow) {
+      avg.shadow_radius_km = homotopy_.shadow_scale * kEarthEquatorialRadiusKm;
+      avg.sun_direction = sun_direction_eme2000(options_.epoch_days_since_j2000_tt + tau * t_ref_ / kSecondsPerDay);
+    }
+    SlowVector lambda = y.segment<5>(6);
+    lambda(0) /= a_target_;
+    const double eta = y[5];
+    const double f = f0_ / eta;
+    const OptimalAveragedRates r = optimal_averaged_rates(el, lambda, f, avg);
+    dy.segment<5>(0) = t_ref_ * r.elements_per_s;
+    dy[0] /= a_target_;
+    const double mass_flow = exhaust_kmps_ ? f0_ / *exhaust_kmps_ : 0.0;  // −η̇ per lit second
+    dy[5] = -t_ref_ * mass_flow * r.lit_fraction;
+    SlowVector grad = r.hamiltonian_gradient - y[11] * mass_flow * r.lit_fraction_gradient;
+    grad(0) *= a_target_;
+    dy.segment<5>(6) = -t_ref_ * grad;
+    dy[11] = t_ref_ * f0_ * r.primer / (eta * eta);
+    dy[12] = t_ref_ * f * r.lit_fraction / v_target_;
+    dy[13] = 1.0 - r.lit_fraction;
+    dy[14] = t_ref_ * mean_motion_rad_per_s(el.a_km) / (2.0 * kPi);
+  }
+
+ public:
+
+  struct Flight {
+    State end;
+    bool ok;
+  };
+
+  // Integrates from τ = 0 to tau_f; `observe(tau, y)` sees the start and every step's end.
+  template <class Observer>
+  Flight fly(const State& y0, double tau_f, Observer&& observe) {
+    domain_error_ = false;
+    ++trajectories_;
+    observe(0.0, y0);
+    if (!(tau_f > 0.0)) return {y0, false};
+    OdeState y{};
+    std::copy(y0.begin(), y0.end(), y.begin());
+    auto stepper = odeint::make_dense_output(kOdeTol, kOdeTol, odeint::runge_kutta_dopri5<OdeState>());
+    auto rhs = [this](const OdeState& x, OdeState& dx, double t) { (*this)(x, dx, t); };
+    stepper.initialize(y, 0.0, tau_f * 1e-3);
+    while (stepper.current_time() < tau_f) {
+      stepper.do_step(rhs);
+      if (domain_error_) return {to_state(stepper.current_state()), false};
+      if (stepper.current_time() >= tau_f) {
+        stepper.calc_state(tau_f, y);
+        observe(tau_f, to_state(y));
+        return {to_state(y), true};
+      }
+      observe(stepper.current_time(), to_state(stepper.current_state()));
+    }
+    return {to_state(stepper.current_state()), !domain_error_};
+  }
+  Flight fly(const State& y0, double tau_f) {
+    return fly(y0, tau_f, [](double, const State&) {});
+  }
+  [[nodiscard]] int trajectories() const { return trajectories_; }
+
+ private:
+  EllipticalStartOrbit start_;
+  AveragedTransferOptions options_;
+  Homotopy homotopy_;
+  double a_target_ = 0.0;
+  double v_target_ = 0.0;
+  double f0_ = 0.0;
+  double t_ref_ = 0.0;
+  std::optional<double> exhaust_kmps_;
+  bool domain_error_ = false;
+  long rhs_evaluations_ = 0;
+  int trajectories_ = 0;
+};
+
+// Shooting unknowns: λ_x(0) (5), τ_f, λ_η(0) (with shadow only).
+using Unknowns = Eigen::VectorXd;
+
+struct ShootingFunctor {
+  using Scalar = double;
+  Problem* problem;
+  bool with_mass_costate;
+  int values() const { return with_mass_costate ? 7 : 6; }
+  int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
+    out.resize(values());
+    const double mass_costate = with_mass_costate ? z[6] : 0.0;
+    const Problem::Flight flight = problem->fly(problem->initial_state(z.head<5>(), mass_costate), z[5]);
+    if (!flight.ok) {
+      out.setConstant(kFailedResidual);
+      return 0;
+    }
+    const State& y = flight.end;
+    out[0] = y[0] - 1.0;
+    out.segment<4>(1) = y.segment<4>(1);
+    out[5] = z.head<5>().squaredNorm() - 1.0;
+    if (with_mass_costate) out[6] = y[11];
+    return 0;
+  }
+  // Forward differences with steps relative to max(1, |z_j|): the unknowns are O(1) by
+  // construction (unit costates, τ_f ~ Δv/V_T), and a component that sits at zero (λ_h, λ_k of a
+  // circular start) needs a step that is not relative to its own rounding noise.
+  int df(const Eigen::VectorXd& z, Eigen::MatrixXd& jac) const {
+    Eigen::VectorXd f0;
+    (*this)(z, f0);
+    jac.resize(values(), z.size());
+    for (Eigen::Index j = 0; j < z.size(); ++j) {
+      Eigen::VectorXd zp = z;
+      const double step = kJacobianStep * std::max(1.0, std::abs(z[j]));
+      zp[j] += step;
+      Eigen::VectorXd fp;
+      (*this)(zp, fp);
+      jac.col(j) = (fp - f0) / step;
+    }
+    return 0;
+  }
+};
+
+struct ShootingResult {
+  bool converged;
+  double residual;
+};
+
+ShootingResult shoot(Problem& problem, Unknowns& z) {
+  ShootingFunctor functor{&problem, z.size() == 7};
+  Eigen::HybridNonLinearSolver<ShootingFunctor> solver(functor);
+  solver.parameters.xtol = 1e-12;
+  solver.parameters.maxfev = kMaxTrajectoriesPerSolve;
+  solver.solve(z);
+  Eigen::VectorXd out;
+  functor(z, out);
+  const double residual = out.cwiseAbs().maxCoeff();
+  return {residual < kShootingTol, residual};
+}
+
+// Continuation of `z` in one homotopy parameter from its current value to 1.
+template <class Set>
+bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& set, int& steps,
+                     double& last_residual) {
+  double s = 0.0;
+  double step = kFirstStep;
+  Unknowns z_prev = z;
+  double s_prev = s;
+  bool have_prev = false;
+  while (s < 1.0) {
+    const double s_next = std::min(1.0, s + step);
+    Unknowns trial = z;
+    if (have_prev) trial += (z - z_prev) * ((s_next - s) / (s - s_prev));
+    set(homotopy, s_next);
+    problem.set_homotopy(homotopy);
+    const ShootingResult result = shoot(problem, trial);
+    ++steps;
+    last_residual = result.residual;
+    if (result.converged) {
+      z_prev = z;
+      s_prev = s;
+      have_prev = true;
+      z = trial;
+      s = s_next;
+      step *= kStepGrowth;
+    } else {
+      step *= 0.5;
+      if (step < kMinStep) {
+        set(homotopy, s);
+        problem.set_homotopy(homotopy);
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+Error not_converged(const std::string& stage, double residual) {
+  return Error{ErrorCode::kNotConverged,
+               "averaged minimum time: the shooting did not converge " + stage +
+                   " (largest residual " + format_number(residual) + ")",
+               {}};
+}
+
+Expected<int> validate(const EllipticalStartOrbit& start, const AveragedTransferOptions& options) {
+  auto finite = [](double x) { return std::isfinite(x); };
+  if (!finite(start.perigee_radius_km) || start.perigee_radius_km < kMinimumOrbitRadiusKm) {
+    return invalid_argument("initial_elliptical_orbit.perigee_radius_km",
+                            "must be finite and at least " + format_number(kMinimumOrbitRadiusKm) + " km");
+  }
+  if (!finite(start.apogee_radius_km) || start.apogee_radius_km < start.perigee_radius_km) {
+    return invalid_argument("initial_elliptical_orbit.apogee_radius_km", "must be finite and at least the perigee radius");
+  }
+  if (!finite(start.inclination_deg) || start.inclination_deg < 0.0 || start.inclination_deg >= 180.0) {
+    return invalid_argument("initial_elliptical_orbit.inclination_deg", "must be in [0, 180)");
+  }
+  if (!finite(start.raan_deg)) return invalid_argument("initial_elliptical_orbit.raan_deg", "must be finite");
+  if (!finite(start.argument_of_perigee_deg)) {
+    return invalid_argument("initial_elliptical_orbit.argument_of_perigee_deg", "must be finite");
+  }
+  if (!finite(options.target_radius_km) || options.target_radius_km < kMinimumOrbitRadiusKm) {
+    return invalid_argument("target_orbit.radius_km", "must be finite and at least " + format_number(kMinimumOrbitRadiusKm) + " km");
+  }
+  if (!(options.thrust_to_mass_n_per_kg > 0.0) || options.thrust_to_mass_n_per_kg > kMaxThrustToMassNPerKg) {
+    return invalid_argument("thrust_to_mass_n_per_kg", "the averaged model needs (0, " + format_number(kMaxThrustToMassNPerKg) + "] N/kg");
+  }
+  if (options.specific_impulse_s && !(*options.specific_impulse_s > 0.0 && finite(*options.specific_impulse_s))) {
+    return invalid_argument("specific_impulse_s", "must be positive and finite");
+  }
+  if (options.quadrature_nodes < 1 || options.quadrature_nodes > kMaxQuadratureNodes) {
+    return invalid_argument("quadrature_nodes", "must be in [1, " + std::to_string(kMaxQuadratureNodes) + "]");
+  }
+  if (!finite(options.epoch_days_since_j2000_tt)) return invalid_argument("epoch", "must be finite");
+  return 0;
+}
+
+// The circular averaged optimum at the start's semi-major axis and inclination, as costates of
+// the element formulation, and its transfer time.
+Expected<Unknowns> circular_guess(const Problem& problem, const EllipticalStartOrbit& start,
+                                  const AveragedTransferOptions& options) {
+  const Equinoctial el = problem.start_elements();
+  const auto circular = averaged_minimum_time(CircularOrbit{el.a_km, start.inclination_deg},
+                                              CircularOrbit{options.target_radius_km, 0.0});
+  if (!circular) return circular.error();
+  const double gain = circular->yaw_gain.front();
+  if (!std::isfinite(gain)) {
+    return Error{ErrorCode::kNotConverged,
+                 "averaged minimum time: the circular start's optimum begins with pure normal thrust; no costate guess",
+                 {}};
+  }
+  // λ_a = 1/(2 a k) and λ_ρ = −2/(1 + ρ²) (λ_i = −1, ρ = tan(i/2)), all times k, so that a
+  // coplanar start (k = 0) is the pure along-track costate.
+  const double rho2 = el.p * el.p + el.q * el.q;
+  const double raan = start.raan_deg * kRadPerDeg;
+  Eigen::Matrix<double, 5, 1> lambda;
+  lambda << problem.a_target() / (2.0 * el.a_km), 0.0, 0.0, -2.0 * gain * std::sin(raan) / (1.0 + rho2),
+      -2.0 * gain * std::cos(raan) / (1.0 + rho2);
+  lambda.normalize();
+  const double dv_kmps = circular->delta_v_mps * 1e-3;
+  const std::optional<double> c = problem.exhaust_kmps();
+  // f = f0/η with η = 1 − f0 t/c: Δv = c ln(1/η), so t = c (1 − e^{−Δv/c}) / f0.
+  const double tau_f = (c ? *c * (1.0 - std::exp(-dv_kmps / *c)) : dv_kmps) / problem.v_target();
+  Unknowns z(6);
+  z << lambda, tau_f;
+  return z;
+}
+
+}  // namespace
+
+AveragedTrajectory::AveragedTrajectory(Scales scales, std::vector<double> tau,
+                                       std::vector<State> states, std::vector<State> rates)
+    : scales_(scales), tau_(std::move(tau)), states_(std::move(states)), rates_(std::move(rates)) {}
+
+double AveragedTrajectory::duration_s() const {
+  return tau_.empty() ? 0.0 : tau_.back() * scales_.time_s;
+}
+
+AveragedPoint AveragedTrajectory::point_of(const State& y, double tau) const {
+  AveragedPoint pt;
+  pt.time_s = tau * scales_.time_s;
+  pt.elements = {y[0] * scales_.target_radius_km, y[1], y[2], y[3], y[4], 0.0};
+  pt.mass_ratio = y[5];
+  pt.costates = y.segment<5>(6);
+  pt.costates(0) /= scales_.target_radius_km;
+  pt.delta_v_mps = 1000.0 * y[12] * scales_.speed_kmps;
+  pt.eclipse_time_s = y[13] * scales_.time_s;
+  pt.revolutions = y[14];
+  return pt;
+}
+
+AveragedPoint AveragedTrajectory::sample(std::size_t index) const {
+  return point_of(states_.at(index), tau_.at(index));
+}
+
+AveragedPoint AveragedTrajectory::at(double time_s) const {
+  if (tau_.empty()) return {};
+  const double tau = std::clamp(time_s / scales_.time_s, tau_.front(), tau_.back());
+  auto it = std::upper_bound(tau_.begin(), tau_.end(), tau);
+  if (it == tau_.end()) return point_of(states_.back(), tau_.back());
+  const auto hi = static_cast<std::size_t>(it - tau_.begin());
+  const std::size_t lo = hi - 1;
+  const double h = tau_[hi] - tau_[lo];
+  const double s = (tau - tau_[lo]) / h;
+  const double s2 = s * s;
+  const double s3 = s2 * s;
+  const State y = (2.0 * s3 - 3.0 * s2 + 1.0) * states_[lo] + (s3 - 2.0 * s2 + s) * h * rates_[lo] +
+                  (-2.0 * s3 + 3.0 * s2) * states_[hi] + (s3 - s2) * h * rates_[hi];
+  return point_of(y, tau);
+}
+
+std::optional<Vector3> AveragedTrajectory::steering_rtn(const Equinoctial& osculating,
+                                                        double time_s) const {
+  const AveragedPoint pt = at(time_s);
+  return optimal_direction_rtn(osculating, eccentric_longitude_rad(osculating), pt.costates);
+}
+
+Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbit& start,
+                                                       const AveragedTransferOptions& options) {
+  if (auto valid = validate(start, options); !valid) return valid.error();
+  Problem problem(start, options);
+  Homotopy homotopy;
+  problem.set_homotopy(homotopy);
+  auto guess = circular_guess(problem, start, options);
+  if (!guess) return guess.error();
+  Unknowns z = std::move(guess).value();
+  int steps = 0;
+  double residual = 0.0;
+
+  ShootingResult circular = shoot(problem, z);
+  ++steps;
+  if (!circular.converged) return not_converged("for the circular start", circular.residual);
+  const double e_start = (start.apogee_radius_km - start.perigee_radius_km) /
+                         (start.apogee_radius_km + start.perigee_radius_km);
+  if (e_start > 0.0 &&
+      !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.eccentricity_scale = s; },
+                       steps, residual)) {
+    return not_converged("in the continuation from the circular start to e = " + format_number(e_start) +
+                             " (reached e = " + format_number(homotopy.eccentricity_scale * e_start) + ")",
+                         residual);
+  }
+  homotopy.eccentricity_scale = 1.0;
+  problem.set_homotopy(homotopy);
+  if (options.j2 && !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.j2_scale = s; },
+                                     steps, residual)) {
+    return not_converged("in the continuation on J2 (reached " + format_number(homotopy.j2_scale) + " of it)",
+                         residual);
+  }
+  homotopy.j2_scale = 1.0;
+
+  // λ_η(0) that makes λ_η(τ_f) = 0 on the current (shadowless) solution.
+  auto mass_costate_guess = [&]() {
+    const Problem::Flight flight = problem.fly(problem.initial_state(z.head<5>(), 0.0), z[5]);
+    return -flight.end[11];
+  };
+  double mass_costate = mass_costate_guess();
+  if (options.earth_shadow) {
+    Unknowns z7(7);
+    z7 << z, mass_costate;
+    z = z7;
+    if (!continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.shadow_scale = s; }, steps,
+                         residual)) {
+      return not_converged("in the continuation on the shadow radius (reached " +
+                               format_number(homotopy.shadow_scale) + " of the Earth's)",
+                           residual);
+    }
+    mass_costate = z[6];
+  }
+  homotopy.shadow_scale = 1.0;
+  problem.set_homotopy(homotopy);
+
+  // The solution, flown once more with samples at every step.
+  std::vector<double> tau;
+  std::vector<State> states;
+  std::vector<State> rates;
+  const State y0 = problem.initial_state(z.head<5>(), mass_costate);
+  const Problem::Flight flight = problem.fly(y0, z[5], [&](double t, const State& y) {
+    State dy;
+    problem(y, dy, t);
+    tau.push_back(t);
+    states.push_back(y);
+    rates.push_back(dy);
+  });
+  if (!flight.ok) return not_converged("on the final flight (left the physical domain)", kFailedResidual);
+
+  AveragedTransfer out;
+  const State& end = flight.end;
+  out.time_s = z[5] * problem.t_ref();
+  out.final_mass_ratio = end[5];
+  const std::optional<double> c = problem.exhaust_kmps();
+  out.delta_v_mps = 1000.0 * (c ? *c * std::log(1.0 / end[5]) : end[12] * problem.v_target());
+  out.revolutions = end[14];
+  out.eclipse_time_s = end[13] * problem.t_ref();
+  out.final_elements = {end[0] * problem.a_target(), end[1], end[2], end[3], end[4], 0.0};
+  out.final_raan_deg = std::atan2(end[3], end[4]) * kDegPerRad;
+  out.initial_costates << z.head<5>(), mass_costate;
+  out.rhs_evaluations = problem.rhs_evaluations();
+  out.trajectories = problem.trajectories();
+  out.continuation_steps = steps;
+  out.trajectory = AveragedTrajectory({problem.a_target(), problem.t_ref(), problem.v_target()},
+                                      std::move(tau), std::move(states), std::move(rates));
+  return out;
+}
+
+}  // namespace apsis

@@ -1,0 +1,288 @@
+// The orbit-averaged Gauss equations against independent computations: the project's fgw Gauss
+// matrix averaged by a fine sum in time, a Cartesian cylinder test for the shadow, the closed
+// form of the nodal regression, and published Sun positions.
+#include "apsis/averaged_dynamics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "apsis/constants.hpp"
+#include "apsis/dynamics.hpp"
+#include "apsis/sun.hpp"
+
+namespace apsis {
+namespace {
+
+// Elements from radii and angles (degrees).
+Equinoctial orbit(double rp_km, double ra_km, double i_deg, double raan_deg, double argp_deg) {
+  const double a = 0.5 * (rp_km + ra_km);
+  const double e = (ra_km - rp_km) / (ra_km + rp_km);
+  const double raan = raan_deg * kRadPerDeg;
+  const double varpi = raan + argp_deg * kRadPerDeg;
+  const double rho = std::tan(0.5 * i_deg * kRadPerDeg);
+  return {a, e * std::sin(varpi), e * std::cos(varpi), rho * std::sin(raan), rho * std::cos(raan), 0.0};
+}
+
+const Equinoctial kGto = orbit(6628.137, 42164.137, 27.0, 30.0, 180.0);
+const Equinoctial kSuperSync = orbit(6788.137, 69378.137, 28.0, 100.0, 210.0);
+
+// A fixed steering law, smooth and with all three components.
+Vector3 test_law(const Equinoctial& /*el*/, const OrbitNode& node) {
+  const double l = node.true_longitude_rad;
+  return Vector3(0.3 * std::sin(l), 1.0, 0.5 * std::cos(l - 0.4)).normalized();
+}
+
+// Element rates at mean longitude λ from the project's Gauss matrix (f, g, w frame).
+Eigen::Matrix<double, 6, 1> osculating_rates(Equinoctial el, double lambda, double f_kmps2) {
+  el.lambda_rad = lambda;
+  const double f_ecc = eccentric_longitude_rad(el);
+  const double l = true_longitude_rad(el, f_ecc);
+  OrbitNode node{f_ecc, l, radius_km(el, f_ecc)};
+  const Vector3 u = test_law(el, node);
+  const LocalFrame frame = local_frame_fgw(l);
+  const Vector3 u_fgw = u.x() * frame.radial + u.y() * frame.transverse + u.z() * frame.normal;
+  return element_rates(el, u_fgw, f_kmps2);
+}
+
+TEST(AveragedDynamics, RtnGaussMatrixMatchesTheFgwOne) {
+  for (const Equinoctial& el : {kGto, kSuperSync}) {
+    for (double f_ecc = 0.1; f_ecc < 2.0 * kPi; f_ecc += 0.7) {
+      const double l = true_longitude_rad(el, f_ecc);
+      const RtnGaussMatrix b = rtn_gauss_matrix(el, f_ecc);
+      const GaussMatrix m = gauss_matrix(el, f_ecc);
+      for (int c = 0; c < 3; ++c) {
+        const Vector3 u = Vector3::Unit(c);
+        const Eigen::Matrix<double, 6, 1> fgw = m * rtn_to_fgw(u, l);
+        const SlowVector rtn = b * u;
+        for (int i = 0; i < 5; ++i) {
+          const double scale = m.row(i).norm();
+          EXPECT_NEAR(rtn(i), fgw(i), 1e-12 * scale) << "row " << i << " column " << c;
+        }
+      }
+    }
+  }
+}
+
+// A uniform sum in mean anomaly is a uniform sum in time; the integrand is periodic and smooth,
+// so 20000 points give the average to rounding.
+TEST(AveragedDynamics, AveragedRatesMatchAFineSumInTime) {
+  constexpr int kTimeSamples = 20000;
+  constexpr double kF = 1e-7;  // km/s²
+  for (const Equinoctial& el : {kGto, kSuperSync}) {
+    Eigen::Matrix<double, 6, 1> sum = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int j = 0; j < kTimeSamples; ++j) sum += osculating_rates(el, 2.0 * kPi * j / kTimeSamples, kF);
+    sum /= kTimeSamples;
+    AveragingOptions options;
+    const AveragedRates avg = averaged_rates(el, kF, test_law, options);
+    const double a_scale = 2.0 * kF * std::pow(el.a_km, 1.5) / std::sqrt(kMuEarthKm3PerS2);
+    const double angle_scale = kF / std::sqrt(kMuEarthKm3PerS2 / el.a_km);
+    EXPECT_NEAR(avg.elements_per_s(0), sum(0), 1e-9 * a_scale);
+    for (int i = 1; i < 5; ++i) EXPECT_NEAR(avg.elements_per_s(i), sum(i), 1e-9 * angle_scale) << i;
+    EXPECT_NEAR(avg.mean_longitude_rad_per_s, sum(5), 1e-9 * angle_scale + 1e-15);
+    EXPECT_NEAR(avg.lit_fraction, 1.0, 1e-13);
+    std::printf("averaged vs time sum: da/dt %.12g vs %.12g km/s, dh/dt %.9g vs %.9g 1/s\n",
+                avg.elements_per_s(0), sum(0), avg.elements_per_s(1), sum(1));
+  }
+}
+
+// Quadrature convergence under the costate-optimal steering (the law the solver uses), for a
+// costate near the GTO → GEO optimum (the solver's initial costate for the 6° GTO, unscaled;
+// for the super-synchronous orbit it is just another costate) and an arbitrary one.
+TEST(AveragedDynamics, QuadratureConvergesForEccentricOrbits) {
+  SlowVector near_optimal;
+  near_optimal << 0.671775 / 42164.0, 0.0, 0.695742, 0.0, -0.254287;
+  SlowVector arbitrary;
+  arbitrary << 1.0 / 42164.0, -0.4, 0.3, 0.2, -0.8;
+  for (const Equinoctial& el : {kGto, kSuperSync}) {
+    for (const SlowVector* costates : {&near_optimal, &arbitrary}) {
+      AveragingOptions reference_options;
+      reference_options.quadrature_nodes = 128;
+      const OptimalAveragedRates reference = optimal_averaged_rates(el, *costates, 1e-7, reference_options);
+      for (int nodes : {8, 12, 16, 24, 32, 48}) {
+        AveragingOptions options;
+        options.quadrature_nodes = nodes;
+        const OptimalAveragedRates r = optimal_averaged_rates(el, *costates, 1e-7, options);
+        auto relative = [](const SlowVector& x, const SlowVector& ref) {
+          return ((x - ref).array().abs() / ref.array().abs().max(1e-300)).maxCoeff();
+        };
+        const double rate_error = relative(r.elements_per_s, reference.elements_per_s);
+        const double gradient_error = relative(r.hamiltonian_gradient, reference.hamiltonian_gradient);
+        std::printf("e = %.3f, %s costate, %2d nodes: max relative error rates %.2e, gradient %.2e\n",
+                    eccentricity(el), costates == &near_optimal ? "near-optimal" : "arbitrary", nodes, rate_error,
+                    gradient_error);
+        if (nodes == kDefaultQuadratureNodes) {
+          // The solver's default: its Δv does not move in the fourth decimal (m/s) up to 32.
+          EXPECT_LT(rate_error, 1e-3);
+          EXPECT_LT(gradient_error, 1e-3);
+        }
+        if (nodes == 32) {
+          EXPECT_LT(rate_error, 1e-7);
+          EXPECT_LT(gradient_error, 1e-7);
+        }
+      }
+    }
+  }
+}
+
+// ∂H/∂λ must be the state rates (envelope theorem: u* is optimal), and ∂H/∂x the AD gradient:
+// the costate equation is consistent with the state equation, with and without shadow.
+TEST(AveragedDynamics, HamiltonianDerivativesAreConsistent) {
+  SlowVector costates;
+  costates << 2.0 / 42164.0, -0.4, 0.3, 0.2, -0.8;
+  constexpr double kF = 1e-7;
+  for (bool shadow : {false, true}) {
+    AveragingOptions options;
+    // Enough nodes that the quadrature error, which finite differences see move with the panel
+    // cuts (held fixed in the exact derivative), is below the differences' own error.
+    options.quadrature_nodes = 48;
+    options.earth_shadow = shadow;
+    options.sun_direction = Vector3(-0.9, 0.3, 0.2).normalized();
+    options.j2 = true;
+    const Equinoctial el = kGto;
+    // H = λᵀ⟨ẋ⟩ = f·primer + λᵀẋ_J2.
+    auto hamiltonian = [&](const Equinoctial& x, const SlowVector& l) {
+      return l.dot(optimal_averaged_rates(x, l, kF, options).elements_per_s);
+    };
+    const OptimalAveragedRates r = optimal_averaged_rates(el, costates, kF, options);
+    if (shadow) {
+      EXPECT_LT(r.lit_fraction, 0.99);
+    }
+    for (int i = 0; i < 5; ++i) {
+      const double step = i == 0 ? 1e-3 : 1e-6;
+      Equinoctial plus = el;
+      Equinoctial minus = el;
+      double* fields_plus[5] = {&plus.a_km, &plus.h, &plus.k, &plus.p, &plus.q};
+      double* fields_minus[5] = {&minus.a_km, &minus.h, &minus.k, &minus.p, &minus.q};
+      *fields_plus[i] += step;
+      *fields_minus[i] -= step;
+      const double fd = (hamiltonian(plus, costates) - hamiltonian(minus, costates)) / (2.0 * step);
+      const double x_scale = i == 0 ? el.a_km : 1.0;
+      const double h_scale = std::abs(hamiltonian(el, costates));
+      EXPECT_NEAR(r.hamiltonian_gradient(i), fd, 1e-6 * std::abs(fd) + 1e-9 * h_scale / x_scale)
+          << "x" << i << " shadow " << shadow;
+      const double lit_fd = (optimal_averaged_rates(plus, costates, kF, options).lit_fraction -
+                             optimal_averaged_rates(minus, costates, kF, options).lit_fraction) / (2.0 * step);
+      EXPECT_NEAR(r.lit_fraction_gradient(i), lit_fd, 1e-6 * std::abs(lit_fd) + 1e-9 / x_scale);
+
+      SlowVector lp = costates;
+      SlowVector lm = costates;
+      const double lstep = 1e-5 * std::abs(costates(i));
+      lp(i) += lstep;
+      lm(i) -= lstep;
+      const double dh_dl = (hamiltonian(el, lp) - hamiltonian(el, lm)) / (2.0 * lstep);
+      EXPECT_NEAR(r.elements_per_s(i), dh_dl, 1e-6 * std::abs(r.elements_per_s(i)) + 1e-16) << "λ" << i;
+    }
+  }
+}
+
+// Ω̇ = (q ṗ − p q̇)/(p² + q²) of a coasting orbit vs the closed form, and the ISS's familiar
+// −5.0°/day as a check on the closed form's constants.
+TEST(AveragedDynamics, J2NodalRegressionOfACoastingOrbit) {
+  AveragingOptions options;
+  options.j2 = true;
+  auto coast = [](const Equinoctial&, const OrbitNode&) { return Vector3::UnitY(); };
+  for (const Equinoctial& el : {orbit(7000.0, 7000.0, 28.5, 40.0, 0.0), kGto, orbit(6778.0, 6778.0, 51.6, 10.0, 0.0)}) {
+    const AveragedRates r = averaged_rates(el, 0.0, coast, options);
+    const double raan_rate = (el.q * r.elements_per_s(3) - el.p * r.elements_per_s(4)) / (el.p * el.p + el.q * el.q);
+    const double n = mean_motion_rad_per_s(el.a_km);
+    const double semi_latus = el.a_km * (1.0 - el.h * el.h - el.k * el.k);
+    const double closed = -1.5 * n * kJ2Earth * std::pow(kEarthEquatorialRadiusKm / semi_latus, 2) * std::cos(inclination_rad(el));
+    EXPECT_NEAR(raan_rate, closed, 1e-12 * std::abs(closed));
+    EXPECT_DOUBLE_EQ(r.elements_per_s(0), 0.0);
+    std::printf("a = %.0f km, i = %.1f deg: dRAAN/dt = %.6f deg/day (closed form %.6f)\n", el.a_km,
+                inclination_rad(el) * kDegPerRad, raan_rate * kDegPerRad * 86400.0, closed * kDegPerRad * 86400.0);
+  }
+  const AveragedRates iss = averaged_rates(orbit(6778.0, 6778.0, 51.6, 10.0, 0.0), 0.0, coast, options);
+  const Equinoctial el = orbit(6778.0, 6778.0, 51.6, 10.0, 0.0);
+  const double iss_rate = (el.q * iss.elements_per_s(3) - el.p * iss.elements_per_s(4)) / (el.p * el.p + el.q * el.q);
+  EXPECT_NEAR(iss_rate * kDegPerRad * 86400.0, -5.0, 0.1);
+}
+
+bool in_cylinder_shadow(const Vector3& r, const Vector3& sun, double radius) {
+  const double along = r.dot(sun);
+  return along < 0.0 && (r - along * sun).norm() < radius;
+}
+
+// Eclipse fraction per revolution of a GTO vs a fine sample in time of the Cartesian position.
+TEST(AveragedDynamics, EclipseFractionMatchesAGeometricSample) {
+  constexpr int kTimeSamples = 400000;  // the indicator's jump costs ~1/N: 2.5e-6
+  const double epoch = days_since_j2000(2017, 6, 8, 0, 0, 0.0);
+  const Vector3 sun = sun_direction_eme2000(epoch);
+  for (double raan_deg : {0.0, 60.0, 180.0, 250.0}) {
+    const Equinoctial el = orbit(6628.137, 42164.137, 6.0, raan_deg, 180.0);
+    int dark = 0;
+    Equinoctial x = el;
+    for (int j = 0; j < kTimeSamples; ++j) {
+      x.lambda_rad = 2.0 * kPi * (j + 0.5) / kTimeSamples;
+      if (in_cylinder_shadow(to_cartesian(x).r_km, sun, kEarthEquatorialRadiusKm)) ++dark;
+    }
+    const double sampled = static_cast<double>(dark) / kTimeSamples;
+    const double fraction = eclipse_fraction(el, sun, kEarthEquatorialRadiusKm);
+    std::printf("GTO RAAN %5.1f deg at 2017-06-08: eclipse fraction %.6f (sampled %.6f), %zu arc(s)\n", raan_deg,
+                fraction, sampled, shadow_arcs(el, sun, kEarthEquatorialRadiusKm).size());
+    EXPECT_NEAR(fraction, sampled, 4.0 / kTimeSamples);
+    // At every arc boundary the position is on the cylinder's surface.
+    for (const LongitudeArc& arc : shadow_arcs(el, sun, kEarthEquatorialRadiusKm)) {
+      for (double f_ecc : {arc.begin_rad, arc.end_rad}) {
+        Equinoctial b = el;
+        b.lambda_rad = mean_longitude_from_eccentric_rad(el.h, el.k, f_ecc);
+        const Vector3 r = to_cartesian(b).r_km;
+        EXPECT_NEAR((r - r.dot(sun) * sun).norm(), kEarthEquatorialRadiusKm, 1e-6);
+        EXPECT_LT(r.dot(sun), 0.0);
+      }
+    }
+  }
+}
+
+// Astronomical Almanac / Meeus example 25.a: 1992 October 13.0 TT, apparent α = 13h13m31.4s,
+// δ = −7°47′06″ (from the full theory; the low-precision formula is within 0.01°).
+TEST(Sun, AlmanacExample1992) {
+  const double n = days_since_j2000(1992, 10, 13, 0, 0, 0.0);
+  EXPECT_DOUBLE_EQ(n, 2448908.5 - 2451545.0);
+  const double ra = (13.0 + 13.0 / 60.0 + 31.4 / 3600.0) * 15.0 * kRadPerDeg;
+  const double dec = -(7.0 + 47.0 / 60.0 + 6.0 / 3600.0) * kRadPerDeg;
+  const Vector3 expected(std::cos(dec) * std::cos(ra), std::cos(dec) * std::sin(ra), std::sin(dec));
+  const double separation_deg = std::acos(std::min(1.0, sun_direction_of_date(n).dot(expected))) * kDegPerRad;
+  std::printf("1992-10-13.0 TT: separation from the almanac's apparent position %.5f deg\n", separation_deg);
+  EXPECT_LT(separation_deg, kSunDirectionAccuracyDeg);
+}
+
+// Equinox 2020-03-20 03:50 UTC and solstice 2020-06-20 21:44 UTC (USNO), UTC → TT + 69.184 s.
+TEST(Sun, EquinoxAndSolstice2020) {
+  const double tt = 69.184;
+  const Vector3 equinox = sun_direction_of_date(days_since_j2000(2020, 3, 20, 3, 50, tt));
+  const Vector3 solstice = sun_direction_of_date(days_since_j2000(2020, 6, 20, 21, 44, tt));
+  const double obliquity_2020_deg = 23.4363;  // ε of date, 2020.5
+  std::printf("2020 equinox dec %.5f deg, solstice dec %.5f deg\n", std::asin(equinox.z()) * kDegPerRad,
+              std::asin(solstice.z()) * kDegPerRad);
+  EXPECT_NEAR(std::asin(equinox.z()) * kDegPerRad, 0.0, kSunDirectionAccuracyDeg);
+  EXPECT_GT(equinox.x(), 0.99);
+  EXPECT_NEAR(std::asin(solstice.z()) * kDegPerRad, obliquity_2020_deg, kSunDirectionAccuracyDeg);
+}
+
+// EME2000 vs of date: the IAU 1976 precession matrix (Lieske angles ζ, z, θ) takes the J2000
+// direction to the of-date one within the stated neglect (ecliptic motion, ≤ 0.008°).
+TEST(Sun, Eme2000IsTheOfDateDirectionPrecessedBack) {
+  constexpr double kEclipticMotionNeglectDeg = 0.008;
+  for (int year : {1960, 2000, 2017, 2026, 2045}) {
+    const double n = days_since_j2000(year, 6, 8, 0, 0, 0.0);
+    const double t = n / 36525.0;
+    const double as = kRadPerDeg / 3600.0;
+    const double zeta = (2306.2181 * t + 0.30188 * t * t) * as;
+    const double z = (2306.2181 * t + 1.09468 * t * t) * as;
+    const double theta = (2004.3109 * t - 0.42665 * t * t) * as;
+    const Eigen::Matrix3d p = (Eigen::AngleAxisd(z, Vector3::UnitZ()) * Eigen::AngleAxisd(-theta, Vector3::UnitY()) *
+                               Eigen::AngleAxisd(zeta, Vector3::UnitZ())).toRotationMatrix();
+    const Vector3 of_date = p * sun_direction_eme2000(n);
+    const double separation_deg = std::acos(std::min(1.0, of_date.dot(sun_direction_of_date(n)))) * kDegPerRad;
+    const double unprecessed_deg = std::acos(std::min(1.0, sun_direction_eme2000(n).dot(sun_direction_of_date(n)))) * kDegPerRad;
+    std::printf("%d: EME2000 precessed to date vs of date %.5f deg (the two frames differ by %.4f deg)\n", year,
+                separation_deg, unprecessed_deg);
+    EXPECT_LT(separation_deg, kEclipticMotionNeglectDeg);
+  }
+}
+
+}  // namespace
+}  // namespace apsis
