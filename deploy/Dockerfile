@@ -20,7 +20,7 @@ RUN apt-get update \
       libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev grpc-proto \
       libgoogle-common-protos-java \
       libspdlog-dev libfmt-dev libcli11-dev libeigen3-dev libboost-dev libgtest-dev libgmock-dev \
-      libnlopt-cxx-dev \
+      libnlopt-cxx-dev prometheus-cpp-dev \
       python3 python3-grpcio python3-protobuf \
  && rm -rf /var/lib/apt/lists/*
 

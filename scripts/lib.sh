@@ -14,7 +14,7 @@ APSIS_PACKAGES=(
   libgrpc++-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
   grpc-proto libgoogle-common-protos-java
   libspdlog-dev libfmt-dev libcli11-dev libeigen3-dev libboost-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libnlopt-cxx-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libnlopt-cxx-dev prometheus-cpp-dev
   python3 python3-grpcio python3-protobuf
 )
 

@@ -4,6 +4,7 @@
 find_package(gRPC CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
 
 add_library(apsis_server_lib
   src/call.cpp
@@ -11,6 +12,7 @@ add_library(apsis_server_lib
   src/fit.cpp
   src/fit_service.cpp
   src/logging.cpp
+  src/metrics.cpp
   src/server.cpp
   src/service.cpp
   src/status.cpp
@@ -22,7 +24,8 @@ add_library(apsis::server ALIAS apsis_server_lib)
 target_include_directories(apsis_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(apsis_server_lib
   PUBLIC apsis::core apsis::proto gRPC::grpc++ spdlog::spdlog Threads::Threads
-  PRIVATE gRPC::grpc++_reflection absl::status)
+         prometheus-cpp::core
+  PRIVATE gRPC::grpc++_reflection absl::status prometheus-cpp::pull)
 apsis_target_options(apsis_server_lib)
 
 add_executable(apsis-server main.cpp)

@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--listen", config.listen_address, "HOST:PORT to listen on (port 0 = any free)")
       ->capture_default_str();
   app.add_option("--port-file", port_file, "Write the bound port to FILE once serving");
+  app.add_option("--metrics-listen", config.metrics_listen_address,
+                 "HOST:PORT serving Prometheus metrics at /metrics (port 0 = any free; off when "
+                 "not given)");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|critical|off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -141,6 +144,7 @@ int main(int argc, char** argv) {
                                                                                : "mutual")
                                .add("auth_token", config.auth_token_file.empty() ? "off" : "on")
                                .add("reflection", config.reflection ? "on" : "off")
+                               .add("metrics_port", server->metrics_port().value_or(0))
                                .add("served_by", config.service.served_by)
                                .add("max_concurrent", config.service.max_concurrent)
                                .add("sweep_threads", config.service.sweep_threads));

@@ -139,6 +139,18 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
   int burns_stopped = 0;
   const double lambda_start = x0[5];
   int steps = 0;
+  // Counted however the phase ends (an error too: that work was done).
+  struct AddWork {
+    PlanningWork* work;
+    const int& steps;
+    const StateVector& x;
+    double lambda_start;
+    ~AddWork() {
+      if (work == nullptr) return;
+      work->integrator_steps += steps;
+      work->revolutions += (x[5] - lambda_start) / (2.0 * kPi);
+    }
+  } add_work{settings.work, steps, run.x, lambda_start};
 
   for (;;) {
     if (static_cast<int>(run.arcs.size()) >= settings.max_arcs) {

@@ -141,11 +141,12 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& request, const Cance
   Equinoctial initial;
   initial.a_km = request.initial_orbit.radius_km;
   initial.q = std::tan(request.initial_orbit.inclination_deg * kRadPerDeg / 2.0);
+  PlanningWork work;
   const StrategyContext ctx{
       request,
       engine::Propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
                          request.specific_impulse_s * kStandardGravityMps2 / 1000.0},
-      {opt.integrator_abs_tol, opt.integrator_rel_tol, opt.max_arcs, opt.max_revolutions},
+      {opt.integrator_abs_tol, opt.integrator_rel_tol, opt.max_arcs, opt.max_revolutions, &work},
       cancelled,
       engine::make_state(initial, 1.0)};
 
@@ -178,6 +179,7 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& request, const Cance
   plan.final_orbit = summarize(plan.final_elements);
   plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit,
                                 plan.effective_delta_v.total_mps);
+  plan.work = work;
   if (auto miss = check_target(request, plan.final_orbit)) return *miss;
   if (request.max_transfer_time_s && plan.transfer_time_s > *request.max_transfer_time_s) {
     const std::string why = std::string(to_string(request.strategy)) + " needs " +

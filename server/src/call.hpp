@@ -14,10 +14,12 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -352,12 +354,25 @@ void add_transfer_inputs(const Message& request, LogLine* line) {
       .add("specific_impulse_s", request.specific_impulse_s());
 }
 
-// Runs `body` (which may throw: INTERNAL) and logs `line` with the peer, the duration and the
-// status.
+// The request id header. The call interceptor (server.cpp) makes sure every call's received
+// metadata holds a usable one (the client's when it sent a usable one: 1 to kMaxRequestIdLength
+// characters of [A-Za-z0-9._:-]; else a generated one) and returns it to the client.
+inline constexpr const char* kRequestIdHeader = "x-request-id";
+inline constexpr std::size_t kMaxRequestIdLength = 128;
+bool usable_request_id(std::string_view id);
+// 32 random hex digits.
+std::string new_request_id();
+// The usable x-request-id in `metadata`, if any.
+std::optional<std::string> client_request_id(
+    const std::multimap<grpc::string_ref, grpc::string_ref>& metadata);
+
+// Runs `body` (which may throw: INTERNAL) and logs `line` with the request id, the peer, the
+// duration and the status.
 template <typename Body>
 grpc::Status run_logged(const ServiceOptions& options, grpc::ServerContext* context, LogLine line,
                         Body&& body) {
   const auto start = Clock::now();
+  const std::string request_id = client_request_id(context->client_metadata()).value_or("none");
   grpc::Status status;
   try {
     status = body();
@@ -368,7 +383,8 @@ grpc::Status run_logged(const ServiceOptions& options, grpc::ServerContext* cont
   }
   const double duration_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-  line.add("peer", context->peer())
+  line.add("request_id", request_id)
+      .add("peer", context->peer())
       .add("duration_ms", duration_ms)
       .add("status", status_code_name(status.error_code()))
       .add("status_message", status.error_message());

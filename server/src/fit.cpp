@@ -124,7 +124,9 @@ TransferFitOptions fit_options(const v1::FitControlHistoryRequest& request) {
 }
 
 std::vector<FieldViolation> validate_fit_request(const v1::FitControlHistoryRequest& request) {
-  std::vector<FieldViolation> violations;
+  // `transfer` is checked by validate_plan below.
+  std::vector<FieldViolation> violations = wire_type_violations(
+      request, "", v1::FitControlHistoryRequest::descriptor()->FindFieldByName("transfer"));
   for (FieldViolation& v : validate_plan(request.transfer())) {
     violations.push_back({kTransferPrefix + v.field, std::move(v.description)});
   }

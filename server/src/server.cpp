@@ -14,7 +14,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <google/protobuf/descriptor.h>
+
 #include "apsis/server/status.hpp"
+#include "call.hpp"
 #include "grpc/health/v1/health.pb.h"
 
 namespace apsis::server {
@@ -103,27 +106,146 @@ class BearerTokenProcessor final : public grpc::AuthMetadataProcessor {
   const std::string expected_;
 };
 
-// Every error leaves the server with a google.rpc.ErrorInfo (and RetryInfo when busy), whichever
-// handler (or gRPC's health service) produced it: the one place statuses are finished.
-class ErrorInfoInterceptor final : public grpc::experimental::Interceptor {
+// What every call, of every service (the planner's, health, reflection), gets on its way in and
+// out, in one place:
+//  - an x-request-id: the client's usable one, or a generated one put into the call's received
+//    metadata, so the handler's log line carries it; returned in the trailing metadata of every
+//    call, and in the initial metadata of calls that send a response message. (Not in the
+//    initial metadata of an error without messages: gRPC answers those "Trailers-Only", and a
+//    client may retry only such an answer; headers would commit the call and end the retries
+//    of RESOURCE_EXHAUSTED.)
+//  - a request that is not a valid protobuf of its method's type (malformed, truncated) is
+//    INVALID_ARGUMENT saying so, not gRPC's INTERNAL with an empty message (the handler never
+//    ran; gRPC hands the interceptor a null message);
+//  - every error a google.rpc.ErrorInfo (and RetryInfo when busy);
+//  - the call counted in the Prometheus call families.
+class CallInterceptor final : public grpc::experimental::Interceptor {
  public:
+  CallInterceptor(grpc::experimental::ServerRpcInfo* info, CallMetrics* metrics,
+                  const ServiceOptions* log)
+      : info_(info),
+        labels_(known_method_labels(info)),
+        metrics_(metrics),
+        log_(log),
+        start_(std::chrono::steady_clock::now()) {
+    if (metrics_ != nullptr) metrics_->started(labels_);
+  }
+  ~CallInterceptor() override {
+    // A call that ended without a status from the server (the client cancelled first).
+    if (!handled_) count(grpc::StatusCode::CANCELLED);
+  }
+  CallInterceptor(const CallInterceptor&) = delete;
+  CallInterceptor& operator=(const CallInterceptor&) = delete;
+
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
-    if (methods->QueryInterceptionHookPoint(
-            grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
-      const grpc::Status status = methods->GetSendStatus();
-      if (!status.ok()) methods->ModifySendStatus(with_error_info(status));
+    using Hook = grpc::experimental::InterceptionHookPoints;
+    if (methods->QueryInterceptionHookPoint(Hook::POST_RECV_INITIAL_METADATA)) {
+      if (auto* metadata = methods->GetRecvInitialMetadata()) adopt_request_id(metadata);
+    }
+    if (methods->QueryInterceptionHookPoint(Hook::POST_RECV_MESSAGE) &&
+        methods->GetRecvMessage() == nullptr) {
+      malformed_request_ = true;
+    }
+    if (methods->QueryInterceptionHookPoint(Hook::PRE_SEND_INITIAL_METADATA) &&
+        methods->QueryInterceptionHookPoint(Hook::PRE_SEND_MESSAGE)) {
+      methods->GetSendInitialMetadata()->emplace(call::kRequestIdHeader, request_id());
+    }
+    if (methods->QueryInterceptionHookPoint(Hook::PRE_SEND_STATUS)) {
+      grpc::Status status = methods->GetSendStatus();
+      if (malformed_request_ && status.error_code() == grpc::StatusCode::INTERNAL) {
+        status = malformed_request_status();
+        log_malformed(status);
+      }
+      if (!status.ok()) status = with_error_info(status);
+      methods->ModifySendStatus(status);
+      methods->GetSendTrailingMetadata()->emplace(call::kRequestIdHeader, request_id());
+      count(status.error_code());
     }
     methods->Proceed();
   }
+
+ private:
+  // Labels only for methods the server serves: a client cannot mint label values.
+  static CallLabels known_method_labels(grpc::experimental::ServerRpcInfo* info) {
+    CallLabels labels = call_labels(info->method(), info->type());
+    const auto* service =
+        google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(labels.service);
+    if (service == nullptr || service->FindMethodByName(labels.method) == nullptr) {
+      labels.service = "unknown";
+      labels.method = "unknown";
+    }
+    return labels;
+  }
+
+  // Keeps the client's usable x-request-id, or replaces it (or its absence) with a generated one
+  // the handler then finds in ServerContext::client_metadata(). The map refers to the strings it
+  // holds; request_id_ lives as long as the call.
+  void adopt_request_id(std::multimap<grpc::string_ref, grpc::string_ref>* metadata) {
+    if (auto id = call::client_request_id(*metadata)) {
+      request_id_ = std::move(*id);
+      return;
+    }
+    metadata->erase(call::kRequestIdHeader);
+    request_id_ = call::new_request_id();
+    metadata->emplace(call::kRequestIdHeader, request_id_);
+  }
+  const std::string& request_id() {
+    if (request_id_.empty()) request_id_ = call::new_request_id();
+    return request_id_;
+  }
+
+  grpc::Status malformed_request_status() const {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "request: the message is not a valid protobuf encoding of " +
+                            labels_.service + "/" + labels_.method +
+                            "'s request (malformed or truncated)");
+  }
+
+  void log_malformed(const grpc::Status& status) const {
+    if (log_ == nullptr) return;
+    LogLine line("request");
+    line.add("method", labels_.method)
+        .add("request_id", request_id_)
+        .add("peer", info_->server_context() != nullptr ? info_->server_context()->peer() : "")
+        .add("duration_ms", std::chrono::duration<double, std::milli>(
+                                std::chrono::steady_clock::now() - start_)
+                                .count())
+        .add("status", call::status_code_name(status.error_code()))
+        .add("status_message", status.error_message());
+    log_event(log_->logger.get(), log_->log_format, spdlog::level::warn, line);
+  }
+
+  void count(grpc::StatusCode code) {
+    if (handled_) return;
+    handled_ = true;
+    if (metrics_ == nullptr) return;
+    metrics_->handled(labels_, code,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
+                          .count());
+  }
+
+  grpc::experimental::ServerRpcInfo* const info_;
+  const CallLabels labels_;
+  CallMetrics* const metrics_;
+  const ServiceOptions* const log_;
+  const std::chrono::steady_clock::time_point start_;
+  std::string request_id_;
+  bool malformed_request_ = false;
+  bool handled_ = false;
 };
 
-class ErrorInfoInterceptorFactory final
-    : public grpc::experimental::ServerInterceptorFactoryInterface {
+class CallInterceptorFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
+  CallInterceptorFactory(CallMetrics* metrics, const ServiceOptions* log)
+      : metrics_(metrics), log_(log) {}
   grpc::experimental::Interceptor* CreateServerInterceptor(
-      grpc::experimental::ServerRpcInfo* /*info*/) override {
-    return new ErrorInfoInterceptor();
+      grpc::experimental::ServerRpcInfo* info) override {
+    return new CallInterceptor(info, metrics_, log_);
   }
+
+ private:
+  CallMetrics* const metrics_;
+  const ServiceOptions* const log_;
 };
 
 std::shared_ptr<grpc::ServerCredentials> credentials(const ServerConfig& config) {
@@ -188,6 +310,19 @@ std::unique_ptr<ApsisServer> ApsisServer::start(ServerConfig config) {
   std::unique_ptr<ApsisServer> self(new ApsisServer());
   self->config_ = std::move(config);
   self->service_ = std::make_unique<TransferPlannerServiceImpl>(self->config_.service);
+  self->call_metrics_ = std::make_unique<CallMetrics>();
+  const TransferPlannerServiceImpl* service = self->service_.get();
+  self->service_metrics_ = std::make_shared<ServiceCollectable>(
+      [service] {
+        return ServiceSnapshot{service->computations_in_flight(), service->computation_limit()};
+      },
+      service->work());
+  if (!self->config_.metrics_listen_address.empty()) {
+    self->metrics_endpoint_ = std::make_unique<MetricsEndpoint>(
+        self->config_.metrics_listen_address,
+        std::vector<std::weak_ptr<prometheus::Collectable>>{self->call_metrics_->registry(),
+                                                            self->service_metrics_});
+  }
   self->host_ = host_of(self->config_.listen_address);
   // gRPC reads an empty host as "every interface, IPv4 and IPv6"; bind only what was asked.
   if (self->host_.empty()) {
@@ -200,7 +335,8 @@ std::unique_ptr<ApsisServer> ApsisServer::start(ServerConfig config) {
   apply_transport(self->config_.transport, builder);
   builder.SetOption(std::make_unique<ReflectionOption>(self->config_.reflection));
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  interceptors.push_back(std::make_unique<ErrorInfoInterceptorFactory>());
+  interceptors.push_back(
+      std::make_unique<CallInterceptorFactory>(self->call_metrics_.get(), &self->config_.service));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.RegisterService(self->service_.get());
   self->server_ = builder.BuildAndStart();

@@ -47,6 +47,13 @@ std::string default_served_by() {
 TransferPlannerServiceImpl::TransferPlannerServiceImpl(ServiceOptions options)
     : options_(std::move(options)), limiter_(std::max(1, options_.max_concurrent)) {
   if (!options_.work) options_.work = std::make_shared<WorkCounters>();
+  // Every plan any handler computes is counted here, once.
+  options_.planner = [planner = std::move(options_.planner), work = options_.work](
+                         const TransferRequest& request, const CancelCheck& cancelled) {
+    Expected<TransferPlan> plan = planner(request, cancelled);
+    if (plan) work->add_plan(plan->work);
+    return plan;
+  };
 }
 
 grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* context,

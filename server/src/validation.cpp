@@ -61,7 +61,63 @@ std::string too_many_samples(double samples, double step_s) {
          " samples; at most " + std::to_string(kMaxHistorySamplesPerPlan) + " are allowed";
 }
 
+const char* wire_type_name(google::protobuf::UnknownField::Type type) {
+  switch (type) {
+    case google::protobuf::UnknownField::TYPE_VARINT:
+      return "varint";
+    case google::protobuf::UnknownField::TYPE_FIXED32:
+      return "32-bit";
+    case google::protobuf::UnknownField::TYPE_FIXED64:
+      return "64-bit";
+    case google::protobuf::UnknownField::TYPE_LENGTH_DELIMITED:
+      return "length-delimited";
+    case google::protobuf::UnknownField::TYPE_GROUP:
+      return "group";
+  }
+  return "unknown";
+}
+
+void add_wire_type_violations(const google::protobuf::Message& message, const std::string& prefix,
+                              const google::protobuf::FieldDescriptor* skip,
+                              std::vector<FieldViolation>* out) {
+  const google::protobuf::Descriptor* descriptor = message.GetDescriptor();
+  const google::protobuf::Reflection* reflection = message.GetReflection();
+  const google::protobuf::UnknownFieldSet& unknown = reflection->GetUnknownFields(message);
+  for (int i = 0; i < unknown.field_count(); ++i) {
+    const google::protobuf::UnknownField& field = unknown.field(i);
+    const google::protobuf::FieldDescriptor* declared = descriptor->FindFieldByNumber(field.number());
+    if (declared == nullptr || names(*out, prefix + declared->name())) continue;
+    out->push_back({prefix + declared->name(),
+                    std::string("sent with the wrong wire type (") + wire_type_name(field.type()) +
+                        ") for a field of type " + declared->type_name() + "; not read"});
+  }
+  for (int f = 0; f < descriptor->field_count(); ++f) {
+    const google::protobuf::FieldDescriptor* field = descriptor->field(f);
+    if (field == skip || field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE) {
+      continue;
+    }
+    if (field->is_repeated()) {
+      for (int j = 0; j < reflection->FieldSize(message, field); ++j) {
+        add_wire_type_violations(reflection->GetRepeatedMessage(message, field, j),
+                                 prefix + field->name() + "[" + std::to_string(j) + "].",
+                                 nullptr, out);
+      }
+    } else if (reflection->HasField(message, field)) {
+      add_wire_type_violations(reflection->GetMessage(message, field),
+                               prefix + field->name() + ".", nullptr, out);
+    }
+  }
+}
+
 }  // namespace
+
+std::vector<FieldViolation> wire_type_violations(const google::protobuf::Message& message,
+                                                 const std::string& prefix,
+                                                 const google::protobuf::FieldDescriptor* skip) {
+  std::vector<FieldViolation> violations;
+  add_wire_type_violations(message, prefix, skip, &violations);
+  return violations;
+}
 
 double min_transfer_time_s(const TransferRequest& request) {
   const double r1_km = request.initial_orbit.radius_km;
@@ -78,7 +134,7 @@ double min_transfer_time_s(const TransferRequest& request) {
 }
 
 std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request) {
-  std::vector<FieldViolation> violations;
+  std::vector<FieldViolation> violations = wire_type_violations(request);
   check_placement(request, &violations);
   check_strategy(request, &violations);
   const TransferRequest core = to_core(request);
@@ -94,7 +150,7 @@ std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request
 }
 
 std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& request) {
-  std::vector<FieldViolation> violations;
+  std::vector<FieldViolation> violations = wire_type_violations(request);
   check_placement(request, &violations);
   check_strategy(request, &violations);
   TransferRequest base = to_core_base(request);
@@ -136,7 +192,8 @@ std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& r
 }
 
 std::vector<FieldViolation> validate_trade(const v1::TradePropellantAgainstTimeRequest& request) {
-  std::vector<FieldViolation> violations = validate(to_core_base(request));
+  std::vector<FieldViolation> violations = wire_type_violations(request);
+  for (FieldViolation& v : validate(to_core_base(request))) violations.push_back(std::move(v));
   const int limit_count = request.max_transfer_time_s_size();
   if (limit_count > kMaxTradePoints) {
     violations.push_back({kTimeLimitField, std::to_string(limit_count) + " limits; at most " +

@@ -19,3 +19,5 @@ apsis_add_test(apsis_server_strategy_test SOURCES strategy_service_test.cpp
                LIBS apsis_server_test_support)
 apsis_add_test(apsis_server_tls_test SOURCES tls_test.cpp LIBS apsis_server_test_support)
 target_include_directories(apsis_server_tls_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+apsis_add_test(apsis_server_observability_test SOURCES observability_test.cpp
+               LIBS apsis_server_test_support apsis::client)

@@ -81,6 +81,8 @@ struct IntegratorSettings {
   double rel_tol = 1e-11;
   int max_arcs = 20000;
   double max_revolutions = 20000.0;
+  // Where every phase adds the steps and revolutions it integrated (none when null).
+  PlanningWork* work = nullptr;
 };
 
 // Receives the state on a uniform time grid (for the element history).

@@ -188,6 +188,13 @@ struct PlaneChangeSolution {
   int iterations = 0;
 };
 
+// The numerical work behind one plan: every trial flight of its strategy's solver, not only the
+// flight of the answer (for metrics and budgets).
+struct PlanningWork {
+  std::int64_t integrator_steps = 0;  // Dormand-Prince steps taken
+  double revolutions = 0.0;           // revolutions flown, in true longitude / 2π
+};
+
 struct TransferPlan {
   Strategy strategy = Strategy::kSpencerCulp;
   std::vector<Arc> arcs;
@@ -199,6 +206,7 @@ struct TransferPlan {
   double final_mass_ratio = 1.0;
   PlaneChangeSolution plane_change;
   TransferBounds bounds;
+  PlanningWork work;
   std::vector<HistorySample> history;
 };
 

@@ -8,8 +8,10 @@
 #include <chrono>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 
+#include "apsis/server/metrics.hpp"
 #include "apsis/server/service.hpp"
 
 namespace apsis::server {
@@ -44,6 +46,8 @@ struct ServerConfig {
   // Requires TLS.
   std::string auth_token_file;
   bool reflection = true;  // grpc.reflection.v1alpha
+  // HOST:PORT serving Prometheus metrics over HTTP at /metrics (metrics.hpp); empty = none.
+  std::string metrics_listen_address;
 };
 
 class ApsisServer {
@@ -57,9 +61,15 @@ class ApsisServer {
 
   // The bound port.
   int port() const { return port_; }
+  // The bound metrics port; none without ServerConfig::metrics_listen_address.
+  std::optional<int> metrics_port() const {
+    return metrics_endpoint_ ? std::optional<int>(metrics_endpoint_->port()) : std::nullopt;
+  }
   // "127.0.0.1:<port>" style address a client on this machine can dial.
   std::string address() const;
   TransferPlannerServiceImpl& service() { return *service_; }
+  // Calls answered RESOURCE_EXHAUSTED so far, every method (apsis_server_rejected_total).
+  double busy_rejections() const { return call_metrics_->rejected_total(); }
 
   // Health NOT_SERVING, refuse new calls, let calls in flight finish for up to `grace`, then
   // cancel what is left. Thread-safe, idempotent; returns when the server has stopped.
@@ -71,6 +81,9 @@ class ApsisServer {
   ApsisServer() = default;
   ServerConfig config_;
   std::unique_ptr<TransferPlannerServiceImpl> service_;
+  std::unique_ptr<CallMetrics> call_metrics_;
+  std::shared_ptr<ServiceCollectable> service_metrics_;  // shared: the exposer holds a weak_ptr
+  std::unique_ptr<MetricsEndpoint> metrics_endpoint_;
   std::unique_ptr<grpc::Server> server_;
   std::string host_;
   int port_ = 0;

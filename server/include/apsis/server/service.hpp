@@ -47,6 +47,15 @@ class WorkCounters {
   std::atomic<std::int64_t> fit_work_after_stop{0};
   std::atomic<std::int64_t> replay_steps{0};
   std::atomic<std::int64_t> replay_steps_after_stop{0};
+  // Every plan a computation finished (PlanningWork of core's TransferPlan).
+  std::atomic<std::int64_t> planner_plans{0};
+  std::atomic<std::int64_t> planner_integrator_steps{0};
+  std::atomic<double> planner_revolutions{0.0};
+  void add_plan(const PlanningWork& plan) {
+    planner_plans.fetch_add(1, std::memory_order_relaxed);
+    planner_integrator_steps.fetch_add(plan.integrator_steps, std::memory_order_relaxed);
+    planner_revolutions.fetch_add(plan.revolutions, std::memory_order_relaxed);
+  }
 
   // Sweeps: finished levels held by the server (computed, not yet handed to gRPC) now, the most
   // ever held by one sweep, levels written, and workers waiting for the reader.
@@ -136,6 +145,8 @@ class TransferPlannerServiceImpl final : public v1::TransferPlannerService::Serv
 
   // Computations in flight now (for tests and diagnostics).
   int computations_in_flight() const { return limiter_.in_use(); }
+  int computation_limit() const { return limiter_.limit(); }
+  const WorkCounters& work() const { return *options_.work; }
 
  private:
   ServiceOptions options_;

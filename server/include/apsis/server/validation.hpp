@@ -4,7 +4,11 @@
 // (its field names are already the proto's dotted paths), plus what only the service sees (an
 // enum value it does not know, a time limit's 0 = no limit) and its own limits.
 
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/message.h>
+
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "apsis/error.hpp"
@@ -27,6 +31,15 @@ inline constexpr std::int64_t kMaxHistorySamplesPerPlan = kMaxHistorySamples;
 // speed c from T/m0 = a0 takes (c/a0)(1 - exp(-dv/c)) of burn time, which is no more than
 // the transfer time. Requires a request that passes validate().
 double min_transfer_time_s(const TransferRequest& request);
+
+// Fields of `message` (and of every message inside it but `skip`) that arrived with a wire type
+// their declaration does not have: the parser keeps such a value as an unknown field and the
+// request would silently be read as if the field were unset. Named "prefix" + dotted path.
+// (Unknown field numbers are not violations: newer clients may send fields this server does
+// not know.)
+std::vector<FieldViolation> wire_type_violations(
+    const google::protobuf::Message& message, const std::string& prefix = "",
+    const google::protobuf::FieldDescriptor* skip = nullptr);
 
 // Every violation in a PlanTransfer request (empty = valid).
 std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request);
