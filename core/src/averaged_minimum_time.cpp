@@ -164,7 +164,8 @@ class Problem {
     dy.segment<5>(6) = -t_ref_ * grad;
     dy[11] = t_ref_ * f0_ * r.primer / (eta * eta);
     dy[12] = t_ref_ * f * r.lit_fraction / v_target_;
-    dy[13] = 1.0 - r.lit_fraction;
+    // Σ weights is 1 to rounding on a fully lit revolution: no eclipse time from it.
+    dy[13] = avg.earth_shadow ? std::max(0.0, 1.0 - r.lit_fraction) : 0.0;
     dy[14] = t_ref_ * mean_motion_rad_per_s(el.a_km) / (2.0 * kPi);
   }
 
@@ -270,10 +271,15 @@ ShootingResult shoot(Problem& problem, Unknowns& z) {
   Eigen::HybridNonLinearSolver<ShootingFunctor> solver(functor);
   solver.parameters.xtol = 1e-12;
   solver.parameters.maxfev = kMaxTrajectoriesPerSolve;
-  solver.solve(z);
-  Eigen::VectorXd out;
-  functor(z, out);
-  const double residual = out.cwiseAbs().maxCoeff();
+  // Stepped by hand to stop at the residual goal: the method's own test (the step below xtol)
+  // is not reached once integration noise dominates the residual, and it would then spend its
+  // whole budget there.
+  auto status = solver.solveInit(z);
+  double residual = solver.fvec.cwiseAbs().maxCoeff();
+  while (status == Eigen::HybridNonLinearSolverSpace::Running && !(residual < kShootingTol)) {
+    status = solver.solveOneStep(z);
+    residual = solver.fvec.cwiseAbs().maxCoeff();
+  }
   return {residual < kShootingTol, residual};
 }
 
@@ -441,21 +447,32 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
   problem.set_homotopy(homotopy);
   auto guess = circular_guess(problem, start, options);
   if (!guess) return guess.error();
-  Unknowns z = std::move(guess).value();
+  const Unknowns guess_z = std::move(guess).value();
+  Unknowns z = guess_z;
   int steps = 0;
   double residual = 0.0;
 
-  ShootingResult circular = shoot(problem, z);
-  ++steps;
-  if (!circular.converged) return not_converged("for the circular start", circular.residual);
   const double e_start = (start.apogee_radius_km - start.perigee_radius_km) /
                          (start.apogee_radius_km + start.perigee_radius_km);
-  if (e_start > 0.0 &&
-      !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.eccentricity_scale = s; },
-                       steps, residual)) {
-    return not_converged("in the continuation from the circular start to e = " + format_number(e_start) +
-                             " (reached e = " + format_number(homotopy.eccentricity_scale * e_start) + ")",
-                         residual);
+  auto eccentricity_continuation = [&] {
+    return continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.eccentricity_scale = s; }, steps,
+                           residual);
+  };
+  // The circular optimum is exact for the circular start, so the continuation first starts from
+  // it unshot (saving a Jacobian); only if that fails is the circular start shot first.
+  bool reached = e_start > 0.0 && eccentricity_continuation();
+  if (!reached) {
+    homotopy.eccentricity_scale = 0.0;
+    problem.set_homotopy(homotopy);
+    z = guess_z;
+    const ShootingResult circular = shoot(problem, z);
+    ++steps;
+    if (!circular.converged) return not_converged("for the circular start", circular.residual);
+    if (e_start > 0.0 && !eccentricity_continuation()) {
+      return not_converged("in the continuation from the circular start to e = " + format_number(e_start) +
+                               " (reached e = " + format_number(homotopy.eccentricity_scale * e_start) + ")",
+                           residual);
+    }
   }
   homotopy.eccentricity_scale = 1.0;
   problem.set_homotopy(homotopy);

@@ -5,9 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <boost/numeric/odeint.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <nlopt.hpp>
+#include <ostream>
 
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
@@ -65,6 +69,8 @@ struct IssueCase {
   double delta_v_mps;
 };
 
+void PrintTo(const IssueCase& c, std::ostream* os) { *os << c.name; }
+
 class IssueFigures : public ::testing::TestWithParam<IssueCase> {};
 
 TEST_P(IssueFigures, WithinOnePercent) {
@@ -88,6 +94,192 @@ INSTANTIATE_TEST_SUITE_P(
       return std::string(param.param.name[0] == 'G' ? "Gto" : "SuperSynchronous") +
              std::to_string(static_cast<int>(param.param.start.inclination_deg));
     });
+
+EllipticalStartOrbit gto(double i_deg) {
+  return {kEarthEquatorialRadiusKm + 250.0, kEarthEquatorialRadiusKm + 35786.0, i_deg, 0.0, 180.0};
+}
+
+// Without shadow and J2 the Δv does not depend on the thrust level or the mass flow (the
+// dynamics in s = ∫ f dt do not contain f), and with mass flow Δv = g0 Isp ln(m0/mf) equals the
+// integral of f; the time does depend on both.
+TEST(AveragedMinimumTime, DeltaVIndependentOfThrustAndIsp) {
+  AveragedTransferOptions options;
+  const AveragedTransfer base = solve_or_fail(gto(27.0), options);
+  options.thrust_to_mass_n_per_kg = 1e-3;
+  const AveragedTransfer high = solve_or_fail(gto(27.0), options);
+  options.specific_impulse_s.reset();
+  const AveragedTransfer constant = solve_or_fail(gto(27.0), options);
+  EXPECT_NEAR(high.delta_v_mps, base.delta_v_mps, 1e-6 * base.delta_v_mps);
+  EXPECT_NEAR(constant.delta_v_mps, base.delta_v_mps, 1e-6 * base.delta_v_mps);
+  EXPECT_NEAR(high.time_s, base.time_s / 10.0, 1e-6 * base.time_s);
+  // Constant acceleration: t = Δv / f0; with mass flow f grows, so the time is shorter.
+  EXPECT_NEAR(constant.time_s, constant.delta_v_mps / 1e-3, 1e-6 * constant.time_s);
+  EXPECT_LT(high.time_s, constant.time_s);
+  const AveragedPoint end = base.trajectory.at(base.time_s);
+  EXPECT_NEAR(end.delta_v_mps, base.delta_v_mps, 1e-6 * base.delta_v_mps);
+  EXPECT_NEAR(base.final_mass_ratio, std::exp(-base.delta_v_mps / (kStandardGravityMps2 * 1500.0)), 1e-12);
+}
+
+// The trajectory: interpolated samples agree with the nodes, elements move monotonically toward
+// the target, and the steering for an osculating engine is the node law at the costates there.
+TEST(AveragedMinimumTime, TrajectoryAndSteering) {
+  AveragedTransferOptions options;
+  const AveragedTransfer t = solve_or_fail(gto(6.0), options);
+  const AveragedTrajectory& path = t.trajectory;
+  ASSERT_GT(path.size(), 10U);
+  EXPECT_DOUBLE_EQ(path.duration_s(), t.time_s);
+  const AveragedPoint start = path.at(0.0);
+  EXPECT_NEAR(perigee_radius_km(start.elements), kEarthEquatorialRadiusKm + 250.0, 1e-9);
+  // Between two samples the Hermite interpolant is within the integration tolerance of the
+  // samples' own accuracy: compare a midpoint against the average of its neighbours' values
+  // loosely, and a sample exactly.
+  const std::size_t mid = path.size() / 2;
+  const AveragedPoint node = path.sample(mid);
+  const AveragedPoint again = path.at(node.time_s);
+  EXPECT_NEAR(again.elements.a_km, node.elements.a_km, 1e-9 * node.elements.a_km);
+  EXPECT_NEAR(again.costates(4), node.costates(4), 1e-9 * node.costates.norm());
+  double previous_e = 1.0;
+  for (double frac = 0.0; frac <= 1.0; frac += 0.05) {
+    const AveragedPoint pt = path.at(frac * t.time_s);
+    EXPECT_LE(eccentricity(pt.elements), previous_e + 1e-12);
+    previous_e = eccentricity(pt.elements);
+  }
+  Equinoctial osculating = node.elements;
+  osculating.lambda_rad = 1.0;
+  const auto u = path.steering_rtn(osculating, node.time_s);
+  ASSERT_TRUE(u.has_value());
+  const auto expected = optimal_direction_rtn(osculating, eccentric_longitude_rad(osculating), node.costates);
+  ASSERT_TRUE(expected.has_value());
+  EXPECT_LT((*u - *expected).norm(), 1e-6);
+  EXPECT_NEAR(u->norm(), 1.0, 1e-12);
+}
+
+// An independent oracle: a direct method on the same averaged dynamics. The steering at each
+// node is u = Bᵀμ/|Bᵀμ| with μ(τ) linear in time (10 parameters) and the final time free,
+// optimised by NLopt COBYLA with the final orbit as equality constraints, started from the
+// circular (Edelbaum-like) costates — no costate equation. Its law family contains no better
+// law than the optimum, so its Δv is ≥ the indirect one (up to its constraint tolerance), and a
+// good parametrization comes within a fraction of a percent.
+TEST(AveragedMinimumTime, DirectOracleIsNotBetter) {
+  AveragedTransferOptions options;
+  options.specific_impulse_s.reset();  // constant f: Δv = f t, the objective
+  const EllipticalStartOrbit start = gto(27.0);
+  const AveragedTransfer indirect = solve_or_fail(start, options);
+  const double a_t = kGeoRadiusKm;
+  const double v_t = std::sqrt(kMuEarthKm3PerS2 / a_t);
+  const double f = options.thrust_to_mass_n_per_kg * 1e-3;
+  const Equinoctial el0 = indirect.trajectory.at(0.0).elements;
+  using State = std::array<double, 5>;
+  auto fly = [&](const std::vector<double>& x) {
+    const double t_f = x[10] * v_t / f;  // x[10] = Δv / V_T
+    State y{el0.a_km / a_t, el0.h, el0.k, el0.p, el0.q};
+    AveragingOptions avg;
+    auto rhs = [&](const State& s, State& ds, double t) {
+      SlowVector mu;
+      const double w = t / t_f;
+      for (int i = 0; i < 5; ++i) mu(i) = x[i] + w * x[5 + i];
+      mu(0) /= a_t;
+      const Equinoctial el{s[0] * a_t, s[1], s[2], s[3], s[4], 0.0};
+      const auto law = [&](const Equinoctial& e, const OrbitNode& node) {
+        return optimal_direction_rtn(e, node.eccentric_longitude_rad, mu).value_or(Vector3::UnitY());
+      };
+      const AveragedRates r = averaged_rates(el, f, law, avg);
+      ds[0] = r.elements_per_s(0) / a_t;
+      for (int i = 1; i < 5; ++i) ds[i] = r.elements_per_s(i);
+    };
+    boost::numeric::odeint::integrate_adaptive(
+        boost::numeric::odeint::make_controlled(1e-9, 1e-9, boost::numeric::odeint::runge_kutta_dopri5<State>()),
+        rhs, y, 0.0, t_f, t_f / 100.0);
+    return y;
+  };
+  // Start: the circular optimum's costates at the GTO's semi-major axis (λ_h = λ_k = 0).
+  const auto circular_start = averaged_minimum_time({el0.a_km, 27.0}, {a_t, 0.0});
+  ASSERT_TRUE(circular_start.ok());
+  const double gain = circular_start->yaw_gain.front();
+  const double rho2 = el0.p * el0.p + el0.q * el0.q;
+  std::vector<double> x(11, 0.0);
+  x[0] = a_t / (2.0 * el0.a_km);
+  x[4] = -2.0 * gain / (1.0 + rho2);
+  x[10] = 1.1 * indirect.delta_v_mps * 1e-3 / v_t;
+  nlopt::opt opt(nlopt::LN_COBYLA, 11);
+  int evaluations = 0;
+  opt.set_min_objective([](const std::vector<double>& z, std::vector<double>&, void*) { return z[10]; }, nullptr);
+  // The final orbit as 5 equality constraints (a/a_T − 1, h, k, p, q), tolerance 1e-4.
+  using Fly = decltype(fly);
+  struct Ctx {
+    Fly* flight;
+    int* evaluations;
+  } ctx{&fly, &evaluations};
+  opt.add_equality_mconstraint(
+      [](unsigned m, double* result, unsigned n, const double* z, double*, void* data) {
+        auto* c = static_cast<Ctx*>(data);
+        ++*c->evaluations;
+        const State y = (*c->flight)(std::vector<double>(z, z + n));
+        result[0] = y[0] - 1.0;
+        for (unsigned i = 1; i < m; ++i) result[i] = y[i];
+      },
+      &ctx, std::vector<double>(5, 1e-4));
+  opt.set_initial_step(std::vector<double>{0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.01});
+  opt.set_xtol_rel(1e-6);
+  opt.set_maxeval(3000);
+  double tau = 0.0;
+  try {
+    opt.optimize(x, tau);
+  } catch (const nlopt::roundoff_limited&) {
+  }
+  const State end = fly(x);
+  const double direct_mps = 1000.0 * x[10] * v_t;
+  std::printf("direct (COBYLA, %d flights): %.1f m/s, final a %.1f km e %.1e i %.4f deg; indirect %.1f m/s (%+.2f %%)\n",
+              evaluations, direct_mps, end[0] * a_t, std::hypot(end[1], end[2]),
+              2.0 * std::atan(std::hypot(end[3], end[4])) * kDegPerRad, indirect.delta_v_mps,
+              100.0 * (direct_mps / indirect.delta_v_mps - 1.0));
+  // Constraint slack 1e-4 in e and i is worth ≤ ~1e-4 V ≈ 0.5 m/s of Δv.
+  EXPECT_GE(direct_mps, indirect.delta_v_mps - 1.0);
+  EXPECT_LT(direct_mps, 1.01 * indirect.delta_v_mps);
+}
+
+// With the Earth's shadow (2017-06-08, GTO at 6°): longer, the same final orbit, eclipse time
+// reported; with J2 the final node is reported and the Δv moves by a few m/s.
+TEST(AveragedMinimumTime, ShadowAndJ2) {
+  AveragedTransferOptions options;
+  options.epoch_days_since_j2000_tt = days_since_j2000(2017, 6, 8, 0, 0, 0.0);
+  const AveragedTransfer two_body = solve_or_fail(gto(6.0), options);
+  options.earth_shadow = true;
+  const AveragedTransfer shadow = solve_or_fail(gto(6.0), options);
+  EXPECT_GT(shadow.time_s, two_body.time_s);
+  EXPECT_GT(shadow.eclipse_time_s, 0.0);
+  EXPECT_DOUBLE_EQ(two_body.eclipse_time_s, 0.0);
+  expect_on_target(shadow, kGeoRadiusKm);
+  // The lit time is what thrusts: at least the two-body transfer's worth of it.
+  EXPECT_GE(shadow.time_s - shadow.eclipse_time_s, 0.99 * two_body.time_s);
+  options.j2 = true;
+  const AveragedTransfer both = solve_or_fail(gto(6.0), options);
+  expect_on_target(both, kGeoRadiusKm);
+  EXPECT_TRUE(std::isfinite(both.final_raan_deg));
+  EXPECT_NEAR(both.delta_v_mps, shadow.delta_v_mps, 0.01 * shadow.delta_v_mps);
+  std::printf("shadow: +%.2f days (eclipse %.2f days); with J2: dv %.1f m/s, final RAAN %.1f deg\n",
+              (shadow.time_s - two_body.time_s) / 86400.0, shadow.eclipse_time_s / 86400.0, both.delta_v_mps,
+              both.final_raan_deg);
+}
+
+TEST(AveragedMinimumTime, BadInputNamesTheField) {
+  AveragedTransferOptions options;
+  auto field_of = [&](const EllipticalStartOrbit& start, const AveragedTransferOptions& o) {
+    const auto r = solve_averaged_minimum_time(start, o);
+    EXPECT_FALSE(r.ok());
+    if (r.ok()) return std::string();
+    EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+    return r.error().violations.empty() ? std::string() : r.error().violations.front().field;
+  };
+  EXPECT_EQ(field_of({20000.0, 10000.0, 6.0, 0.0, 0.0}, options), "initial_elliptical_orbit.apogee_radius_km");
+  EXPECT_EQ(field_of({6400.0, 42164.0, 6.0, 0.0, 0.0}, options), "initial_elliptical_orbit.perigee_radius_km");
+  AveragedTransferOptions strong = options;
+  strong.thrust_to_mass_n_per_kg = 0.5;
+  EXPECT_EQ(field_of(gto(6.0), strong), "thrust_to_mass_n_per_kg");
+  AveragedTransferOptions isp = options;
+  isp.specific_impulse_s = -1.0;
+  EXPECT_EQ(field_of(gto(6.0), isp), "specific_impulse_s");
+}
 
 }  // namespace
 }  // namespace apsis

@@ -1,0 +1,57 @@
+// Time per averaged indirect minimum-time solve (solve_averaged_minimum_time) on one core, with
+// Δv, transfer time and averaged right-hand sides evaluated as counters. Cases: LEO 7000 km /
+// 28.5° → GEO at 1e-4 N/kg (two-body), GTO 250 × 35786 km / 6° → GEO at 1.5e-4 N/kg two-body,
+// and with shadow (epoch 2017-06-08) and J2. Goal (issue 9): under 100 ms each.
+// Run: build/bench/apsis_averaged_bench
+#include <benchmark/benchmark.h>
+
+#include "apsis/averaged_minimum_time.hpp"
+#include "apsis/constants.hpp"
+#include "apsis/sun.hpp"
+
+namespace {
+
+struct Case {
+  const char* label;
+  apsis::EllipticalStartOrbit start;
+  double thrust_to_mass_n_per_kg;
+  bool shadow_and_j2;
+};
+
+constexpr double kRe = apsis::kEarthEquatorialRadiusKm;
+const Case kCases[] = {
+    {"LEO 7000 km 28.5 deg, 1e-4 N/kg", {7000.0, 7000.0, 28.5, 0.0, 0.0}, 1e-4, false},
+    {"GTO 6 deg, 1.5e-4 N/kg", {kRe + 250.0, kRe + 35786.0, 6.0, 0.0, 180.0}, 1.5e-4, false},
+    {"GTO 6 deg, 1.5e-4 N/kg, shadow + J2", {kRe + 250.0, kRe + 35786.0, 6.0, 0.0, 180.0}, 1.5e-4, true},
+};
+
+void BM_AveragedMinimumTime(benchmark::State& state) {
+  const Case& c = kCases[state.range(0)];
+  state.SetLabel(c.label);
+  apsis::AveragedTransferOptions options;
+  options.target_radius_km = 42164.0;
+  options.thrust_to_mass_n_per_kg = c.thrust_to_mass_n_per_kg;
+  options.earth_shadow = c.shadow_and_j2;
+  options.j2 = c.shadow_and_j2;
+  options.epoch_days_since_j2000_tt = apsis::days_since_j2000(2017, 6, 8, 0, 0, 0.0);
+  double delta_v_mps = 0.0;
+  double time_days = 0.0;
+  double rhs = 0.0;
+  for (auto _ : state) {
+    auto result = apsis::solve_averaged_minimum_time(c.start, options);
+    if (!result) {
+      state.SkipWithError(result.error().message.c_str());
+      break;
+    }
+    delta_v_mps = result->delta_v_mps;
+    time_days = result->time_s / 86400.0;
+    rhs = static_cast<double>(result->rhs_evaluations);
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["delta_v_mps"] = delta_v_mps;
+  state.counters["transfer_time_d"] = time_days;
+  state.counters["rhs_evaluations"] = rhs;
+}
+BENCHMARK(BM_AveragedMinimumTime)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+
+}  // namespace
