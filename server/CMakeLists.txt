@@ -18,6 +18,7 @@ add_library(apsis_server_lib
   src/status.cpp
   src/trade.cpp
   src/trade_service.cpp
+  src/trajectory_service.cpp
   src/validation.cpp
 )
 add_library(apsis::server ALIAS apsis_server_lib)

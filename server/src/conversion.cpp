@@ -1,6 +1,11 @@
 #include "apsis/server/conversion.hpp"
 
+#include <cmath>
 #include <iterator>
+
+#include "apsis/constants.hpp"
+#include "apsis/dynamics.hpp"
+#include "apsis/frames.hpp"
 
 namespace apsis::server {
 namespace {
@@ -95,6 +100,46 @@ void to_proto(const HistorySample& sample, v1::HistorySample* out) {
   out->set_yaw_rad(sample.yaw_rad);
   out->set_pitch_rad(sample.pitch_rad);
   out->set_arc_index(sample.arc_index);
+}
+
+void to_proto(const Vector3& v, v1::Vector3* out) {
+  out->set_x(v.x());
+  out->set_y(v.y());
+  out->set_z(v.z());
+}
+
+// N/kg = m/s^2; exports and samples are in km.
+constexpr double kKmPerM = 1e-3;
+
+TimeSystem to_core(v1::TimeSystem system) {
+  switch (system) {
+    case v1::TIME_SYSTEM_TAI:
+      return TimeSystem::kTai;
+    case v1::TIME_SYSTEM_TT:
+      return TimeSystem::kTt;
+    default:
+      return TimeSystem::kUtc;
+  }
+}
+
+// PlanTransferRequest and SweepThrustLevelsRequest name the placement the same way.
+template <typename Message>
+Expected<PlanPlacement> placement_inputs(const Message& message) {
+  if (!v1::TimeSystem_IsValid(message.time_system())) {
+    return invalid_argument("time_system",
+                            "unknown value " + std::to_string(message.time_system()) +
+                                " (UTC, TAI or TT)");
+  }
+  PlanPlacement placement;
+  placement.time_system = to_core(message.time_system());
+  placement.initial_raan_deg = message.initial_raan_deg();
+  placement.epoch = default_plan_epoch();
+  if (!message.epoch().empty()) {
+    Expected<Epoch> epoch = parse_iso8601(message.epoch(), placement.time_system, "epoch");
+    if (!epoch) return epoch.error();
+    placement.epoch = *epoch;
+  }
+  return placement;
 }
 
 void to_proto(const PlaneChangeSolution& solution, v1::PlaneChangeSolution* out) {
@@ -204,7 +249,7 @@ std::vector<double> thrust_levels(const v1::SweepThrustLevelsRequest& request) {
 }
 
 void to_proto(const TransferPlan& plan, const std::string& served_by,
-              v1::PlanTransferResponse* out) {
+              v1::PlanTransferResponse* out, bool with_history) {
   out->mutable_arcs()->Reserve(static_cast<int>(plan.arcs.size()));
   for (const Arc& arc : plan.arcs) to_proto(arc, out->add_arcs());
   to_proto(plan.effective_delta_v, out->mutable_effective_delta_v());
@@ -216,9 +261,91 @@ void to_proto(const TransferPlan& plan, const std::string& served_by,
   to_proto(plan.plane_change, out->mutable_plane_change());
   out->set_strategy(to_proto(plan.strategy));
   to_proto(plan.bounds, out->mutable_bounds());
-  out->mutable_history()->Reserve(static_cast<int>(plan.history.size()));
-  for (const HistorySample& sample : plan.history) to_proto(sample, out->add_history());
+  out->set_initial_argument_of_latitude_deg(initial_argument_of_latitude_deg(plan));
+  if (with_history) {
+    out->mutable_history()->Reserve(static_cast<int>(plan.history.size()));
+    for (const HistorySample& sample : plan.history) to_proto(sample, out->add_history());
+  }
   out->set_served_by(served_by);
+}
+
+double initial_argument_of_latitude_deg(const TransferPlan& plan) {
+  if (plan.arcs.empty()) return 0.0;
+  const CartesianState start = to_cartesian(plan.arcs.front().start.elements);
+  const Vector3 normal = start.r_km.cross(start.v_kmps);
+  Vector3 node = Vector3::UnitZ().cross(normal);
+  // An equatorial orbit has no node: measure from +x, as the planner's frame puts it there.
+  if (node.norm() <= 1e-12 * normal.norm()) node = Vector3::UnitX();
+  node.normalize();
+  const double along_km = node.dot(start.r_km);
+  const double across_km = normal.normalized().cross(node).dot(start.r_km);
+  const double deg = std::atan2(across_km, along_km) * kDegPerRad;
+  return deg < 0.0 ? deg + 360.0 : deg;
+}
+
+Epoch default_plan_epoch() { return j2000_epoch(); }
+
+Expected<PlanPlacement> to_core_placement(const v1::PlanTransferRequest& request) {
+  return placement_inputs(request);
+}
+
+Expected<PlanPlacement> to_core_placement(const v1::SweepThrustLevelsRequest& request) {
+  return placement_inputs(request);
+}
+
+ExportOptions to_core_export_options(const v1::ExportTrajectoryRequest& request,
+                                     const PlanPlacement& placement, const Epoch& creation_date) {
+  ExportOptions options;
+  options.epoch = placement.epoch;
+  options.time_system = placement.time_system;
+  options.initial_raan_deg = placement.initial_raan_deg;
+  if (!request.object_name().empty()) options.object_name = request.object_name();
+  if (!request.object_id().empty()) options.object_id = request.object_id();
+  options.creation_date = creation_date;
+  return options;
+}
+
+std::string thrust_history_file_name(const v1::ExportTrajectoryRequest& request) {
+  return request.thrust_history_file_name().empty() ? "apsis_transfer.thf"
+                                                    : request.thrust_history_file_name();
+}
+
+TrajectorySampler::TrajectorySampler(const TransferRequest& request, const TransferPlan& plan,
+                                     const PlanPlacement& placement, bool include_epochs)
+    : plan_(plan),
+      placement_(placement),
+      raan_rad_(placement.initial_raan_deg * kRadPerDeg),
+      thrust_to_mass_kmps2_(request.thrust_to_mass_n_per_kg * kKmPerM),
+      include_epochs_(include_epochs) {}
+
+void TrajectorySampler::sample(std::size_t index, v1::TrajectorySample* out) const {
+  const HistorySample& sample = plan_.history[index];
+  const CartesianState planner_frame = to_cartesian(sample.elements);
+  const CartesianState state = rotated_about_z(planner_frame, raan_rad_);
+  out->set_time_s(sample.t_s);
+  if (include_epochs_) {
+    out->set_epoch(format_iso8601(add_seconds(placement_.epoch, sample.t_s),
+                                  placement_.time_system, kExportEpochDigits));
+  }
+  to_proto(state.r_km, out->mutable_position_km());
+  to_proto(state.v_kmps, out->mutable_velocity_kmps());
+  out->set_thrusting(sample.thrusting);
+  if (sample.thrusting) {
+    const Vector3 direction =
+        thrust_direction_inertial(sample.elements, sample.yaw_rad, sample.pitch_rad);
+    to_proto(rotation_about_z(raan_rad_) * direction, out->mutable_thrust_direction_inertial());
+    // RTN is the same in either frame (a rotation about z turns r, v and u together).
+    to_proto(inertial_to_rtn(rtn_basis(planner_frame), direction),
+             out->mutable_thrust_direction_rtn());
+    out->set_thrust_acceleration_kmps2(thrust_to_mass_kmps2_ / sample.mass_ratio);
+  }  // coasting: the directions stay unset, which reads as zero
+  out->set_mass_ratio(sample.mass_ratio);
+  out->set_arc_index(sample.arc_index);
+  if (sample.arc_index >= 0 && static_cast<std::size_t>(sample.arc_index) < plan_.arcs.size()) {
+    out->set_arc_kind(to_proto(plan_.arcs[static_cast<std::size_t>(sample.arc_index)].kind));
+  }
+  out->set_yaw_rad(sample.yaw_rad);
+  out->set_pitch_rad(sample.pitch_rad);
 }
 
 }  // namespace apsis::server

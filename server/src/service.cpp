@@ -64,7 +64,7 @@ grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* conte
       .add("thrust_to_mass_n_per_kg", request->thrust_to_mass_n_per_kg());
   add_plan_inputs(*request, &line);
   return call::run_logged(options_, context, std::move(line), [&]() -> grpc::Status {
-    if (auto violations = validate_plan(*request); !violations.empty()) {
+    if (auto violations = validate_plan_transfer(*request); !violations.empty()) {
       return invalid_argument_status(std::move(violations));
     }
     const auto permit = limiter_.try_acquire();
@@ -79,6 +79,14 @@ grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* conte
         call::await_job(context, computation, 0, options_.cancel_poll_interval);
     if (!outcome.ok()) return call::failure_status(outcome, computation.cause(), "");
     to_proto(outcome.result->value(), options_.served_by, response);
+    // The sample cap checked before planning rests on a lower bound of the transfer time: the
+    // response as built is what must fit the client's default receive limit.
+    if (const std::size_t bytes = response->ByteSizeLong();
+        bytes > kMaxInlineResponseBytes && response->history_size() > 0) {
+      const auto samples = static_cast<std::size_t>(response->history_size());
+      response->Clear();
+      return invalid_argument_status({inline_history_too_large(samples, bytes)});
+    }
     return grpc::Status::OK;
   });
 }

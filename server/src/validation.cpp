@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <string_view>
 
 #include "apsis/constants.hpp"
 #include "apsis/server/conversion.hpp"
@@ -15,6 +16,10 @@ constexpr const char* kThrustField = "thrust_to_mass_n_per_kg";
 constexpr const char* kHistoryStepField = "history_step_s";
 constexpr const char* kStrategyField = "strategy";
 constexpr const char* kTimeLimitField = "max_transfer_time_s";
+constexpr const char* kTransferPrefix = "transfer.";
+constexpr double kMaxRaanDeg = 360.0;
+constexpr std::size_t kMaxObjectNameLength = 80;
+constexpr std::size_t kMaxFileNameLength = 255;
 constexpr double kMetersPerKm = 1000.0;
 
 std::string format_number(double value) {
@@ -36,6 +41,63 @@ void check_strategy(const Message& message, std::vector<FieldViolation>* out) {
   if (!v1::Strategy_IsValid(message.strategy())) {
     out->push_back({kStrategyField, "unknown value " + std::to_string(message.strategy())});
   }
+}
+
+bool names(const std::vector<FieldViolation>& violations, const std::string& field);
+
+// Epoch, time system, initial RAAN and argument of latitude (PlanTransfer and sweep requests).
+template <typename Message>
+void check_placement_inputs(const Message& message, std::vector<FieldViolation>* out) {
+  if (Expected<PlanPlacement> placement = to_core_placement(message); !placement) {
+    for (const FieldViolation& v : placement.error().violations) out->push_back(v);
+  }
+  if (!std::isfinite(message.initial_raan_deg()) ||
+      std::abs(message.initial_raan_deg()) > kMaxRaanDeg) {
+    out->push_back({"initial_raan_deg", "must be finite and within [-360, 360] degrees, not " +
+                                            format_number(message.initial_raan_deg())});
+  }
+  if (message.has_initial_argument_of_latitude_deg()) {
+    // Core places the first burn itself (the plane change centred on the line of nodes); a
+    // start elsewhere would be another plan, which core cannot make yet.
+    out->push_back({"initial_argument_of_latitude_deg",
+                    "not supported yet: the planner chooses where to start on the initial orbit "
+                    "and reports it in PlanTransferResponse.initial_argument_of_latitude_deg; "
+                    "leave it unset"});
+  }
+}
+
+// A KVN value or file name: printable ASCII (no line breaks, which would end the KVN line)
+// within `max_length`, and none of `forbidden`.
+void check_text(const std::string& text, const std::string& field, std::size_t max_length,
+                std::string_view forbidden, std::vector<FieldViolation>* out) {
+  if (text.size() > max_length) {
+    out->push_back({field, std::to_string(text.size()) + " characters; at most " +
+                               std::to_string(max_length)});
+    return;
+  }
+  for (const char c : text) {
+    if (c < 0x20 || c > 0x7e || forbidden.find(c) != std::string_view::npos) {
+      out->push_back({field, "printable ASCII only" +
+                                 (forbidden.empty() ? std::string()
+                                                    : ", without " + std::string(forbidden))});
+      return;
+    }
+  }
+}
+
+// A nested PlanTransferRequest whose history is required (stream and export).
+std::vector<FieldViolation> transfer_with_history_violations(
+    const v1::PlanTransferRequest& transfer) {
+  std::vector<FieldViolation> violations;
+  for (FieldViolation& v : validate_plan(transfer)) {
+    violations.push_back({kTransferPrefix + v.field, std::move(v.description)});
+  }
+  if (transfer.history_step_s() == 0.0 &&
+      !names(violations, std::string(kTransferPrefix) + kHistoryStepField)) {
+    violations.push_back({std::string(kTransferPrefix) + kHistoryStepField,
+                          "required: the trajectory is sampled at this step (seconds, > 0)"});
+  }
+  return violations;
 }
 
 bool names(const std::vector<FieldViolation>& violations, const std::string& field) {
@@ -140,12 +202,74 @@ std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request
   const TransferRequest core = to_core(request);
   for (FieldViolation& v : validate(core)) violations.push_back(std::move(v));
   check_time_limit(request.max_transfer_time_s(), kTimeLimitField, &violations);
+  check_placement_inputs(request, &violations);
   if (violations.empty() && core.history_step_s.has_value()) {
     const double samples = min_history_samples(min_transfer_time_s(core), *core.history_step_s);
     if (samples > static_cast<double>(kMaxHistorySamplesPerPlan)) {
       violations.push_back({kHistoryStepField, too_many_samples(samples, *core.history_step_s)});
     }
   }
+  return violations;
+}
+
+std::vector<FieldViolation> validate_plan_transfer(const v1::PlanTransferRequest& request) {
+  std::vector<FieldViolation> violations = validate_plan(request);
+  const TransferRequest core = to_core(request);
+  if (violations.empty() && core.history_step_s.has_value()) {
+    const double samples = min_history_samples(min_transfer_time_s(core), *core.history_step_s);
+    if (samples > static_cast<double>(kMaxInlineHistorySamples)) {
+      violations.push_back(
+          {kHistoryStepField,
+           "a step of " + format_number(*core.history_step_s) + " s gives at least " +
+               format_number(samples) + " samples; a PlanTransfer response carries at most " +
+               std::to_string(kMaxInlineHistorySamples) +
+               " inline (to stay under gRPC's 4 MB message limit): use StreamTrajectory for "
+               "longer histories, or a larger step"});
+    }
+  }
+  return violations;
+}
+
+FieldViolation inline_history_too_large(std::size_t samples, std::size_t bytes) {
+  return {kHistoryStepField,
+          "the plan's history of " + std::to_string(samples) + " samples makes a response of " +
+              std::to_string(bytes) + " bytes; a PlanTransfer response may be at most " +
+              std::to_string(kMaxInlineResponseBytes) +
+              " (gRPC's 4 MB message limit): use StreamTrajectory for this history, or a "
+              "larger step"};
+}
+
+std::vector<FieldViolation> validate_stream(const v1::StreamTrajectoryRequest& request) {
+  std::vector<FieldViolation> violations = wire_type_violations(
+      request, "", v1::StreamTrajectoryRequest::descriptor()->FindFieldByName("transfer"));
+  for (FieldViolation& v : transfer_with_history_violations(request.transfer())) {
+    violations.push_back(std::move(v));
+  }
+  const int per_chunk = request.max_samples_per_chunk();
+  if (per_chunk < 0 || per_chunk > kMaxSamplesPerChunk) {
+    violations.push_back({"max_samples_per_chunk",
+                          std::to_string(per_chunk) + " is outside [0 (the default, " +
+                              std::to_string(kDefaultSamplesPerChunk) + "), " +
+                              std::to_string(kMaxSamplesPerChunk) + "]"});
+  }
+  return violations;
+}
+
+std::vector<FieldViolation> validate_export(const v1::ExportTrajectoryRequest& request) {
+  std::vector<FieldViolation> violations = wire_type_violations(
+      request, "", v1::ExportTrajectoryRequest::descriptor()->FindFieldByName("transfer"));
+  for (FieldViolation& v : transfer_with_history_violations(request.transfer())) {
+    violations.push_back(std::move(v));
+  }
+  if (!v1::ExportFormat_IsValid(request.format()) ||
+      request.format() == v1::EXPORT_FORMAT_UNSPECIFIED) {
+    violations.push_back({"format", "unknown or unset format " + std::to_string(request.format()) +
+                                        " (oem, ocm, gmat or csv)"});
+  }
+  check_text(request.object_name(), "object_name", kMaxObjectNameLength, "", &violations);
+  check_text(request.object_id(), "object_id", kMaxObjectNameLength, "", &violations);
+  check_text(request.thrust_history_file_name(), "thrust_history_file_name", kMaxFileNameLength,
+             "/\\\"'", &violations);
   return violations;
 }
 
@@ -158,6 +282,7 @@ std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& r
     if (v.field != kThrustField) violations.push_back(std::move(v));
   }
   check_time_limit(request.max_transfer_time_s(), kTimeLimitField, &violations);
+  check_placement_inputs(request, &violations);
   const int level_count = request.thrust_to_mass_n_per_kg_size();
   if (level_count > kMaxThrustLevelsPerSweep) {
     violations.push_back({kThrustField, std::to_string(level_count) + " levels; at most " +

@@ -3,9 +3,13 @@
 // Conversion between the apsis.v1 messages and core's types. No validation here beyond what
 // a conversion needs (unknown enum values); see validation.hpp.
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
+#include "apsis/ccsds.hpp"
+#include "apsis/error.hpp"
+#include "apsis/time_scales.hpp"
 #include "apsis/transfer.hpp"
 #include "apsis/v1/transfer_planner.pb.h"
 
@@ -41,8 +45,53 @@ v1::Phase to_proto(Phase phase);
 void to_proto(const OrbitSummary& orbit, v1::OrbitSummary* out);
 void to_proto(const TransferBounds& bounds, v1::TransferBounds* out);
 
-// Fills `out` from a core plan; `served_by` names this server instance.
+// Fills `out` from a core plan; `served_by` names this server instance. `with_history` false
+// leaves the history out (StreamTrajectory sends it as samples).
 void to_proto(const TransferPlan& plan, const std::string& served_by,
-              v1::PlanTransferResponse* out);
+              v1::PlanTransferResponse* out, bool with_history = true);
+
+// Argument of latitude of the plan's start (from the ascending node, along the motion), degrees
+// in [0, 360); 0 for a plan without arcs. With the initial inclination 0 the node is undefined
+// and the angle is measured from +x.
+double initial_argument_of_latitude_deg(const TransferPlan& plan);
+
+// When and how a plan is placed in space, for its states and exports: the request's epoch (t = 0)
+// and time system, and the rotation of the planner's frame (initial node on +x) to the initial
+// RAAN.
+struct PlanPlacement {
+  Epoch epoch;
+  TimeSystem time_system = TimeSystem::kUtc;
+  double initial_raan_deg = 0.0;
+};
+// The epoch of a request that gives none: J2000.0.
+Epoch default_plan_epoch();
+// Fails (kInvalidArgument on "epoch" or "time_system") for an unknown time system or an epoch
+// that does not parse in it.
+Expected<PlanPlacement> to_core_placement(const v1::PlanTransferRequest& request);
+Expected<PlanPlacement> to_core_placement(const v1::SweepThrustLevelsRequest& request);
+
+// Core's export options for an ExportTrajectory request (empty names = core's defaults).
+ExportOptions to_core_export_options(const v1::ExportTrajectoryRequest& request,
+                                     const PlanPlacement& placement, const Epoch& creation_date);
+// The GMAT thrust history file name of a request (empty = "apsis_transfer.thf").
+std::string thrust_history_file_name(const v1::ExportTrajectoryRequest& request);
+
+// A plan's history as EME2000 trajectory samples (the planner's frame rotated by the initial
+// RAAN). Holds references: `plan` and `request` must outlive it.
+class TrajectorySampler {
+ public:
+  TrajectorySampler(const TransferRequest& request, const TransferPlan& plan,
+                    const PlanPlacement& placement, bool include_epochs);
+  [[nodiscard]] std::size_t size() const { return plan_.history.size(); }
+  // Fills `out` from history sample `index` (< size()).
+  void sample(std::size_t index, v1::TrajectorySample* out) const;
+
+ private:
+  const TransferPlan& plan_;
+  PlanPlacement placement_;
+  double raan_rad_ = 0.0;
+  double thrust_to_mass_kmps2_ = 0.0;
+  bool include_epochs_ = false;
+};
 
 }  // namespace apsis::server

@@ -143,6 +143,16 @@ class TransferPlannerServiceImpl final : public v1::TransferPlannerService::Serv
       grpc::ServerContext* context, const v1::TradePropellantAgainstTimeRequest* request,
       grpc::ServerWriter<v1::TradePropellantAgainstTimeResponse>* writer) override;
 
+  // A plan's history as EME2000 states and steering, in chunks (trajectory_service.cpp).
+  grpc::Status StreamTrajectory(grpc::ServerContext* context,
+                                const v1::StreamTrajectoryRequest* request,
+                                grpc::ServerWriter<v1::StreamTrajectoryResponse>* writer) override;
+
+  // A plan as a CCSDS OEM/OCM, a GMAT script or CSV (trajectory_service.cpp).
+  grpc::Status ExportTrajectory(grpc::ServerContext* context,
+                                const v1::ExportTrajectoryRequest* request,
+                                v1::ExportTrajectoryResponse* response) override;
+
   // Computations in flight now (for tests and diagnostics).
   int computations_in_flight() const { return limiter_.in_use(); }
   int computation_limit() const { return limiter_.limit(); }
