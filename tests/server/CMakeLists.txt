@@ -21,3 +21,5 @@ apsis_add_test(apsis_server_tls_test SOURCES tls_test.cpp LIBS apsis_server_test
 target_include_directories(apsis_server_tls_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 apsis_add_test(apsis_server_observability_test SOURCES observability_test.cpp
                LIBS apsis_server_test_support apsis::client)
+apsis_add_test(apsis_server_trajectory_test SOURCES trajectory_service_test.cpp
+               LIBS apsis_server_test_support)
