@@ -25,7 +25,7 @@ target_link_libraries(apsis_client_lib PUBLIC apsis::proto gRPC::grpc++ PRIVATE 
 apsis_target_options(apsis_client_lib)
 
 add_executable(apsis main.cpp)
-target_link_libraries(apsis PRIVATE apsis::client CLI11::CLI11)
+target_link_libraries(apsis PRIVATE apsis::client apsis::version CLI11::CLI11)
 apsis_target_options(apsis)
 
 # Python stubs for client/examples/plan_and_sweep.py: apsis/v1/*_pb2*.py and google/rpc/*_pb2.py

@@ -1,7 +1,7 @@
 // apsis: the command-line client of the Apsis transfer-planning service.
 //
 //   apsis [--server ADDR] [--timeout SECONDS] [--format table|json|csv]
-//         plan|sweep|trade|fit|health ...
+//         plan|sweep|trade|fit|export|health ...
 //
 // Exit codes: see kExitCodesHelp below (and client/README.md).
 
@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -25,6 +26,7 @@
 #include "apsis/client/request.hpp"
 #include "apsis/client/status_report.hpp"
 #include "apsis/client/trade.hpp"
+#include "apsis/version.hpp"
 
 namespace {
 
@@ -97,6 +99,21 @@ void add_strategy_options(CLI::App* app, apsis::client::TransferInputs& in, std:
   add_double(app, "--max-transfer-time-s", in.max_transfer_time_s,
              "Longest transfer time accepted, seconds (0 = no limit; minimum-propellant trades "
              "delta-v against it)");
+}
+
+// --epoch, --time-system and --initial-raan-deg (export).
+void add_epoch_options(CLI::App* app, apsis::client::TransferInputs& in,
+                       std::string& time_system) {
+  app->add_option_function<std::string>(
+         "--epoch", [&in](const std::string& epoch) { in.epoch = epoch; },
+         "Instant of the transfer's start, ISO 8601 YYYY-MM-DDThh:mm:ss[.fff] in --time-system "
+         "(default: J2000.0, 2000-01-01T12:00:00 TT)")
+      ->type_name("ISO8601");
+  app->add_option("--time-system", time_system,
+                  "Time scale of --epoch and of the epochs written: utc (default), tai or tt")
+      ->check(CLI::IsMember({"utc", "tai", "tt", "UTC", "TAI", "TT"}));
+  add_double(app, "--initial-raan-deg", in.initial_raan_deg,
+             "RAAN of the initial orbit, degrees (default 0: the ascending node on EME2000 +x)");
 }
 
 void apply_placement(const std::string& placement, apsis::client::TransferInputs& in) {
@@ -244,6 +261,39 @@ int run_trade(apsis::client::Client& client, const v1::TradePropellantAgainstTim
   return to_int(ExitCode::kOk);
 }
 
+// Writes `text` to `path`; false (and a message) when it cannot.
+bool write_file(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  if (!out.flush()) {
+    std::cerr << "apsis: cannot write " << path.string() << "\n";
+    return false;
+  }
+  return true;
+}
+
+// The GMAT thrust history file beside the script `output`: its stem with ".thf".
+std::filesystem::path thrust_history_path(const std::filesystem::path& output) {
+  return output.parent_path() / (output.stem().string() + ".thf");
+}
+
+int run_export(apsis::client::Client& client, const v1::ExportTrajectoryRequest& request,
+               const std::string& output, const std::string& server) {
+  v1::ExportTrajectoryResponse response;
+  const grpc::Status status = client.export_trajectory(request, &response);
+  if (!status.ok()) return fail(status, server);
+  if (output.empty()) {
+    std::cout << response.text() << std::flush;
+    return to_int(std::cout ? ExitCode::kOk : ExitCode::kOther);
+  }
+  if (!write_file(output, response.text())) return to_int(ExitCode::kOther);
+  if (request.format() == v1::EXPORT_FORMAT_GMAT &&
+      !write_file(thrust_history_path(output), response.thrust_history_text())) {
+    return to_int(ExitCode::kOther);
+  }
+  return to_int(ExitCode::kOk);
+}
+
 int run_health(apsis::client::Client& client, const std::string& service,
                apsis::client::OutputFormat format, const std::string& server) {
   grpc::health::v1::HealthCheckResponse response;
@@ -268,6 +318,8 @@ int main(int argc, char** argv) {
       "apsis: plans near-optimal continuous-thrust transfers between circular orbits\n"
       "(Spencer & Culp) with an Apsis server."};
   app.footer(kExitCodesHelp);
+  app.set_version_flag("--version", std::string("apsis ") + apsis::kVersion + " (git " +
+                                        apsis::kGitRevision + ")");
   app.require_subcommand(1);
   app.fallthrough();
 
@@ -384,6 +436,39 @@ int main(int argc, char** argv) {
       ->type_name("FILE.svg");
   add_transfer_options(fit, inputs, placement);
 
+  auto* export_command = app.add_subcommand(
+      "export",
+      "Plan one transfer and write it as a CCSDS OEM or OCM, a GMAT script or CSV (EME2000, "
+      "km, km/s, km/s^2)");
+  apsis::client::ExportInputs export_inputs;
+  export_command
+      ->add_option("--thrust-to-mass", export_inputs.thrust_to_mass_n_per_kg,
+                   "Initial thrust-to-mass ratio T/m0 in N/kg")
+      ->required();
+  std::string export_format;
+  export_command
+      ->add_option("--format", export_format,
+                   "oem (CCSDS OEM), ocm (CCSDS OCM with the thrust acceleration history), gmat "
+                   "(GMAT script + ThrustHistoryFile; needs --output) or csv")
+      ->check(CLI::IsMember({"oem", "ocm", "gmat", "csv"}))
+      ->required();
+  std::string export_output;
+  export_command
+      ->add_option("--output", export_output,
+                   "Write to FILE instead of standard output; gmat also writes FILE's stem with "
+                   ".thf beside it, the thrust history the script reads")
+      ->type_name("FILE");
+  export_command->add_option("--object-name", export_inputs.object_name,
+                             "OBJECT_NAME (default: APSIS TRANSFER)");
+  export_command->add_option("--object-id", export_inputs.object_id,
+                             "OBJECT_ID (default: APSIS-0001)");
+  std::string time_system;
+  add_transfer_options(export_command, inputs, placement);
+  add_strategy_options(export_command, inputs, strategy);
+  add_epoch_options(export_command, inputs, time_system);
+  export_command->footer(
+      "--history-step-s is the sampling between arc boundaries (default 60 s).");
+
   auto* health = app.add_subcommand(
       "health", "Ask the server's grpc.health.v1 service; exit 0 only when SERVING");
   std::string health_service;
@@ -444,6 +529,25 @@ int main(int argc, char** argv) {
       fit_inputs.include_samples = !fit_settings.plot_path.empty();
       return run_fit(client, apsis::client::make_fit_request(fit_inputs), format,
                      fit_settings.plot_path, global.server);
+    }
+    if (*export_command) {
+      export_inputs.transfer = inputs;
+      if (!time_system.empty()) {
+        export_inputs.transfer.time_system = apsis::client::parse_time_system(time_system);
+      }
+      export_inputs.format = apsis::client::parse_export_format(export_format);
+      if (export_inputs.format == v1::EXPORT_FORMAT_GMAT) {
+        // The script and its thrust history are two files the script links by name.
+        if (export_output.empty()) {
+          throw apsis::client::UsageError(
+              "export --format gmat writes a script and its thrust history file: give "
+              "--output FILE.script");
+        }
+        export_inputs.thrust_history_file_name =
+            thrust_history_path(export_output).filename().string();
+      }
+      return run_export(client, apsis::client::make_export_request(export_inputs), export_output,
+                        global.server);
     }
     return run_health(client, health_service, format, global.server);
   } catch (const apsis::client::UsageError& e) {

@@ -30,3 +30,23 @@ target_include_directories(apsis_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 find_package(NLopt REQUIRED)
 target_link_libraries(apsis_core PUBLIC Eigen3::Eigen PRIVATE Boost::boost spdlog::spdlog NLopt::nlopt)
 apsis_target_options(apsis_core)
+
+# apsis/version.hpp (generated into the build tree): project(VERSION) and the git revision at
+# configure time.
+find_package(Git QUIET)
+set(APSIS_GIT_REVISION "unknown")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --abbrev=12
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE _apsis_git_revision OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE _apsis_git_result ERROR_QUIET)
+  if(_apsis_git_result EQUAL 0 AND _apsis_git_revision)
+    set(APSIS_GIT_REVISION "${_apsis_git_revision}")
+  endif()
+endif()
+configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/apsis/version.hpp @ONLY)
+# apsis::version: the header alone, for programs that do not link core (the client).
+add_library(apsis_version INTERFACE)
+add_library(apsis::version ALIAS apsis_version)
+target_include_directories(apsis_version INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(apsis_core PUBLIC apsis::version)

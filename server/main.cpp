@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "apsis/server/server.hpp"
+#include "apsis/version.hpp"
 
 namespace {
 
@@ -104,6 +105,9 @@ int main(int argc, char** argv) {
                  "After that GOAWAY, calls in flight get this long")
       ->check(CLI::Range(0, 86400))
       ->capture_default_str();
+  app.set_version_flag("--version",
+                       std::string("apsis-server ") + apsis::kVersion + " (git " +
+                           apsis::kGitRevision + ")");
   CLI11_PARSE(app, argc, argv);
   transport.keepalive_time_ms = keepalive_time_s * 1000;
   transport.keepalive_timeout_ms = keepalive_timeout_s * 1000;
@@ -137,6 +141,8 @@ int main(int argc, char** argv) {
   }
   apsis::server::log_event(logger.get(), log_format, spdlog::level::info,
                            LogLine("serving")
+                               .add("version", apsis::kVersion)
+                               .add("git_revision", apsis::kGitRevision)
                                .add("listen", config.listen_address)
                                .add("port", server->port())
                                .add("tls", config.tls.cert_file.empty()        ? "off"

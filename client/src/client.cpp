@@ -42,6 +42,13 @@ grpc::Status Client::fit(const apsis::v1::FitControlHistoryRequest& request,
   return planner_->FitControlHistory(&context, request, response);
 }
 
+grpc::Status Client::export_trajectory(const apsis::v1::ExportTrajectoryRequest& request,
+                                       apsis::v1::ExportTrajectoryResponse* response) {
+  grpc::ClientContext context;
+  prepare(&context);
+  return planner_->ExportTrajectory(&context, request, response);
+}
+
 grpc::Status Client::sweep(const apsis::v1::SweepThrustLevelsRequest& request,
                            const LevelSink& sink) {
   grpc::ClientContext context;

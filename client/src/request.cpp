@@ -37,6 +37,18 @@ void fill_common(const TransferInputs& in, Request* request) {
   if (in.max_transfer_time_s) request->set_max_transfer_time_s(*in.max_transfer_time_s);
   if (in.history_step_s) request->set_history_step_s(*in.history_step_s);
   if (in.first_burn_placement) request->set_first_burn_placement(*in.first_burn_placement);
+  if (in.epoch) request->set_epoch(*in.epoch);
+  if (in.time_system) request->set_time_system(*in.time_system);
+  if (in.initial_raan_deg) request->set_initial_raan_deg(*in.initial_raan_deg);
+}
+
+// Lower-case a command-line value (the enum names are matched case-insensitively).
+std::string lower(std::string_view text) {
+  std::string out(text);
+  for (char& c : out) {
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  }
+  return out;
 }
 
 struct StrategyName {
@@ -57,6 +69,35 @@ apsis::v1::Strategy parse_strategy(std::string_view name) {
   }
   throw UsageError("unknown strategy '" + std::string(name) +
                    "' (spencer-culp, minimum-time or minimum-propellant)");
+}
+
+apsis::v1::TimeSystem parse_time_system(std::string_view name) {
+  const std::string key = lower(name);
+  if (key == "utc") return apsis::v1::TIME_SYSTEM_UTC;
+  if (key == "tai") return apsis::v1::TIME_SYSTEM_TAI;
+  if (key == "tt") return apsis::v1::TIME_SYSTEM_TT;
+  throw UsageError("unknown time system '" + std::string(name) + "' (utc, tai or tt)");
+}
+
+apsis::v1::ExportFormat parse_export_format(std::string_view name) {
+  const std::string key = lower(name);
+  if (key == "oem") return apsis::v1::EXPORT_FORMAT_OEM;
+  if (key == "ocm") return apsis::v1::EXPORT_FORMAT_OCM;
+  if (key == "gmat") return apsis::v1::EXPORT_FORMAT_GMAT;
+  if (key == "csv") return apsis::v1::EXPORT_FORMAT_CSV;
+  throw UsageError("unknown export format '" + std::string(name) + "' (oem, ocm, gmat or csv)");
+}
+
+apsis::v1::ExportTrajectoryRequest make_export_request(const ExportInputs& inputs) {
+  apsis::v1::ExportTrajectoryRequest request;
+  TransferInputs transfer = inputs.transfer;
+  if (!transfer.history_step_s) transfer.history_step_s = kDefaultExportHistoryStepS;
+  *request.mutable_transfer() = make_plan_request(transfer, inputs.thrust_to_mass_n_per_kg);
+  request.set_format(inputs.format);
+  request.set_object_name(inputs.object_name);
+  request.set_object_id(inputs.object_id);
+  request.set_thrust_history_file_name(inputs.thrust_history_file_name);
+  return request;
 }
 
 std::string strategy_name(apsis::v1::Strategy strategy) {
@@ -114,6 +155,9 @@ apsis::v1::PlanTransferRequest plan_request_for_level(
   request.set_first_burn_placement(sweep.first_burn_placement());
   request.set_strategy(sweep.strategy());
   request.set_max_transfer_time_s(sweep.max_transfer_time_s());
+  request.set_epoch(sweep.epoch());
+  request.set_time_system(sweep.time_system());
+  request.set_initial_raan_deg(sweep.initial_raan_deg());
   return request;
 }
 

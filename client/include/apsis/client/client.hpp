@@ -35,6 +35,9 @@ class Client {
 
   grpc::Status fit(const apsis::v1::FitControlHistoryRequest& request,
                    apsis::v1::FitControlHistoryResponse* response);
+  // One ExportTrajectory call (the channel has no receive-size limit: exports can exceed 4 MB).
+  grpc::Status export_trajectory(const apsis::v1::ExportTrajectoryRequest& request,
+                                 apsis::v1::ExportTrajectoryResponse* response);
   // One TradePropellantAgainstTime call; the points stream in order.
   grpc::Status trade(const apsis::v1::TradePropellantAgainstTimeRequest& request,
                      const TradePointSink& sink);

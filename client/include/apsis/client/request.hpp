@@ -24,7 +24,32 @@ struct TransferInputs {
   std::optional<apsis::v1::FirstBurnPlacement> first_burn_placement;
   std::optional<apsis::v1::Strategy> strategy;
   std::optional<double> max_transfer_time_s;
+  // Where and when the transfer is placed (exports and streamed states): ISO 8601 epoch, its
+  // time scale and the initial RAAN.
+  std::optional<std::string> epoch;
+  std::optional<apsis::v1::TimeSystem> time_system;
+  std::optional<double> initial_raan_deg;
 };
+
+// "utc", "tai", "tt" (the --time-system values, upper case accepted too); throws UsageError
+// otherwise.
+apsis::v1::TimeSystem parse_time_system(std::string_view name);
+
+// "oem", "ocm", "gmat", "csv" (the export --format values); throws UsageError otherwise.
+apsis::v1::ExportFormat parse_export_format(std::string_view name);
+
+// The inputs of `apsis export`.
+struct ExportInputs {
+  TransferInputs transfer;
+  double thrust_to_mass_n_per_kg = 0.0;
+  apsis::v1::ExportFormat format = apsis::v1::EXPORT_FORMAT_UNSPECIFIED;
+  std::string object_name;               // empty: the server's default
+  std::string object_id;                 // empty: the server's default
+  std::string thrust_history_file_name;  // GMAT; empty: the server's default
+};
+// The history step `apsis export` asks for when --history-step-s is not given.
+inline constexpr double kDefaultExportHistoryStepS = 60.0;
+apsis::v1::ExportTrajectoryRequest make_export_request(const ExportInputs& inputs);
 
 // "spencer-culp", "minimum-time", "minimum-propellant" (the --strategy values); throws
 // UsageError otherwise.
