@@ -102,6 +102,7 @@ class Problem {
   [[nodiscard]] double v_target() const { return v_target_; }
   [[nodiscard]] std::optional<double> exhaust_kmps() const { return exhaust_kmps_; }
   [[nodiscard]] long rhs_evaluations() const { return rhs_evaluations_; }
+  [[nodiscard]] long rhs_budget() const { return options_.max_rhs_evaluations; }
 
   [[nodiscard]] Equinoctial start_elements() const {
     const double a = 0.5 * (start_.perigee_radius_km + start_.apogee_radius_km);
@@ -126,6 +127,7 @@ class Problem {
     ++rhs_evaluations_;
     evaluate(y, dy, tau);
   }
+  [[nodiscard]] bool over_budget() const { return rhs_evaluations_ > options_.max_rhs_evaluations; }
   void operator()(const OdeState& y, OdeState& dy, double tau) {
     ++rhs_evaluations_;
     evaluate(Eigen::Map<const State>(y.data()), Eigen::Map<State>(dy.data()), tau);
@@ -190,7 +192,7 @@ class Problem {
     stepper.initialize(y, 0.0, tau_f * 1e-3);
     while (stepper.current_time() < tau_f) {
       stepper.do_step(rhs);
-      if (domain_error_) return {to_state(stepper.current_state()), false};
+      if (domain_error_ || over_budget()) return {to_state(stepper.current_state()), false};
       if (stepper.current_time() >= tau_f) {
         stepper.calc_state(tau_f, y);
         observe(tau_f, to_state(y));
@@ -276,7 +278,8 @@ ShootingResult shoot(Problem& problem, Unknowns& z) {
   // whole budget there.
   auto status = solver.solveInit(z);
   double residual = solver.fvec.cwiseAbs().maxCoeff();
-  while (status == Eigen::HybridNonLinearSolverSpace::Running && !(residual < kShootingTol)) {
+  while (status == Eigen::HybridNonLinearSolverSpace::Running && !(residual < kShootingTol) &&
+         !problem.over_budget()) {
     status = solver.solveOneStep(z);
     residual = solver.fvec.cwiseAbs().maxCoeff();
   }
@@ -301,6 +304,7 @@ bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& se
     const ShootingResult result = shoot(problem, trial);
     ++steps;
     last_residual = result.residual;
+    if (problem.over_budget()) return false;
     if (result.converged) {
       z_prev = z;
       s_prev = s;
@@ -320,7 +324,16 @@ bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& se
   return true;
 }
 
-Error not_converged(const std::string& stage, double residual) {
+Error over_budget(const Problem& problem) {
+  return Error{ErrorCode::kBudgetExceeded,
+               "averaged minimum time: the work budget of " + std::to_string(problem.rhs_budget()) +
+                   " averaged right-hand sides ran out (after " + std::to_string(problem.trajectories()) +
+                   " trial trajectories)",
+               {}};
+}
+
+Error not_converged(const Problem& problem, const std::string& stage, double residual) {
+  if (problem.over_budget()) return over_budget(problem);
   return Error{ErrorCode::kNotConverged,
                "averaged minimum time: the shooting did not converge " + stage +
                    " (largest residual " + format_number(residual) + ")",
@@ -356,6 +369,7 @@ Expected<int> validate(const EllipticalStartOrbit& start, const AveragedTransfer
     return invalid_argument("quadrature_nodes", "must be in [1, " + std::to_string(kMaxQuadratureNodes) + "]");
   }
   if (!finite(options.epoch_days_since_j2000_tt)) return invalid_argument("epoch", "must be finite");
+  if (options.max_rhs_evaluations < 1) return invalid_argument("max_rhs_evaluations", "must be positive");
   return 0;
 }
 
@@ -467,9 +481,9 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
     z = guess_z;
     const ShootingResult circular = shoot(problem, z);
     ++steps;
-    if (!circular.converged) return not_converged("for the circular start", circular.residual);
+    if (!circular.converged) return not_converged(problem, "for the circular start", circular.residual);
     if (e_start > 0.0 && !eccentricity_continuation()) {
-      return not_converged("in the continuation from the circular start to e = " + format_number(e_start) +
+      return not_converged(problem, "in the continuation from the circular start to e = " + format_number(e_start) +
                                " (reached e = " + format_number(homotopy.eccentricity_scale * e_start) + ")",
                            residual);
     }
@@ -478,7 +492,7 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
   problem.set_homotopy(homotopy);
   if (options.j2 && !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.j2_scale = s; },
                                      steps, residual)) {
-    return not_converged("in the continuation on J2 (reached " + format_number(homotopy.j2_scale) + " of it)",
+    return not_converged(problem, "in the continuation on J2 (reached " + format_number(homotopy.j2_scale) + " of it)",
                          residual);
   }
   homotopy.j2_scale = 1.0;
@@ -495,7 +509,7 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
     z = z7;
     if (!continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.shadow_scale = s; }, steps,
                          residual)) {
-      return not_converged("in the continuation on the shadow radius (reached " +
+      return not_converged(problem, "in the continuation on the shadow radius (reached " +
                                format_number(homotopy.shadow_scale) + " of the Earth's)",
                            residual);
     }
@@ -516,7 +530,7 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
     states.push_back(y);
     rates.push_back(dy);
   });
-  if (!flight.ok) return not_converged("on the final flight (left the physical domain)", kFailedResidual);
+  if (!flight.ok) return not_converged(problem, "on the final flight (left the physical domain)", kFailedResidual);
 
   AveragedTransfer out;
   const State& end = flight.end;

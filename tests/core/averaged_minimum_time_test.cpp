@@ -281,5 +281,15 @@ TEST(AveragedMinimumTime, BadInputNamesTheField) {
   EXPECT_EQ(field_of(gto(6.0), isp), "specific_impulse_s");
 }
 
+// The work budget stops a solve with kBudgetExceeded, naming the budget.
+TEST(AveragedMinimumTime, WorkBudget) {
+  AveragedTransferOptions options;
+  options.max_rhs_evaluations = 2000;
+  const auto r = solve_averaged_minimum_time(gto(6.0), options);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_NE(r.error().message.find("2000"), std::string::npos) << r.error().message;
+}
+
 }  // namespace
 }  // namespace apsis

@@ -10,6 +10,11 @@
 // in the Earth's shadow when that is modelled. Without shadow and J2 the minimum-time path is
 // also the minimum-Δv path at any specific impulse (the dynamics in the variable s = ∫ f dt do
 // not depend on f), so the Δv of a two-body transfer is independent of the thrust level and Isp.
+//
+// Cost (bench/averaged_bench.cpp): two-body solves take 1e3–1.5e4 averaged right-hand sides
+// (6–75 ms). With the shadow the exact lit fraction has a square-root onset at every eclipse
+// season's start and end, where the integrator's steps shrink to ~1e-6 of a day: ~1e5 right-hand
+// sides per year of transfer (1–4 s for a GTO at 1e-4 N/kg).
 
 #include <Eigen/Core>
 #include <optional>
@@ -42,6 +47,9 @@ struct AveragedTransferOptions {
   double epoch_days_since_j2000_tt = 0.0;
   bool j2 = false;
   int quadrature_nodes = kDefaultQuadratureNodes;
+  // Work budget in averaged right-hand sides (~10 µs each); beyond it the solve stops with
+  // kBudgetExceeded. Two-body solves take ~1e3–1.5e4, with shadow ~1e5 per year of transfer.
+  long max_rhs_evaluations = 2'000'000;
 };
 
 // One point of the optimal averaged trajectory.
