@@ -1,11 +1,13 @@
 #include "apsis/server/conversion.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <iterator>
 
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
 #include "apsis/frames.hpp"
+#include "apsis/version.hpp"
 
 namespace apsis::server {
 namespace {
@@ -293,9 +295,31 @@ Expected<PlanPlacement> to_core_placement(const v1::SweepThrustLevelsRequest& re
   return placement_inputs(request);
 }
 
+std::vector<std::string> reproducibility_stamp(const TransferRequest& core) {
+  char integrator[160];
+  std::snprintf(integrator, sizeof integrator,
+                "integrator Dormand-Prince 5(4), abs tol %.3g, rel tol %.3g; two-body, mu %.10g "
+                "km**3/s**2",
+                core.options.integrator_abs_tol, core.options.integrator_rel_tol,
+                kMuEarthKm3PerS2);
+  char inputs[256];
+  std::snprintf(inputs, sizeof inputs,
+                "inputs: initial %.6g km / %.6g deg, target %.6g km / %.6g deg, T/m0 %.6g N/kg, "
+                "Isp %.6g s, final e %.6g",
+                core.initial_orbit.radius_km, core.initial_orbit.inclination_deg,
+                core.target_orbit.radius_km, core.target_orbit.inclination_deg,
+                core.thrust_to_mass_n_per_kg, core.specific_impulse_s,
+                core.final_eccentricity_tolerance);
+  return {std::string("Apsis ") + kVersion + " (git " + kGitRevision + "), strategy " +
+              to_string(core.strategy),
+          integrator, inputs};
+}
+
 ExportOptions to_core_export_options(const v1::ExportTrajectoryRequest& request,
-                                     const PlanPlacement& placement, const Epoch& creation_date) {
+                                     const TransferRequest& core, const PlanPlacement& placement,
+                                     const Epoch& creation_date) {
   ExportOptions options;
+  options.comments = reproducibility_stamp(core);
   options.epoch = placement.epoch;
   options.time_system = placement.time_system;
   options.initial_raan_deg = placement.initial_raan_deg;

@@ -167,6 +167,10 @@ TEST(TrajectoryService, ExportsAreCoreWritersTexts) {
   EXPECT_NE(oem.text().find("REF_FRAME = EME2000"), std::string::npos);
   EXPECT_NE(oem.text().find("2026-03-20T12:00:00"), std::string::npos);
   EXPECT_EQ(oem.format(), v1::EXPORT_FORMAT_OEM);
+  // The reproducibility stamp.
+  EXPECT_NE(oem.text().find("COMMENT Apsis "), std::string::npos);
+  EXPECT_NE(oem.text().find("strategy spencer-culp"), std::string::npos) << oem.text().substr(0, 900);
+  EXPECT_NE(oem.text().find("rel tol 1e-11"), std::string::npos);
 
   const v1::ExportTrajectoryResponse ocm = export_text(t, v1::EXPORT_FORMAT_OCM, &status);
   ASSERT_TRUE(status.ok()) << status.error_message();
