@@ -41,6 +41,8 @@ add_dependencies(apsis_client_fit_e2e_test apsis apsis-server)
 _apsis_client_test(apsis_client_channel_tls_test SOURCES channel_tls_test.cpp LIBS apsis::client apsis::server)
 target_include_directories(apsis_client_channel_tls_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 
+_apsis_client_test(apsis_client_export_unit_test SOURCES export_request_test.cpp
+                   LIBS apsis::client)
 _apsis_client_test(apsis_client_export_e2e_test SOURCES export_e2e_test.cpp process.cpp LIBS)
 target_compile_definitions(apsis_client_export_e2e_test PRIVATE
   APSIS_CLIENT_BINARY="$<TARGET_FILE:apsis>"
