@@ -44,8 +44,8 @@ Epoch now_epoch() {
   using std::chrono::duration_cast;
   const auto since_1970 = std::chrono::system_clock::now().time_since_epoch();
   const auto whole = duration_cast<std::chrono::seconds>(since_1970);
-  const std::chrono::sys_days day = std::chrono::floor<std::chrono::days>(
-      std::chrono::sys_seconds(whole));
+  const std::chrono::sys_days day =
+      std::chrono::floor<std::chrono::days>(std::chrono::sys_seconds(whole));
   const std::chrono::year_month_day date(day);
   const std::chrono::hh_mm_ss time(std::chrono::sys_seconds(whole) - day);
   CalendarTime label;
@@ -119,9 +119,9 @@ grpc::Status TransferPlannerServiceImpl::StreamTrajectory(
     if (!writer->Write(head)) {
       return grpc::Status(grpc::StatusCode::CANCELLED, "client went away during the stream");
     }
-    const std::size_t per_chunk = static_cast<std::size_t>(
-        request->max_samples_per_chunk() > 0 ? request->max_samples_per_chunk()
-                                             : kDefaultSamplesPerChunk);
+    const std::size_t per_chunk = static_cast<std::size_t>(request->max_samples_per_chunk() > 0
+                                                               ? request->max_samples_per_chunk()
+                                                               : kDefaultSamplesPerChunk);
     const TrajectorySampler sampler(trajectory.request, plan, trajectory.placement,
                                     request->include_epochs());
     // One chunk is converted, written and dropped at a time: the server holds the plan and

@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -51,9 +51,9 @@ class ExportAgainstServerTest : public ::testing::Test {
 std::unique_ptr<ServerProcess> ExportAgainstServerTest::server_;
 
 TEST_F(ExportAgainstServerTest, OemGoesToStandardOutputAtTheEpochAndRaan) {
-  const auto r = apsis({"export", "--format", "oem", "--thrust-to-mass", "1", "--epoch",
-                        "2026-03-20T12:00:00", "--time-system", "tai", "--initial-raan-deg",
-                        "30", "--object-name", "CLI SAT"});
+  const auto r =
+      apsis({"export", "--format", "oem", "--thrust-to-mass", "1", "--epoch", "2026-03-20T12:00:00",
+             "--time-system", "tai", "--initial-raan-deg", "30", "--object-name", "CLI SAT"});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   EXPECT_EQ(r.out.rfind("CCSDS_OEM_VERS = 3.0\n", 0), 0u) << r.out.substr(0, 200);
   EXPECT_NE(r.out.find("OBJECT_NAME = CLI SAT\n"), std::string::npos);
@@ -81,8 +81,8 @@ TEST_F(ExportAgainstServerTest, OcmAndCsvGoToTheOutputFile) {
 TEST_F(ExportAgainstServerTest, GmatWritesTheScriptAndItsThrustHistoryBesideIt) {
   const TempDir dir;
   const auto script = dir.path() / "leo_geo.script";
-  const auto r = apsis(
-      {"export", "--format", "gmat", "--thrust-to-mass", "1", "--output", script.string()});
+  const auto r =
+      apsis({"export", "--format", "gmat", "--thrust-to-mass", "1", "--output", script.string()});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   const std::string text = read_file(script);
   EXPECT_NE(text.find("Create Spacecraft"), std::string::npos);
@@ -98,7 +98,8 @@ TEST_F(ExportAgainstServerTest, BadInputIsReportedWithItsField) {
   r = apsis({"export", "--format", "xml", "--thrust-to-mass", "1"});
   EXPECT_EQ(r.exit_code, kExitUsage) << describe(r);
 
-  r = apsis({"export", "--format", "oem", "--thrust-to-mass", "1", "--epoch", "2026-02-30T00:00:00"});
+  r = apsis(
+      {"export", "--format", "oem", "--thrust-to-mass", "1", "--epoch", "2026-02-30T00:00:00"});
   EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
   EXPECT_NE(r.err.find("transfer.epoch"), std::string::npos) << r.err;
 }

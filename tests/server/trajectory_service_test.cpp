@@ -121,10 +121,10 @@ TEST(TrajectoryService, StreamDeliversEverySampleInBoundedChunksAsCoreStates) {
   EXPECT_LT(worst_rtn, 1e-12);
   EXPECT_LE(streamed.max_sample_bytes, kMaxTrajectorySampleBytes);
   EXPECT_LE(streamed.max_chunk_bytes, kMaxSamplesPerChunk * (kMaxTrajectorySampleBytes + 4));
-  std::printf("[ figures ] %zu samples in %zu chunks; largest chunk %zu bytes, largest sample "
-              "%zu bytes\n",
-              index, streamed.responses.size() - 1, streamed.max_chunk_bytes,
-              streamed.max_sample_bytes);
+  std::printf(
+      "[ figures ] %zu samples in %zu chunks; largest chunk %zu bytes, largest sample "
+      "%zu bytes\n",
+      index, streamed.responses.size() - 1, streamed.max_chunk_bytes, streamed.max_sample_bytes);
 }
 
 TEST(TrajectoryService, StreamCarriesTheLargestHistoryThroughTheDefaultLimit) {
@@ -169,7 +169,8 @@ TEST(TrajectoryService, ExportsAreCoreWritersTexts) {
   EXPECT_EQ(oem.format(), v1::EXPORT_FORMAT_OEM);
   // The reproducibility stamp.
   EXPECT_NE(oem.text().find("COMMENT Apsis "), std::string::npos);
-  EXPECT_NE(oem.text().find("strategy spencer-culp"), std::string::npos) << oem.text().substr(0, 900);
+  EXPECT_NE(oem.text().find("strategy spencer-culp"), std::string::npos)
+      << oem.text().substr(0, 900);
   EXPECT_NE(oem.text().find("rel tol 1e-11"), std::string::npos);
 
   const v1::ExportTrajectoryResponse ocm = export_text(t, v1::EXPORT_FORMAT_OCM, &status);
@@ -243,8 +244,7 @@ template <typename Request>
 void expect_rejected(TestServer& t, const Request& request, const std::string& field) {
   const grpc::Status status = call(t, request);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << field;
-  EXPECT_EQ(bad_request_fields(status), std::vector<std::string>{field})
-      << status.error_message();
+  EXPECT_EQ(bad_request_fields(status), std::vector<std::string>{field}) << status.error_message();
 }
 
 TEST(TrajectoryService, BadInputIsNamed) {
