@@ -102,8 +102,7 @@ void add_strategy_options(CLI::App* app, apsis::client::TransferInputs& in, std:
 }
 
 // --epoch, --time-system and --initial-raan-deg (export).
-void add_epoch_options(CLI::App* app, apsis::client::TransferInputs& in,
-                       std::string& time_system) {
+void add_epoch_options(CLI::App* app, apsis::client::TransferInputs& in, std::string& time_system) {
   app->add_option_function<std::string>(
          "--epoch", [&in](const std::string& epoch) { in.epoch = epoch; },
          "Instant of the transfer's start, ISO 8601 YYYY-MM-DDThh:mm:ss[.fff] in --time-system "
@@ -318,8 +317,8 @@ int main(int argc, char** argv) {
       "apsis: plans near-optimal continuous-thrust transfers between circular orbits\n"
       "(Spencer & Culp) with an Apsis server."};
   app.footer(kExitCodesHelp);
-  app.set_version_flag("--version", std::string("apsis ") + apsis::kVersion + " (git " +
-                                        apsis::kGitRevision + ")");
+  app.set_version_flag(
+      "--version", std::string("apsis ") + apsis::kVersion + " (git " + apsis::kGitRevision + ")");
   app.require_subcommand(1);
   app.fallthrough();
 
@@ -466,8 +465,7 @@ int main(int argc, char** argv) {
   add_transfer_options(export_command, inputs, placement);
   add_strategy_options(export_command, inputs, strategy);
   add_epoch_options(export_command, inputs, time_system);
-  export_command->footer(
-      "--history-step-s is the sampling between arc boundaries (default 60 s).");
+  export_command->footer("--history-step-s is the sampling between arc boundaries (default 60 s).");
 
   auto* health = app.add_subcommand(
       "health", "Ask the server's grpc.health.v1 service; exit 0 only when SERVING");

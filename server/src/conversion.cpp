@@ -128,9 +128,9 @@ TimeSystem to_core(v1::TimeSystem system) {
 template <typename Message>
 Expected<PlanPlacement> placement_inputs(const Message& message) {
   if (!v1::TimeSystem_IsValid(message.time_system())) {
-    return invalid_argument("time_system",
-                            "unknown value " + std::to_string(message.time_system()) +
-                                " (UTC, TAI or TT)");
+    return invalid_argument(
+        "time_system",
+        "unknown value " + std::to_string(message.time_system()) + " (UTC, TAI or TT)");
   }
   PlanPlacement placement;
   placement.time_system = to_core(message.time_system());
@@ -250,8 +250,8 @@ std::vector<double> thrust_levels(const v1::SweepThrustLevelsRequest& request) {
   return {request.thrust_to_mass_n_per_kg().begin(), request.thrust_to_mass_n_per_kg().end()};
 }
 
-void to_proto(const TransferPlan& plan, const std::string& served_by,
-              v1::PlanTransferResponse* out, bool with_history) {
+void to_proto(const TransferPlan& plan, const std::string& served_by, v1::PlanTransferResponse* out,
+              bool with_history) {
   out->mutable_arcs()->Reserve(static_cast<int>(plan.arcs.size()));
   for (const Arc& arc : plan.arcs) to_proto(arc, out->add_arcs());
   to_proto(plan.effective_delta_v, out->mutable_effective_delta_v());
@@ -300,8 +300,7 @@ std::vector<std::string> reproducibility_stamp(const TransferRequest& core) {
   std::snprintf(integrator, sizeof integrator,
                 "integrator Dormand-Prince 5(4), abs tol %.3g, rel tol %.3g; two-body, mu %.10g "
                 "km**3/s**2",
-                core.options.integrator_abs_tol, core.options.integrator_rel_tol,
-                kMuEarthKm3PerS2);
+                core.options.integrator_abs_tol, core.options.integrator_rel_tol, kMuEarthKm3PerS2);
   char inputs[256];
   std::snprintf(inputs, sizeof inputs,
                 "inputs: initial %.6g km / %.6g deg, target %.6g km / %.6g deg, T/m0 %.6g N/kg, "
@@ -348,8 +347,8 @@ void TrajectorySampler::sample(std::size_t index, v1::TrajectorySample* out) con
   const CartesianState state = rotated_about_z(planner_frame, raan_rad_);
   out->set_time_s(sample.t_s);
   if (include_epochs_) {
-    out->set_epoch(format_iso8601(add_seconds(placement_.epoch, sample.t_s),
-                                  placement_.time_system, kExportEpochDigits));
+    out->set_epoch(format_iso8601(add_seconds(placement_.epoch, sample.t_s), placement_.time_system,
+                                  kExportEpochDigits));
   }
   to_proto(state.r_km, out->mutable_position_km());
   to_proto(state.v_kmps, out->mutable_velocity_kmps());

@@ -77,9 +77,9 @@ void check_text(const std::string& text, const std::string& field, std::size_t m
   }
   for (const char c : text) {
     if (c < 0x20 || c > 0x7e || forbidden.find(c) != std::string_view::npos) {
-      out->push_back({field, "printable ASCII only" +
-                                 (forbidden.empty() ? std::string()
-                                                    : ", without " + std::string(forbidden))});
+      out->push_back(
+          {field, "printable ASCII only" +
+                      (forbidden.empty() ? std::string() : ", without " + std::string(forbidden))});
       return;
     }
   }
@@ -247,10 +247,10 @@ std::vector<FieldViolation> validate_stream(const v1::StreamTrajectoryRequest& r
   }
   const int per_chunk = request.max_samples_per_chunk();
   if (per_chunk < 0 || per_chunk > kMaxSamplesPerChunk) {
-    violations.push_back({"max_samples_per_chunk",
-                          std::to_string(per_chunk) + " is outside [0 (the default, " +
-                              std::to_string(kDefaultSamplesPerChunk) + "), " +
-                              std::to_string(kMaxSamplesPerChunk) + "]"});
+    violations.push_back(
+        {"max_samples_per_chunk", std::to_string(per_chunk) + " is outside [0 (the default, " +
+                                      std::to_string(kDefaultSamplesPerChunk) + "), " +
+                                      std::to_string(kMaxSamplesPerChunk) + "]"});
   }
   return violations;
 }

@@ -47,8 +47,8 @@ void to_proto(const TransferBounds& bounds, v1::TransferBounds* out);
 
 // Fills `out` from a core plan; `served_by` names this server instance. `with_history` false
 // leaves the history out (StreamTrajectory sends it as samples).
-void to_proto(const TransferPlan& plan, const std::string& served_by,
-              v1::PlanTransferResponse* out, bool with_history = true);
+void to_proto(const TransferPlan& plan, const std::string& served_by, v1::PlanTransferResponse* out,
+              bool with_history = true);
 
 // Argument of latitude of the plan's start (from the ascending node, along the motion), degrees
 // in [0, 360); 0 for a plan without arcs. With the initial inclination 0 the node is undefined
