@@ -38,6 +38,7 @@
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
 #include "apsis/strategy.hpp"
+#include "format_number.hpp"
 
 namespace apsis {
 
@@ -382,7 +383,13 @@ class ApsidalProblem {
           [](unsigned, const double* z, double*, void* self) {
             auto* problem = static_cast<ApsidalProblem*>(self);
             const Evaluation& ev = problem->evaluate(z);
-            return ev.flown ? ev.time_s / *problem->ctx_.request.max_transfer_time_s - 1.0 : 1e3;
+            // Scaled by the limit, but never by less than one initial revolution: a limit of
+            // 1e-298 s (fuzzed) would otherwise overflow the constraint to inf, and COBYLA's
+            // next point to NaN.
+            const TransferRequest& request = problem->ctx_.request;
+            const double scale_s = std::max(*request.max_transfer_time_s,
+                                            orbital_period_s(request.initial_orbit.radius_km));
+            return ev.flown ? (ev.time_s - *request.max_transfer_time_s) / scale_s : 1e3;
           },
           this, 0.0);
     }
@@ -522,9 +529,9 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
   if (candidates.empty()) {
     if (req.max_transfer_time_s) {
       const std::string why =
-          "limit " + std::to_string(*req.max_transfer_time_s) +
+          "limit " + format_number(*req.max_transfer_time_s) +
           " s is below the shortest transfer this strategy found, " +
-          (std::isfinite(fastest_s) ? std::to_string(fastest_s) + " s" : std::string("none"));
+          (std::isfinite(fastest_s) ? format_number(fastest_s) + " s" : std::string("none"));
       return Error{ErrorCode::kInfeasible, "max_transfer_time_s: " + why,
                    {{"max_transfer_time_s", why}}};
     }

@@ -28,6 +28,7 @@
 #include <string>
 #include <utility>
 
+#include "format_number.hpp"
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
@@ -112,11 +113,6 @@ PhaseSpec spiral_phase(const LawData& law, double target_radius_km) {
 
 constexpr int kMaxShootingEvaluations = 40;
 
-std::string format_number(double value) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", value);
-  return buf;
-}
 
 Error infeasible(const std::string& why, double thrust_to_mass_n_per_kg) {
   return Error{ErrorCode::kInfeasible,

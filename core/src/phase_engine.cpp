@@ -13,6 +13,7 @@
 
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
+#include "format_number.hpp"
 
 namespace apsis::engine {
 
@@ -196,6 +197,17 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
         return Error{ErrorCode::kCancelled, "cancelled while integrating", {}};
       }
       const auto [ta, tb] = stepper.do_step(rhs);
+      // A solver's trial steering can drive the state out of the elements' domain (a ≤ 0,
+      // e ≥ 1, NaN); the arc is then no flight at all, and is reported, not integrated on.
+      const StateVector& x_now = stepper.current_state();
+      if (!std::all_of(x_now.begin(), x_now.end(), [](double v) { return std::isfinite(v); }) ||
+          x_now[0] <= 0.0 || std::hypot(x_now[1], x_now[2]) >= 1.0) {
+        return Error{ErrorCode::kNotConverged,
+                     std::string("phase ") + to_string(spec.phase) +
+                         ": the integration left the elliptic domain (a <= 0, e >= 1 or not "
+                         "finite) at t = " + format_number(tb) + " s",
+                     {}};
+      }
       StateVector xs;
       auto state_at = [&](double t) {
         stepper.calc_state(t, xs);
@@ -244,8 +256,8 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
       if (hit && hit->detector == propellant_index) {
         return Error{ErrorCode::kBudgetExceeded,
                      std::string("propellant exhausted in phase ") + to_string(spec.phase) +
-                         ": the mass ratio fell to " + std::to_string(kMinimumMassRatio) +
-                         " at t = " + std::to_string(hit->t) +
+                         ": the mass ratio fell to " + format_number(kMinimumMassRatio) +
+                         " at t = " + format_number(hit->t) +
                          " s; a higher specific_impulse_s is needed",
                      {}};
       }
@@ -258,7 +270,7 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
         if ((run.x[5] - lambda_start) / (2.0 * kPi) > settings.max_revolutions) {
           return Error{ErrorCode::kBudgetExceeded,
                        std::string("phase ") + to_string(spec.phase) + " did not end within " +
-                           std::to_string(settings.max_revolutions) + " revolutions",
+                           format_number(settings.max_revolutions) + " revolutions",
                        {}};
         }
       }

@@ -14,6 +14,7 @@
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
 #include "apsis/strategy.hpp"
+#include "format_number.hpp"
 
 namespace apsis {
 
@@ -275,9 +276,9 @@ Expected<PlaneChangeOutcome> solve_plane_change(const StrategyContext& ctx, cons
       // what happens when the apogee is far from the line of nodes (ERRATA 7).
       return Error{ErrorCode::kNotConverged,
                    "plane change: the inclination can only be removed with windows moved " +
-                       std::to_string(solved.centre_offset_rad * kDegPerRad) +
+                       format_number(solved.centre_offset_rad * kDegPerRad) +
                        " deg off apogee (window half-width " +
-                       std::to_string(solved.half_width_rad * kDegPerRad) +
+                       format_number(solved.half_width_rad * kDegPerRad) +
                        " deg); is the apogee far from the line of nodes?",
                    {}};
     }
@@ -287,8 +288,8 @@ Expected<PlaneChangeOutcome> solve_plane_change(const StrategyContext& ctx, cons
   }
   return Error{ErrorCode::kNotConverged,
                "plane change did not reach the target inclination: best residual " +
-                   std::to_string(best_residual_deg) + " deg (tolerance " +
-                   std::to_string(opt.inclination_tolerance_deg) + " deg)",
+                   format_number(best_residual_deg) + " deg (tolerance " +
+                   format_number(opt.inclination_tolerance_deg) + " deg)",
                {}};
 }
 

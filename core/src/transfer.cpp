@@ -11,6 +11,7 @@
 #include "apsis/constants.hpp"
 #include "apsis/phase_engine.hpp"
 #include "apsis/strategy.hpp"
+#include "format_number.hpp"
 
 namespace apsis {
 
@@ -94,11 +95,6 @@ PhaseDeltaV phase_totals(const std::vector<Arc>& arcs) {
   return dv;
 }
 
-std::string format_number(double value) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", value);
-  return buf;
-}
 
 // Rule: a plan that ends off its target orbit is never an answer. The target is the circular
 // orbit within the request's eccentricity tolerance: e ≤ tolerance, a within (tolerance +

@@ -161,5 +161,18 @@ TEST(MinimumPropellant, TimeLimitBelowTheMinimumIsInfeasibleNamingTheField) {
   std::printf("%s\n", plan.error().message.c_str());
 }
 
+// Found by tests/fuzz/plan_request_fuzzer.cpp (UBSan: NaN converted to int in the phase engine):
+// a limit of 5.8e-298 s overflowed COBYLA's time constraint to inf, its next trial point was
+// NaN and the engine integrated a NaN state. Now: INFEASIBLE, like any limit below the shortest
+// transfer, and no flight integrates on outside the elliptic domain.
+TEST(MinimumPropellant, ATinyTimeLimitIsInfeasibleNotANaNFlight) {
+  TransferRequest request =
+      request_for(kPaperFrom, kPaperTo, 1.0188140869140625, Strategy::kMinimumPropellant);
+  request.max_transfer_time_s = 5.7939848974267455e-298;
+  const auto plan = plan_transfer(request);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, ErrorCode::kInfeasible) << plan.error().message;
+}
+
 }  // namespace
 }  // namespace apsis
