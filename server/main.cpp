@@ -80,6 +80,11 @@ int main(int argc, char** argv) {
                  "Largest request header list (metadata), bytes")
       ->check(CLI::Range(1024, 1 << 24))
       ->capture_default_str();
+  app.add_option("--max-threads", transport.max_threads,
+                 "Threads serving calls, all connections together; calls past it get "
+                 "RESOURCE_EXHAUSTED (0 = no cap)")
+      ->check(CLI::Range(0, 1 << 16))
+      ->capture_default_str();
   int keepalive_time_s = transport.keepalive_time_ms / 1000;
   int keepalive_timeout_s = transport.keepalive_timeout_ms / 1000;
   int idle_s = transport.max_connection_idle_ms / 1000;

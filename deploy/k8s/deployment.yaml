@@ -28,6 +28,11 @@ spec:
       labels:
         app.kubernetes.io/name: apsis
         app.kubernetes.io/component: server
+      annotations:
+        # For Prometheus set up with the common kubernetes-pods scrape config.
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9090"
+        prometheus.io/path: /metrics
     spec:
       terminationGracePeriodSeconds: 40
       automountServiceAccountToken: false
@@ -58,9 +63,14 @@ spec:
             - json
             - --shutdown-grace-s
             - "20"
+            - --metrics-listen
+            - 0.0.0.0:9090
           ports:
             - name: grpc
               containerPort: 50051
+              protocol: TCP
+            - name: metrics
+              containerPort: 9090
               protocol: TCP
           resources:
             # A sweep uses both cores of a worker; the HPA scales on the CPU request.

@@ -4,6 +4,7 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/impl/server_builder_option.h>
+#include <grpcpp/resource_quota.h>
 #include <grpcpp/security/auth_metadata_processor.h>
 #include <grpcpp/security/server_credentials.h>
 #include <grpcpp/server_builder.h>
@@ -295,6 +296,11 @@ void apply_transport(const TransportOptions& t, grpc::ServerBuilder& builder) {
   set(GRPC_ARG_MAX_CONNECTION_IDLE_MS, t.max_connection_idle_ms);
   set(GRPC_ARG_MAX_CONNECTION_AGE_MS, t.max_connection_age_ms);
   set(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, t.max_connection_age_grace_ms);
+  if (t.max_threads > 0) {
+    grpc::ResourceQuota quota("apsis-server");
+    quota.SetMaxThreads(t.max_threads);
+    builder.SetResourceQuota(quota);
+  }
 }
 
 // The host part of HOST:PORT ("[::1]:0" -> "[::1]").

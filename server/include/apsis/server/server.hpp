@@ -25,6 +25,14 @@ struct TransportOptions {
   int max_connection_idle_ms = 5 * 60 * 1000;  // close a connection without calls after this
   int max_connection_age_ms = 30 * 60 * 1000;  // GOAWAY after this (re-balances clients)
   int max_connection_age_grace_ms = 2 * 60 * 1000;  // calls in flight then get this long
+  // Threads the synchronous server may use for calls, all connections together (gRPC resource
+  // quota); 0 = gRPC's default (no cap). Calls past it get RESOURCE_EXHAUSTED at once. Against
+  // an HTTP/2 rapid-reset burst (streams opened and reset at once, so the stream limit does not
+  // apply) a cap of 512 took the growth from +428 to +309 MiB for 20,000 streams, but calls
+  // right after the burst were refused while the backlog drained (bench/rapid_reset_bench.cpp):
+  // a trade, so it is off by default. No setting of gRPC 1.51 bounds the burst; gRPC 1.57+ or a
+  // proxy in front with the CVE-2023-44487 fix does.
+  int max_threads = 0;
 };
 
 // TLS: cert and key (PEM files) turn TLS on; client_ca_file additionally requires and verifies
