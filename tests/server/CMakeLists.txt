@@ -23,3 +23,5 @@ apsis_add_test(apsis_server_observability_test SOURCES observability_test.cpp
                LIBS apsis_server_test_support apsis::client)
 apsis_add_test(apsis_server_trajectory_test SOURCES trajectory_service_test.cpp
                LIBS apsis_server_test_support)
+apsis_add_test(apsis_server_field_catalogue_test SOURCES field_catalogue_test.cpp
+               LIBS apsis::server)
