@@ -244,7 +244,7 @@ TEST(MalformedRequests, ATruncatedMessageIsInvalidArgumentWithAMessage) {
   testing::RecordingPlanner planner;
   testing::TestServer t(with_planner(planner.planner()));
   // Field 1, length-delimited, length 0x7f... but only one byte follows; then a bare tag.
-  for (const std::string bytes : {std::string("\x0a\x7f\x01", 3), std::string("\xff\xff\xff", 3),
+  for (const std::string& bytes : {std::string("\x0a\x7f\x01", 3), std::string("\xff\xff\xff", 3),
                                   std::string("\x0d\x00", 2)}) {
     grpc::ClientContext context;
     const grpc::Status status = raw_plan_call(t.channel.get(), bytes, &context);
