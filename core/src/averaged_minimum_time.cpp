@@ -35,6 +35,7 @@
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/sun.hpp"
+#include "format_number.hpp"
 
 namespace apsis {
 
@@ -77,12 +78,6 @@ struct Homotopy {
   double j2_scale = 0.0;
   double shadow_scale = 0.0;
 };
-
-std::string format_number(double value) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", value);
-  return buf;
-}
 
 class Problem {
  public:
