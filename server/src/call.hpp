@@ -22,6 +22,7 @@
 #include <string_view>
 #include <thread>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "apsis/error.hpp"
@@ -319,6 +320,12 @@ Outcome<Result> await_job(grpc::ServerContext* context, Computation<Result>& com
   }
 }
 
+// One plan for a unary call: `request` planned on a worker under the call's stop signal while
+// the handler thread watches the call. The status when it failed, else the plan.
+inline std::variant<grpc::Status, TransferPlan> plan_for_call(grpc::ServerContext* context,
+                                                              const ServiceOptions& options,
+                                                              TransferRequest request);
+
 // The status of a failed job (threw: INTERNAL; else to_grpc_status); a non-empty `what`
 // prefixes the message ("thrust_to_mass_n_per_kg[7] = 0.01 N/kg: ...").
 grpc::Status failure_status(const std::string& internal_error, const Error* error, StopCause cause,
@@ -391,6 +398,20 @@ grpc::Status run_logged(const ServiceOptions& options, grpc::ServerContext* cont
   log_event(options.logger.get(), options.log_format,
             status.ok() ? spdlog::level::info : spdlog::level::warn, line);
   return status;
+}
+
+inline std::variant<grpc::Status, TransferPlan> plan_for_call(grpc::ServerContext* context,
+                                                              const ServiceOptions& options,
+                                                              TransferRequest request) {
+  std::vector<Job<TransferPlan>> jobs;
+  jobs.push_back(plan_job(options.planner, std::move(request)));
+  ComputationSettings settings;
+  settings.work = options.work.get();
+  settings.deadline = steady_deadline(context);
+  Computation<TransferPlan> computation(std::move(jobs), std::move(settings));
+  Outcome<TransferPlan> outcome = await_job(context, computation, 0, options.cancel_poll_interval);
+  if (!outcome.ok()) return failure_status(outcome, computation.cause(), "");
+  return std::move(*outcome.result).value();
 }
 
 }  // namespace apsis::server::call

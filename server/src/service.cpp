@@ -69,16 +69,9 @@ grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* conte
     }
     const auto permit = limiter_.try_acquire();
     if (!permit) return call::busy_status(limiter_.limit());
-    std::vector<call::Job<TransferPlan>> jobs;
-    jobs.push_back(call::plan_job(options_.planner, to_core(*request)));
-    call::ComputationSettings settings;
-    settings.work = options_.work.get();
-    settings.deadline = call::steady_deadline(context);
-    Computation<TransferPlan> computation(std::move(jobs), std::move(settings));
-    Outcome<TransferPlan> outcome =
-        call::await_job(context, computation, 0, options_.cancel_poll_interval);
-    if (!outcome.ok()) return call::failure_status(outcome, computation.cause(), "");
-    to_proto(outcome.result->value(), options_.served_by, response);
+    auto planned = call::plan_for_call(context, options_, to_core(*request));
+    if (const auto* failed = std::get_if<grpc::Status>(&planned)) return *failed;
+    to_proto(std::get<TransferPlan>(planned), options_.served_by, response);
     // The sample cap checked before planning rests on a lower bound of the transfer time: the
     // response as built is what must fit the client's default receive limit.
     if (const std::size_t bytes = response->ByteSizeLong();

@@ -66,8 +66,8 @@ struct PlannedTrajectory {
   std::optional<ConcurrencyLimiter::Permit> permit;
   TransferRequest request;
   PlanPlacement placement;
-  Outcome<TransferPlan> outcome;
-  [[nodiscard]] const TransferPlan& plan() const { return outcome.result->value(); }
+  TransferPlan planned;
+  [[nodiscard]] const TransferPlan& plan() const { return planned; }
 };
 
 // Both trajectory calls after validation: placement, permit, and the plan computed on a worker
@@ -81,16 +81,10 @@ std::variant<grpc::Status, PlannedTrajectory> plan_trajectory(
   std::optional<ConcurrencyLimiter::Permit> permit = limiter.try_acquire();
   if (!permit) return call::busy_status(limiter.limit());
   TransferRequest request = to_core(transfer);
-  std::vector<call::Job<TransferPlan>> jobs;
-  jobs.push_back(call::plan_job(options.planner, request));
-  call::ComputationSettings settings;
-  settings.work = options.work.get();
-  settings.deadline = call::steady_deadline(context);
-  Computation<TransferPlan> computation(std::move(jobs), std::move(settings));
-  Outcome<TransferPlan> outcome =
-      call::await_job(context, computation, 0, options.cancel_poll_interval);
-  if (!outcome.ok()) return call::failure_status(outcome, computation.cause(), "");
-  return PlannedTrajectory{std::move(permit), std::move(request), *placement, std::move(outcome)};
+  auto planned = call::plan_for_call(context, options, request);
+  if (const auto* failed = std::get_if<grpc::Status>(&planned)) return *failed;
+  return PlannedTrajectory{std::move(permit), std::move(request), *placement,
+                           std::get<TransferPlan>(std::move(planned))};
 }
 
 }  // namespace
