@@ -17,6 +17,7 @@ add_library(apsis_core
   src/guidance_replay.cpp
   src/averaged_dynamics.cpp
   src/averaged_minimum_time.cpp
+  src/averaged_transfer.cpp
   src/sun.cpp
   src/time_scales.cpp
   src/frames.cpp

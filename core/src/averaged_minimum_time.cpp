@@ -72,6 +72,8 @@ constexpr double kMinPerigeeKm = kEarthEquatorialRadiusKm;
 constexpr double kMaxEccentricity = 0.98;
 constexpr double kFailedResidual = 10.0;
 constexpr double kSecondsPerDay = 86400.0;
+// How often (in integrator steps) the caller's cancellation hook is polled.
+constexpr int kCancelPollSteps = 16;
 
 struct Homotopy {
   double eccentricity_scale = 0.0;
@@ -81,8 +83,9 @@ struct Homotopy {
 
 class Problem {
  public:
-  Problem(const EllipticalStartOrbit& start, const AveragedTransferOptions& options)
-      : start_(start), options_(options) {
+  Problem(const EllipticalStartOrbit& start, const AveragedTransferOptions& options,
+          const CancelCheck& cancelled)
+      : start_(start), options_(options), cancelled_(cancelled) {
     a_target_ = options.target_radius_km;
     v_target_ = std::sqrt(kMuEarthKm3PerS2 / a_target_);
     f0_ = options.thrust_to_mass_n_per_kg * 1e-3;
@@ -122,7 +125,11 @@ class Problem {
     ++rhs_evaluations_;
     evaluate(y, dy, tau);
   }
-  [[nodiscard]] bool over_budget() const { return rhs_evaluations_ > options_.max_rhs_evaluations; }
+  // Out of work budget, or stopped by the caller: every loop of the solve ends on this.
+  [[nodiscard]] bool over_budget() const {
+    return stopped_ || rhs_evaluations_ > options_.max_rhs_evaluations;
+  }
+  [[nodiscard]] bool stopped() const { return stopped_; }
   void operator()(const OdeState& y, OdeState& dy, double tau) {
     ++rhs_evaluations_;
     evaluate(Eigen::Map<const State>(y.data()), Eigen::Map<State>(dy.data()), tau);
@@ -187,6 +194,10 @@ class Problem {
     stepper.initialize(y, 0.0, tau_f * 1e-3);
     while (stepper.current_time() < tau_f) {
       stepper.do_step(rhs);
+      if (cancelled_ && ++steps_since_poll_ >= kCancelPollSteps) {
+        steps_since_poll_ = 0;
+        stopped_ = cancelled_();
+      }
       if (domain_error_ || over_budget()) return {to_state(stepper.current_state()), false};
       if (stepper.current_time() >= tau_f) {
         stepper.calc_state(tau_f, y);
@@ -211,6 +222,9 @@ class Problem {
   double f0_ = 0.0;
   double t_ref_ = 0.0;
   std::optional<double> exhaust_kmps_;
+  const CancelCheck& cancelled_;
+  bool stopped_ = false;
+  int steps_since_poll_ = 0;
   bool domain_error_ = false;
   long rhs_evaluations_ = 0;
   int trajectories_ = 0;
@@ -320,6 +334,7 @@ bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& se
 }
 
 Error over_budget(const Problem& problem) {
+  if (problem.stopped()) return Error{ErrorCode::kCancelled, "averaged minimum time: cancelled", {}};
   return Error{ErrorCode::kBudgetExceeded,
                "averaged minimum time: the work budget of " + std::to_string(problem.rhs_budget()) +
                    " averaged right-hand sides ran out (after " + std::to_string(problem.trajectories()) +
@@ -399,6 +414,41 @@ Expected<Unknowns> circular_guess(const Problem& problem, const EllipticalStartO
   return z;
 }
 
+// The solution, flown once more with samples at every step.
+Expected<AveragedTransfer> finish(Problem& problem, const Unknowns& z, double mass_costate, int steps) {
+  std::vector<double> tau;
+  std::vector<State> states;
+  std::vector<State> rates;
+  const State y0 = problem.initial_state(z.head<5>(), mass_costate);
+  const Problem::Flight flight = problem.fly(y0, z[5], [&](double t, const State& y) {
+    State dy;
+    problem(y, dy, t);
+    tau.push_back(t);
+    states.push_back(y);
+    rates.push_back(dy);
+  });
+  if (!flight.ok) return not_converged(problem, "on the final flight (left the physical domain)", kFailedResidual);
+
+  AveragedTransfer out;
+  const State& end = flight.end;
+  out.time_s = z[5] * problem.t_ref();
+  out.final_mass_ratio = end[5];
+  const std::optional<double> c = problem.exhaust_kmps();
+  out.delta_v_mps = 1000.0 * (c ? *c * std::log(1.0 / end[5]) : end[12] * problem.v_target());
+  out.revolutions = end[14];
+  out.eclipse_time_s = end[13] * problem.t_ref();
+  out.final_elements = {end[0] * problem.a_target(), end[1], end[2], end[3], end[4], 0.0};
+  out.final_raan_deg = std::atan2(end[3], end[4]) * kDegPerRad;
+  out.initial_costates << z.head<5>(), mass_costate;
+  out.rhs_evaluations = problem.rhs_evaluations();
+  out.trajectories = problem.trajectories();
+  out.continuation_steps = steps;
+  out.shooting_unknowns = z;
+  out.trajectory = AveragedTrajectory({problem.a_target(), problem.t_ref(), problem.v_target()},
+                                      std::move(tau), std::move(states), std::move(rates));
+  return out;
+}
+
 }  // namespace
 
 AveragedTrajectory::AveragedTrajectory(Scales scales, std::vector<double> tau,
@@ -448,16 +498,35 @@ std::optional<Vector3> AveragedTrajectory::steering_rtn(const Equinoctial& oscul
   return optimal_direction_rtn(osculating, eccentric_longitude_rad(osculating), pt.costates);
 }
 
+namespace {
+
+// Shoots the full problem from a solved transfer's unknowns; false when it does not converge.
+bool shoot_from_warm_start(Problem& problem, const Eigen::VectorXd& warm, bool with_shadow,
+                           Unknowns& z) {
+  if (warm.size() != (with_shadow ? 7 : 6) || !warm.allFinite()) return false;
+  problem.set_homotopy({1.0, 1.0, 1.0});
+  z = warm;
+  return shoot(problem, z).converged;
+}
+
+}  // namespace
+
 Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbit& start,
-                                                       const AveragedTransferOptions& options) {
+                                                       const AveragedTransferOptions& options,
+                                                       const CancelCheck& cancelled) {
   if (auto valid = validate(start, options); !valid) return valid.error();
-  Problem problem(start, options);
+  Problem problem(start, options, cancelled);
+  Unknowns z;
+  if (options.warm_start && shoot_from_warm_start(problem, *options.warm_start, options.earth_shadow, z)) {
+    return finish(problem, z, options.earth_shadow ? z[6] : 0.0, 1);
+  }
+  if (problem.stopped()) return over_budget(problem);
   Homotopy homotopy;
   problem.set_homotopy(homotopy);
   auto guess = circular_guess(problem, start, options);
   if (!guess) return guess.error();
   const Unknowns guess_z = std::move(guess).value();
-  Unknowns z = guess_z;
+  z = guess_z;
   int steps = 0;
   double residual = 0.0;
 
@@ -513,37 +582,7 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
   homotopy.shadow_scale = 1.0;
   problem.set_homotopy(homotopy);
 
-  // The solution, flown once more with samples at every step.
-  std::vector<double> tau;
-  std::vector<State> states;
-  std::vector<State> rates;
-  const State y0 = problem.initial_state(z.head<5>(), mass_costate);
-  const Problem::Flight flight = problem.fly(y0, z[5], [&](double t, const State& y) {
-    State dy;
-    problem(y, dy, t);
-    tau.push_back(t);
-    states.push_back(y);
-    rates.push_back(dy);
-  });
-  if (!flight.ok) return not_converged(problem, "on the final flight (left the physical domain)", kFailedResidual);
-
-  AveragedTransfer out;
-  const State& end = flight.end;
-  out.time_s = z[5] * problem.t_ref();
-  out.final_mass_ratio = end[5];
-  const std::optional<double> c = problem.exhaust_kmps();
-  out.delta_v_mps = 1000.0 * (c ? *c * std::log(1.0 / end[5]) : end[12] * problem.v_target());
-  out.revolutions = end[14];
-  out.eclipse_time_s = end[13] * problem.t_ref();
-  out.final_elements = {end[0] * problem.a_target(), end[1], end[2], end[3], end[4], 0.0};
-  out.final_raan_deg = std::atan2(end[3], end[4]) * kDegPerRad;
-  out.initial_costates << z.head<5>(), mass_costate;
-  out.rhs_evaluations = problem.rhs_evaluations();
-  out.trajectories = problem.trajectories();
-  out.continuation_steps = steps;
-  out.trajectory = AveragedTrajectory({problem.a_target(), problem.t_ref(), problem.v_target()},
-                                      std::move(tau), std::move(states), std::move(rates));
-  return out;
+  return finish(problem, z, mass_costate, steps);
 }
 
 }  // namespace apsis

@@ -28,6 +28,7 @@
 #include <string>
 #include <utility>
 
+#include "averaged_transfer.hpp"
 #include "format_number.hpp"
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
@@ -137,6 +138,14 @@ bool monotone(const std::vector<double>& v) {
 
 Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
   const TransferRequest& request = ctx.request;
+  // From an elliptical start, or at thrust levels of many thousand revolutions, the osculating
+  // flight follows the averaged optimum's own steering (averaged_transfer.hpp).
+  if (request.initial_elliptical_orbit ||
+      request.thrust_to_mass_n_per_kg < kMinOsculatingThrustToMassNPerKg) {
+    auto averaged = solve_averaged(request, ctx.cancelled);
+    if (!averaged) return averaged.error();
+    return SolvedStrategy{averaged_steering_schedule(request, *averaged), std::nullopt, {}};
+  }
   const double r1 = request.initial_orbit.radius_km;
   const double r2 = request.target_orbit.radius_km;
   const double r_max = std::max(r1, r2);

@@ -29,9 +29,9 @@ double Propulsion::delta_v_mps(double eta0, double eta1) const {
   return -1000.0 * exhaust_speed_kmps * std::log1p((eta1 - eta0) / eta0);
 }
 
-OrbitPoint orbit_point(const StateVector& x) {
+OrbitPoint orbit_point(const StateVector& x, double t_s) {
   const Equinoctial el = elements_of(x);
-  return {el, eccentric_longitude_rad(el), x[6]};
+  return {el, eccentric_longitude_rad(el), x[6], t_s};
 }
 
 namespace {
@@ -56,8 +56,8 @@ struct Rhs {
   const Propulsion& propulsion;
   const SteeringLaw* steering;  // null while coasting
 
-  void operator()(const StateVector& x, StateVector& dxdt, double /*t*/) const {
-    const OrbitPoint pt = orbit_point(x);
+  void operator()(const StateVector& x, StateVector& dxdt, double t) const {
+    const OrbitPoint pt = orbit_point(x, t);
     const double n = mean_motion_rad_per_s(pt.el.a_km);
     dxdt.fill(0.0);
     dxdt[5] = n;
@@ -90,7 +90,7 @@ Arc make_arc(const PhaseSpec& spec, bool firing, double t0, const StateVector& x
 }  // namespace
 
 void HistoryRecorder::push(double t, const StateVector& x, const SteeringLaw* law, int arc_index) {
-  const OrbitPoint pt = orbit_point(x);
+  const OrbitPoint pt = orbit_point(x, t);
   HistorySample s;
   s.t_s = t;
   s.elements = pt.el;
@@ -172,7 +172,7 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
     const std::size_t propellant_index = detectors.size();
     if (firing) detectors.push_back(&kPropellantExhausted);
 
-    const OrbitPoint start_pt = orbit_point(run.x);
+    const OrbitPoint start_pt = orbit_point(run.x, run.t_s);
     const double period = orbital_period_s(start_pt.el.a_km);
     double dt0 = period / 100.0;
     if (firing) {
@@ -219,10 +219,10 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
       double t_prev = ta;
       for (int j = 1; j <= n_sub && !hit; ++j) {
         const double t_j = (j == n_sub) ? tb : ta + (tb - ta) * j / n_sub;
-        const OrbitPoint pt = orbit_point(j == n_sub ? stepper.current_state() : state_at(t_j));
+        const OrbitPoint pt = orbit_point(j == n_sub ? stepper.current_state() : state_at(t_j), t_j);
         auto locate = [&](const EventDetector& ev, double g0, double g1) -> std::optional<double> {
           if (!crosses(ev.crossing, g0, g1)) return std::nullopt;
-          auto g_of_t = [&](double t) { return ev.g(orbit_point(state_at(t))); };
+          auto g_of_t = [&](double t) { return ev.g(orbit_point(state_at(t), t)); };
           std::uintmax_t iterations = kEventMaxIterations;
           auto tol = [](double a, double b) {
             return std::abs(b - a) <=
@@ -233,7 +233,7 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
           // The far end of the bracket: the next arc starts just past the crossing.
           (void)lo;
           const double t_root = hi;
-          if (ev.armed && !ev.armed(orbit_point(state_at(t_root)))) return std::nullopt;
+          if (ev.armed && !ev.armed(orbit_point(state_at(t_root), t_root))) return std::nullopt;
           return t_root;
         };
         // The earliest crossing among all detectors in this sub-interval.
@@ -320,7 +320,7 @@ Expected<PhaseRun> fly(const Schedule& schedule, const Propulsion& propulsion,
                        HistoryRecorder* recorder) {
   PhaseRun flown{schedule.start, schedule.start_time_s, {}};
   for (const PhaseFactory& make_phase : schedule.phases) {
-    const std::optional<PhaseSpec> spec = make_phase(orbit_point(flown.x));
+    const std::optional<PhaseSpec> spec = make_phase(orbit_point(flown.x, flown.t_s));
     if (!spec) continue;
     if (recorder != nullptr) recorder->set_arc_offset(static_cast<int>(flown.arcs.size()));
     auto run = run_phase(*spec, flown.x, flown.t_s, propulsion, settings, cancelled, recorder);

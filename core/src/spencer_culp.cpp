@@ -177,7 +177,7 @@ Expected<PhaseRun> run(const StrategyContext& ctx, const PhaseSpec& spec, const 
 // has the required geometry (the two-body problem with flight-direction thrust is symmetric
 // under that rotation, so this replaces an iteration on the initial position).
 double placement_rotation_rad(FirstBurnPlacement placement, const StateVector& x_end) {
-  const OrbitPoint pt = engine::orbit_point(x_end);
+  const OrbitPoint pt = engine::orbit_point(x_end, 0.0);  // the geometry only
   if (placement == FirstBurnPlacement::kEndAtNodeCrossing) {
     // Ω = 0 by construction, so the nodes are at true longitude 0 and π: end at the nearer.
     const double lon = true_longitude_rad(pt.el, pt.eccentric_longitude_rad);

@@ -11,6 +11,7 @@
 #include "apsis/constants.hpp"
 #include "apsis/phase_engine.hpp"
 #include "apsis/strategy.hpp"
+#include "averaged_transfer.hpp"
 #include "format_number.hpp"
 
 namespace apsis {
@@ -126,11 +127,75 @@ std::optional<Error> check_target(const TransferRequest& request, const OrbitSum
 
 }  // namespace
 
-Expected<TransferPlan> plan_transfer(const TransferRequest& request, const CancelCheck& cancelled) {
-  if (auto violations = validate(request); !violations.empty()) {
+const char* to_string(Fidelity fidelity) {
+  switch (fidelity) {
+    case Fidelity::kAutomatic:
+      return "automatic";
+    case Fidelity::kAveraged:
+      return "averaged";
+    case Fidelity::kOsculating:
+      return "osculating";
+  }
+  return "unknown";
+}
+
+double initial_thrust_to_mass_n_per_kg(const TransferRequest& request) {
+  if (request.thrust_n && request.initial_mass_kg) return *request.thrust_n / *request.initial_mass_kg;
+  return request.thrust_to_mass_n_per_kg;
+}
+
+Fidelity resolved_fidelity(const TransferRequest& request) {
+  if (request.fidelity != Fidelity::kAutomatic) return request.fidelity;
+  const bool many_revolutions =
+      initial_thrust_to_mass_n_per_kg(request) <= kAutomaticAveragedThrustToMassNPerKg;
+  const bool averaged_only = request.earth_shadow || request.j2;
+  if (request.strategy == Strategy::kMinimumTime &&
+      (many_revolutions || averaged_only || request.initial_elliptical_orbit)) {
+    return Fidelity::kAveraged;
+  }
+  return Fidelity::kOsculating;
+}
+
+namespace {
+
+// What every plan reports the same way, whatever flew it.
+void complete(const TransferRequest& request, TransferPlan& plan) {
+  plan.final_raan_deg = std::atan2(plan.final_elements.p, plan.final_elements.q) * kDegPerRad;
+  if (request.initial_mass_kg) {
+    plan.final_mass_kg = *request.initial_mass_kg * plan.final_mass_ratio;
+    plan.propellant_mass_kg = *request.initial_mass_kg - *plan.final_mass_kg;
+  }
+}
+
+Expected<TransferPlan> checked(const TransferRequest& request, TransferPlan plan) {
+  complete(request, plan);
+  if (auto miss = check_target(request, plan.final_orbit)) return *miss;
+  if (request.max_transfer_time_s && plan.transfer_time_s > *request.max_transfer_time_s) {
+    const std::string why = std::string(to_string(request.strategy)) + " needs " +
+                            format_number(plan.transfer_time_s) + " s, more than the limit " +
+                            format_number(*request.max_transfer_time_s) + " s";
+    return Error{ErrorCode::kInfeasible, "max_transfer_time_s: " + why, {{"max_transfer_time_s", why}}};
+  }
+  return plan;
+}
+
+}  // namespace
+
+Expected<TransferPlan> plan_transfer(const TransferRequest& original, const CancelCheck& cancelled) {
+  if (auto violations = validate(original); !violations.empty()) {
     std::string message = "invalid transfer request:";
     for (const auto& v : violations) message += " " + v.field + " (" + v.description + ")";
     return Error{ErrorCode::kInvalidArgument, message, std::move(violations)};
+  }
+  // The strategies see T/m0, however the request gave the thrust.
+  TransferRequest request = original;
+  request.thrust_to_mass_n_per_kg = initial_thrust_to_mass_n_per_kg(original);
+  if (resolved_fidelity(request) == Fidelity::kAveraged) {
+    auto solution = solve_averaged(request, cancelled);
+    if (!solution) return solution.error();
+    auto plan = averaged_plan(request, *solution);
+    if (!plan) return plan.error();
+    return checked(request, std::move(plan).value());
   }
   const PlannerOptions& opt = request.options;
   // The initial circular orbit with its ascending node on the f axis (Ω = 0), at λ = 0.
@@ -168,22 +233,18 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& request, const Cance
 
   plan.arcs = std::move(flown->arcs);
   plan.effective_delta_v = phase_totals(plan.arcs);
-  plan.impulsive_delta_v = impulsive_reference(request.initial_orbit, request.target_orbit);
   plan.transfer_time_s = flown->t_s;
   plan.final_elements = engine::elements_of(flown->x);
   plan.final_mass_ratio = flown->x[6];
   plan.final_orbit = summarize(plan.final_elements);
-  plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit,
-                                plan.effective_delta_v.total_mps);
-  plan.work = work;
-  if (auto miss = check_target(request, plan.final_orbit)) return *miss;
-  if (request.max_transfer_time_s && plan.transfer_time_s > *request.max_transfer_time_s) {
-    const std::string why = std::string(to_string(request.strategy)) + " needs " +
-                            format_number(plan.transfer_time_s) + " s, more than the limit " +
-                            format_number(*request.max_transfer_time_s) + " s";
-    return Error{ErrorCode::kInfeasible, "max_transfer_time_s: " + why, {{"max_transfer_time_s", why}}};
+  if (!request.initial_elliptical_orbit) {
+    plan.impulsive_delta_v = impulsive_reference(request.initial_orbit, request.target_orbit);
+    plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit,
+                                  plan.effective_delta_v.total_mps);
   }
-  return plan;
+  plan.work = work;
+  plan.fidelity = Fidelity::kOsculating;
+  return checked(request, std::move(plan));
 }
 
 }  // namespace apsis

@@ -3,6 +3,7 @@
 
 #include "apsis/constants.hpp"
 #include "apsis/transfer.hpp"
+#include "format_number.hpp"
 
 namespace apsis {
 
@@ -43,23 +44,113 @@ class Checker {
   std::vector<FieldViolation>& out_;
 };
 
+void validate_spacecraft(const TransferRequest& request, Checker& check) {
+  if (request.initial_mass_kg) {
+    check.in_range("initial_mass_kg", *request.initial_mass_kg, 1e-3, kMaxInitialMassKg, "kg");
+  }
+  if (!request.thrust_n) {
+    check.in_range("thrust_to_mass_n_per_kg", request.thrust_to_mass_n_per_kg,
+                   kMinThrustToMassNPerKg, kMaxThrustToMassNPerKg, "N/kg");
+    return;
+  }
+  if (request.thrust_to_mass_n_per_kg != 0.0) {
+    check.fail("thrust_n", "give thrust_to_mass_n_per_kg or thrust_n with initial_mass_kg, not both");
+    return;
+  }
+  if (!request.initial_mass_kg) {
+    check.fail("thrust_n", "needs initial_mass_kg (the thrust-to-mass ratio is thrust_n / initial_mass_kg)");
+    return;
+  }
+  if (!check.in_range("thrust_n", *request.thrust_n, 0.0, kMaxThrustN, "N")) return;
+  const double ratio = *request.thrust_n / *request.initial_mass_kg;
+  if (std::isfinite(ratio) && (ratio < kMinThrustToMassNPerKg || ratio > kMaxThrustToMassNPerKg)) {
+    check.fail("thrust_n", "thrust_n / initial_mass_kg must be within [" + format_number(kMinThrustToMassNPerKg) +
+                               ", " + format_number(kMaxThrustToMassNPerKg) + "] N/kg, got " +
+                               format_number(ratio));
+  }
+}
+
+void validate_elliptical_start(const TransferRequest& request, Checker& check) {
+  const EllipticalStartOrbit& o = *request.initial_elliptical_orbit;
+  const std::string f = "initial_elliptical_orbit.";
+  const bool perigee_ok = check.in_range(f + "perigee_radius_km", o.perigee_radius_km,
+                                         kMinimumOrbitRadiusKm, kMaxOrbitRadiusKm, "km");
+  if (check.in_range(f + "apogee_radius_km", o.apogee_radius_km, kMinimumOrbitRadiusKm,
+                     kMaxOrbitRadiusKm, "km") &&
+      perigee_ok && o.apogee_radius_km < o.perigee_radius_km) {
+    check.fail(f + "apogee_radius_km", "must be at least perigee_radius_km");
+  }
+  check.inclination(f + "inclination_deg", o.inclination_deg);
+  check.in_range(f + "raan_deg", o.raan_deg, -360.0, 360.0, "deg");
+  check.in_range(f + "argument_of_perigee_deg", o.argument_of_perigee_deg, -360.0, 360.0, "deg");
+  check.in_range(f + "true_anomaly_deg", o.true_anomaly_deg, -360.0, 360.0, "deg");
+  if (request.strategy != Strategy::kMinimumTime) {
+    check.fail("initial_elliptical_orbit", "an elliptical start is planned by STRATEGY_MINIMUM_TIME only");
+  }
+}
+
+void validate_force_model(const TransferRequest& request, Checker& check) {
+  if (request.epoch_days_since_j2000_tt) {
+    check.in_range("epoch", *request.epoch_days_since_j2000_tt, -73050.0, 73050.0,
+                   "days from J2000 (1800 to 2200)");
+  }
+  if (request.earth_shadow && !request.epoch_days_since_j2000_tt) {
+    check.fail("epoch", "is required with earth_shadow (it places the Sun)");
+  }
+  switch (request.fidelity) {
+    case Fidelity::kAutomatic:
+    case Fidelity::kAveraged:
+    case Fidelity::kOsculating:
+      break;
+    default:
+      check.fail("fidelity", "unknown fidelity");
+      return;
+  }
+  const bool averaged = resolved_fidelity(request) == Fidelity::kAveraged;
+  if (averaged && request.strategy != Strategy::kMinimumTime) {
+    check.fail("fidelity", "the averaged model plans STRATEGY_MINIMUM_TIME only");
+  }
+  if (averaged && request.target_orbit.inclination_deg != 0.0) {
+    check.fail("target_orbit.inclination_deg", "the averaged model plans to an equatorial target (0) only");
+  }
+  if (!averaged && (request.earth_shadow || request.j2)) {
+    check.fail(request.earth_shadow ? "earth_shadow" : "j2",
+               "is modelled by the averaged fidelity only (FIDELITY_AVERAGED or unspecified)");
+  }
+  if (averaged && initial_thrust_to_mass_n_per_kg(request) > kMaxAveragedThrustToMassNPerKg) {
+    check.fail("fidelity", "the averaged model needs T/m0 at most " + format_number(kMaxAveragedThrustToMassNPerKg) +
+                               " N/kg (fewer revolutions than that are not a many-revolution transfer)");
+  }
+  if (request.strategy != Strategy::kMinimumTime &&
+      initial_thrust_to_mass_n_per_kg(request) < kMinOsculatingThrustToMassNPerKg) {
+    check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg",
+               "below " + format_number(kMinOsculatingThrustToMassNPerKg) +
+                   " N/kg only STRATEGY_MINIMUM_TIME is planned");
+  }
+}
+
 }  // namespace
 
 std::vector<FieldViolation> validate(const TransferRequest& request) {
   std::vector<FieldViolation> violations;
   Checker check(violations);
-  const bool initial_ok = check.in_range("initial_orbit.radius_km", request.initial_orbit.radius_km,
-                                         kMinimumOrbitRadiusKm, kMaxOrbitRadiusKm, "km");
   const bool target_ok = check.in_range("target_orbit.radius_km", request.target_orbit.radius_km,
                                         kMinimumOrbitRadiusKm, kMaxOrbitRadiusKm, "km");
-  if (initial_ok && target_ok &&
-      request.target_orbit.radius_km <= request.initial_orbit.radius_km) {
-    check.fail("target_orbit.radius_km", "must be above initial_orbit.radius_km");
+  // With an elliptical start, initial_orbit is not used (and the target may be below it: a
+  // super-synchronous start lowers its apogee).
+  if (!request.initial_elliptical_orbit) {
+    const bool initial_ok = check.in_range("initial_orbit.radius_km", request.initial_orbit.radius_km,
+                                           kMinimumOrbitRadiusKm, kMaxOrbitRadiusKm, "km");
+    if (initial_ok && target_ok &&
+        request.target_orbit.radius_km <= request.initial_orbit.radius_km) {
+      check.fail("target_orbit.radius_km", "must be above initial_orbit.radius_km");
+    }
+    check.inclination("initial_orbit.inclination_deg", request.initial_orbit.inclination_deg);
   }
-  check.inclination("initial_orbit.inclination_deg", request.initial_orbit.inclination_deg);
   check.inclination("target_orbit.inclination_deg", request.target_orbit.inclination_deg);
-  check.in_range("thrust_to_mass_n_per_kg", request.thrust_to_mass_n_per_kg, kMinThrustToMassNPerKg,
-                 kMaxThrustToMassNPerKg, "N/kg");
+  validate_spacecraft(request, check);
+  if (request.initial_elliptical_orbit) validate_elliptical_start(request, check);
+  validate_force_model(request, check);
   check.in_range("specific_impulse_s", request.specific_impulse_s, kMinSpecificImpulseS,
                  kMaxSpecificImpulseS, "s");
   check.in_range("final_eccentricity_tolerance", request.final_eccentricity_tolerance,

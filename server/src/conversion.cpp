@@ -255,14 +255,14 @@ void to_proto(const TransferPlan& plan, const std::string& served_by, v1::PlanTr
   out->mutable_arcs()->Reserve(static_cast<int>(plan.arcs.size()));
   for (const Arc& arc : plan.arcs) to_proto(arc, out->add_arcs());
   to_proto(plan.effective_delta_v, out->mutable_effective_delta_v());
-  to_proto(plan.impulsive_delta_v, out->mutable_impulsive_delta_v());
+  if (plan.impulsive_delta_v) to_proto(*plan.impulsive_delta_v, out->mutable_impulsive_delta_v());
   out->set_transfer_time_s(plan.transfer_time_s);
   to_proto(plan.final_orbit, out->mutable_final_orbit());
   to_proto(plan.final_elements, out->mutable_final_elements());
   out->set_final_mass_ratio(plan.final_mass_ratio);
   to_proto(plan.plane_change, out->mutable_plane_change());
   out->set_strategy(to_proto(plan.strategy));
-  to_proto(plan.bounds, out->mutable_bounds());
+  if (plan.bounds) to_proto(*plan.bounds, out->mutable_bounds());
   out->set_initial_argument_of_latitude_deg(initial_argument_of_latitude_deg(plan));
   if (with_history) {
     out->mutable_history()->Reserve(static_cast<int>(plan.history.size()));

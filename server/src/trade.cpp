@@ -35,7 +35,8 @@ std::optional<TransferBounds> trade_bounds(const TransferPlan* reference,
   if (reference != nullptr) return reference->bounds;
   for (const TransferPlan* plan : others) {
     if (plan == nullptr) continue;
-    TransferBounds bounds = plan->bounds;
+    if (!plan->bounds) continue;
+    TransferBounds bounds = *plan->bounds;
     bounds.gap_to_impulsive_optimum_percent = 0.0;
     return bounds;
   }

@@ -56,7 +56,7 @@ TEST(MinimumPropellant, NoTimeLimitHighThrustIsWithinHalfAPercentOfTheImpulsiveO
     const double dv = t.plan->effective_delta_v.total_mps;
     std::printf("no limit, %g N/kg: %.1f m/s (impulsive optimum %.1f, gap %.3f %%), %.0f s, "
                 "%zu arcs, cpu %.3f s\n",
-                level, dv, optimum, t.plan->bounds.gap_to_impulsive_optimum_percent,
+                level, dv, optimum, t.plan->bounds->gap_to_impulsive_optimum_percent,
                 t.plan->transfer_time_s, t.plan->arcs.size(), t.cpu_s);
     EXPECT_LE(dv, optimum * (1.0 + kImpulsiveGapLimit)) << level;
     // A lower bound at any thrust level, short only by what the eccentricity tolerance leaves

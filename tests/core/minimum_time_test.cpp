@@ -34,7 +34,7 @@ Expected<TransferPlan> expect_near_averaged_optimum(const TransferRequest& reque
   EXPECT_TRUE(averaged.ok());
   EXPECT_NEAR(plan->effective_delta_v.total_mps, averaged->delta_v_mps,
               kWithinAveragedOptimum * averaged->delta_v_mps);
-  EXPECT_DOUBLE_EQ(plan->bounds.low_thrust_limit_mps, averaged->delta_v_mps);
+  EXPECT_DOUBLE_EQ(plan->bounds->low_thrust_limit_mps, averaged->delta_v_mps);
   // Thrust all the way: every arc a spiral, no coast.
   for (const Arc& arc : plan->arcs) EXPECT_EQ(arc.kind, ArcKind::kSpiral);
   EXPECT_NEAR(plan->final_orbit.inclination_deg, request.target_orbit.inclination_deg, 1e-3);

@@ -340,7 +340,7 @@ TEST_P(OtherOrbits, EndCircularAtTheTargetWithSaneCosts) {
   EXPECT_NEAR(plan.final_orbit.apogee_radius_km, c.target.radius_km, 1e-3);
   EXPECT_NEAR(plan.final_orbit.eccentricity, request.final_eccentricity_tolerance, 1e-9);
   EXPECT_NEAR(plan.final_orbit.inclination_deg, c.target.inclination_deg, 1e-3);
-  const PhaseDeltaV& imp = plan.impulsive_delta_v;
+  const PhaseDeltaV& imp = plan.impulsive_delta_v.value();
   const PhaseDeltaV& eff = plan.effective_delta_v;
   // Finite burns never beat the impulsive bound by more than what stopping at e = 0.01 saves
   // (< 1 % of the last burn), and at ≥ 10 N/kg they stay within 1 % above it in total.

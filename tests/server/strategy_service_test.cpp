@@ -70,7 +70,7 @@ TEST(StrategyConversion, PlanAndSweepRequestsCarryStrategyAndTimeLimitZeroMeanin
 TEST(StrategyConversion, PlanResponseCarriesStrategyBoundsSpiralAndTheNewArcKinds) {
   TransferPlan plan;
   plan.strategy = Strategy::kMinimumTime;
-  plan.bounds = {4121.5, 5636.5, 5784.9, 12.5};
+  plan.bounds = TransferBounds{4121.5, 5636.5, 5784.9, 12.5};
   plan.effective_delta_v.spiral_mps = 5700.0;
   plan.effective_delta_v.total_mps = 5700.0;
   Arc spiral;
@@ -174,7 +174,7 @@ class TradePlanner {
       }
       TransferPlan plan;
       plan.strategy = r.strategy;
-      plan.bounds = {4100.0, 5600.0, 5800.0, 0.0};
+      plan.bounds = TransferBounds{4100.0, 5600.0, 5800.0, 0.0};
       switch (r.strategy) {
         case Strategy::kSpencerCulp:
           plan.effective_delta_v.total_mps = 5000.0;
@@ -201,7 +201,7 @@ class TradePlanner {
           break;
         }
       }
-      plan.bounds.gap_to_impulsive_optimum_percent =
+      plan.bounds->gap_to_impulsive_optimum_percent =
           (plan.effective_delta_v.total_mps - 4100.0) / 4100.0 * 100.0;
       return plan;
     };

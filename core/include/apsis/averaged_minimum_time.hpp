@@ -23,16 +23,9 @@
 #include "apsis/averaged_dynamics.hpp"
 #include "apsis/equinoctial.hpp"
 #include "apsis/error.hpp"
+#include "apsis/transfer.hpp"
 
 namespace apsis {
-
-struct EllipticalStartOrbit {
-  double perigee_radius_km = 0.0;
-  double apogee_radius_km = 0.0;
-  double inclination_deg = 0.0;
-  double raan_deg = 0.0;
-  double argument_of_perigee_deg = 0.0;
-};
 
 struct AveragedTransferOptions {
   // Target: circular, equatorial, of this radius (GEO is 42164.17 km; the paper's is 42241).
@@ -50,6 +43,12 @@ struct AveragedTransferOptions {
   // Work budget in averaged right-hand sides (~10 µs each); beyond it the solve stops with
   // kBudgetExceeded. Two-body solves take ~1e3–1.5e4, with shadow ~1e5 per year of transfer.
   long max_rhs_evaluations = 2'000'000;
+  // The shooting unknowns of a solved transfer (AveragedTransfer::shooting_unknowns) to start
+  // from instead of the continuation from the circular optimum. Without shadow and J2 the
+  // scaled problem depends on the geometry and the exhaust speed only, not on T/m0, so the
+  // unknowns of one thrust level solve every other level at the same Isp in one shooting. A
+  // guess that does not converge falls back to the continuation.
+  std::optional<Eigen::VectorXd> warm_start;
 };
 
 // One point of the optimal averaged trajectory.
@@ -109,6 +108,9 @@ struct AveragedTransfer {
   // Scaled initial costates, conjugate to (a/a_T, h, k, p, q, m/m0) in τ = t f0 / V_T, with
   // |(λ_a, λ_h, λ_k, λ_p, λ_q)| = 1.
   Eigen::Matrix<double, 6, 1> initial_costates = Eigen::Matrix<double, 6, 1>::Zero();
+  // The shooting's unknowns as solved: (λ_a, λ_h, λ_k, λ_p, λ_q, τ_f[, λ_η]), for
+  // AveragedTransferOptions::warm_start.
+  Eigen::VectorXd shooting_unknowns;
   // Work: averaged right-hand sides evaluated (all shootings and continuation steps), trial
   // trajectories flown, continuation steps taken.
   long rhs_evaluations = 0;
@@ -117,7 +119,10 @@ struct AveragedTransfer {
   AveragedTrajectory trajectory;
 };
 
+// `cancelled` is polled every few integrator steps; when it returns true the solve stops with
+// ErrorCode::kCancelled.
 Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbit& start,
-                                                       const AveragedTransferOptions& options);
+                                                       const AveragedTransferOptions& options,
+                                                       const CancelCheck& cancelled = {});
 
 }  // namespace apsis

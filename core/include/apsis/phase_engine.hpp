@@ -44,8 +44,9 @@ struct OrbitPoint {
   Equinoctial el;
   double eccentric_longitude_rad;
   double mass_ratio;
+  double t_s = 0.0;  // transfer time
 };
-OrbitPoint orbit_point(const StateVector& x);
+OrbitPoint orbit_point(const StateVector& x, double t_s);
 
 // Thrust direction as a unit vector in the f, g, w frame.
 using SteeringLaw = std::function<Vector3(const OrbitPoint&)>;

@@ -26,7 +26,20 @@ inline constexpr double kPaperFinalEccentricity = 0.01;
 inline constexpr double kPaperCoastRadiusRatio = 1.01;
 
 // Documented input ranges (validated by validate()).
-inline constexpr double kMinThrustToMassNPerKg = 1e-3;
+// Thrust-to-mass from 1e-5 N/kg (electric orbit raising) upward. Below
+// kMinOsculatingThrustToMassNPerKg only the averaged minimum-time planner flies (tens of
+// thousands of revolutions are beyond the osculating engine's revolution budget).
+inline constexpr double kMinThrustToMassNPerKg = 1e-5;
+inline constexpr double kMinOsculatingThrustToMassNPerKg = 1e-3;
+// At or below this T/m0 the planner's automatic choice of fidelity is the averaged model (some
+// 200 or more revolutions LEO to GEO; tests/core/averaged_transfer_test.cpp measures its
+// agreement with the osculating flight of the same steering).
+inline constexpr double kAutomaticAveragedThrustToMassNPerKg = 1e-3;
+// The averaged model's upper limit: above it a LEO-to-GEO transfer is tens of revolutions.
+inline constexpr double kMaxAveragedThrustToMassNPerKg = 1e-2;
+// Initial mass and thrust when given in kilograms and newtons.
+inline constexpr double kMaxInitialMassKg = 1.0e7;
+inline constexpr double kMaxThrustN = 1.0e8;
 inline constexpr double kMaxThrustToMassNPerKg = 1e6;
 inline constexpr double kMaxOrbitRadiusKm = 1.0e6;
 inline constexpr double kMinSpecificImpulseS = 1.0;
@@ -48,6 +61,18 @@ struct CircularOrbit {
   double inclination_deg = 0.0;
 };
 
+// An elliptical start orbit (a geostationary or super-synchronous transfer orbit), oriented in
+// EME2000. The averaged model needs only its slow elements; true_anomaly_deg places the start
+// on it for the osculating flight.
+struct EllipticalStartOrbit {
+  double perigee_radius_km = 0.0;
+  double apogee_radius_km = 0.0;
+  double inclination_deg = 0.0;
+  double raan_deg = 0.0;
+  double argument_of_perigee_deg = 0.0;
+  double true_anomaly_deg = 0.0;
+};
+
 // Where the first burn is placed on the initial orbit (ERRATA 7).
 enum class FirstBurnPlacement {
   kApsidesOnNodes,     // transfer orbit's apogee on the line of nodes (default)
@@ -61,6 +86,14 @@ enum class Strategy {
   kMinimumPropellant,  // burns and coasts placed and steered for the least propellant
 };
 const char* to_string(Strategy strategy);
+
+// How the transfer's dynamics are integrated.
+enum class Fidelity {
+  kAutomatic,   // the planner chooses: averaged for the many-revolution regime (see below)
+  kAveraged,    // Gauss equations averaged over each revolution (minimum time only)
+  kOsculating,  // the full osculating propagation
+};
+const char* to_string(Fidelity fidelity);
 
 struct PlannerOptions {
   FirstBurnPlacement first_burn_placement = FirstBurnPlacement::kApsidesOnNodes;
@@ -95,8 +128,28 @@ struct TransferRequest {
   // Longest transfer the caller accepts. A plan of the chosen strategy that needs longer fails
   // with ErrorCode::kInfeasible naming this field; minimum propellant trades Δv against it.
   std::optional<double> max_transfer_time_s;
+  // Start on this elliptical orbit instead of initial_orbit (minimum time only).
+  std::optional<EllipticalStartOrbit> initial_elliptical_orbit;
+  // The spacecraft in kilograms and newtons: with initial_mass_kg, thrust_n replaces
+  // thrust_to_mass_n_per_kg (which must then be 0) and the plan reports propellant in kg.
+  std::optional<double> initial_mass_kg;
+  std::optional<double> thrust_n;
+  // Days since J2000.0 TT of the transfer's t = 0: where the Sun is, for earth_shadow.
+  std::optional<double> epoch_days_since_j2000_tt;
+  // The engine is off in the Earth's cylindrical shadow (needs the epoch).
+  bool earth_shadow = false;
+  // The Earth's oblateness: secular J2 in the averaged model.
+  bool j2 = false;
+  Fidelity fidelity = Fidelity::kAutomatic;
   PlannerOptions options;
 };
+
+// T/m0 of the request: thrust_n / initial_mass_kg when the thrust is given in newtons.
+double initial_thrust_to_mass_n_per_kg(const TransferRequest& request);
+// The fidelity plan_transfer flies the request at: kAveraged for minimum time at or below
+// kAutomaticAveragedThrustToMassNPerKg or from an elliptical start or with shadow or J2,
+// kOsculating otherwise, unless the request names one.
+Fidelity resolved_fidelity(const TransferRequest& request);
 
 enum class ArcKind {
   kRaiseApogee,
@@ -199,15 +252,26 @@ struct TransferPlan {
   Strategy strategy = Strategy::kSpencerCulp;
   std::vector<Arc> arcs;
   PhaseDeltaV effective_delta_v;
-  PhaseDeltaV impulsive_delta_v;
+  // The three-impulse reference between the two circles (absent for an elliptical start).
+  std::optional<PhaseDeltaV> impulsive_delta_v;
   double transfer_time_s = 0.0;
   OrbitSummary final_orbit;
   Equinoctial final_elements;
   double final_mass_ratio = 1.0;
   PlaneChangeSolution plane_change;
-  TransferBounds bounds;
+  // Absent for an elliptical start (the bounds are those of circular orbits).
+  std::optional<TransferBounds> bounds;
   PlanningWork work;
   std::vector<HistorySample> history;
+  Fidelity fidelity = Fidelity::kOsculating;  // the one used (never kAutomatic)
+  double eclipse_time_s = 0.0;                 // engine off in the Earth's shadow, in total
+  // Right ascension of the final orbit's ascending node, degrees in (−180, 180], in the frame
+  // of the start (initial_elliptical_orbit's EME2000, or the planner's frame with the initial
+  // circular orbit's node at 0). Meaningless for a final inclination near 0.
+  double final_raan_deg = 0.0;
+  // When the request gives initial_mass_kg.
+  std::optional<double> propellant_mass_kg;
+  std::optional<double> final_mass_kg;
 };
 
 // Called often while integrating; returning true stops the plan with ErrorCode::kCancelled.

@@ -1,0 +1,157 @@
+#include "averaged_transfer.hpp"
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <utility>
+
+#include "apsis/averaged_dynamics.hpp"
+#include "apsis/bounds.hpp"
+#include "apsis/constants.hpp"
+#include "apsis/dynamics.hpp"
+#include "format_number.hpp"
+
+namespace apsis {
+
+namespace {
+
+// The osculating flight's end is armed from this fraction of the averaged transfer time on:
+// before it, the semi-major axis may pass the target's on the way (a super-synchronous start
+// lowers its apogee while raising its perigee).
+constexpr double kEndArmedFraction = 0.9;
+
+double mean_anomaly_rad(double eccentricity, double true_anomaly_rad) {
+  const double half = std::atan(std::sqrt((1.0 - eccentricity) / (1.0 + eccentricity)) *
+                                std::tan(0.5 * true_anomaly_rad));
+  // atan folds ν/2 into (−π/2, π/2); put E back on ν's branch.
+  const double branch = std::round((0.5 * true_anomaly_rad - half) / kPi) * kPi;
+  const double eccentric = 2.0 * (half + branch);
+  return eccentric - eccentricity * std::sin(eccentric);
+}
+
+}  // namespace
+
+EllipticalStartOrbit start_orbit_of(const TransferRequest& request) {
+  if (request.initial_elliptical_orbit) return *request.initial_elliptical_orbit;
+  const CircularOrbit& c = request.initial_orbit;
+  return {c.radius_km, c.radius_km, c.inclination_deg, 0.0, 0.0, 0.0};
+}
+
+engine::StateVector start_state_of(const TransferRequest& request) {
+  const EllipticalStartOrbit o = start_orbit_of(request);
+  const double a = 0.5 * (o.perigee_radius_km + o.apogee_radius_km);
+  const double e = (o.apogee_radius_km - o.perigee_radius_km) / (o.apogee_radius_km + o.perigee_radius_km);
+  const double raan = o.raan_deg * kRadPerDeg;
+  const double varpi = raan + o.argument_of_perigee_deg * kRadPerDeg;
+  const double rho = std::tan(0.5 * o.inclination_deg * kRadPerDeg);
+  const Equinoctial el{a,
+                       e * std::sin(varpi),
+                       e * std::cos(varpi),
+                       rho * std::sin(raan),
+                       rho * std::cos(raan),
+                       wrap_pi(varpi + mean_anomaly_rad(e, o.true_anomaly_deg * kRadPerDeg))};
+  return engine::make_state(el, 1.0);
+}
+
+Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled) {
+  AveragedTransferOptions options;
+  options.target_radius_km = request.target_orbit.radius_km;
+  options.thrust_to_mass_n_per_kg = initial_thrust_to_mass_n_per_kg(request);
+  options.specific_impulse_s = request.specific_impulse_s;
+  options.earth_shadow = request.earth_shadow;
+  options.epoch_days_since_j2000_tt = request.epoch_days_since_j2000_tt.value_or(0.0);
+  options.j2 = request.j2;
+  return solve_averaged_minimum_time(start_orbit_of(request), options, cancelled);
+}
+
+Expected<TransferPlan> averaged_plan(const TransferRequest& request, const AveragedTransfer& solution) {
+  TransferPlan plan;
+  plan.strategy = Strategy::kMinimumTime;
+  plan.fidelity = Fidelity::kAveraged;
+  const engine::StateVector x0 = start_state_of(request);
+  Arc arc;
+  arc.kind = ArcKind::kSpiral;
+  arc.phase = Phase::kSpiral;
+  arc.duration_s = solution.time_s;
+  arc.delta_v_mps = solution.delta_v_mps;
+  arc.start = {engine::elements_of(x0), 1.0};
+  arc.end = {solution.final_elements, solution.final_mass_ratio};
+  plan.arcs.push_back(arc);
+  plan.effective_delta_v.spiral_mps = solution.delta_v_mps;
+  plan.effective_delta_v.total_mps = solution.delta_v_mps;
+  plan.transfer_time_s = solution.time_s;
+  plan.final_elements = solution.final_elements;
+  plan.final_mass_ratio = solution.final_mass_ratio;
+  plan.final_orbit = summarize(plan.final_elements);
+  plan.eclipse_time_s = solution.eclipse_time_s;
+  plan.work.revolutions = solution.revolutions;
+  if (!request.initial_elliptical_orbit) {
+    plan.impulsive_delta_v = impulsive_reference(request.initial_orbit, request.target_orbit);
+    plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit, solution.delta_v_mps);
+  }
+  if (request.history_step_s) {
+    const double step = *request.history_step_s;
+    const double samples = std::floor(solution.time_s / step) + 2.0;
+    if (samples > static_cast<double>(kMaxHistorySamples)) {
+      return Error{ErrorCode::kBudgetExceeded,
+                   "history_step_s: the history would exceed " + std::to_string(kMaxHistorySamples) +
+                       " samples (" + format_number(samples) + "); use a larger step",
+                   {}};
+    }
+    auto push = [&](double t_s) {
+      const AveragedPoint pt = solution.trajectory.at(t_s);
+      HistorySample s;
+      s.t_s = t_s;
+      s.elements = pt.elements;
+      s.eccentricity = eccentricity(pt.elements);
+      s.inclination_deg = inclination_rad(pt.elements) * kDegPerRad;
+      s.radius_km = pt.elements.a_km;
+      s.apogee_radius_km = apogee_radius_km(pt.elements);
+      s.perigee_radius_km = perigee_radius_km(pt.elements);
+      s.mass_ratio = pt.mass_ratio;
+      s.thrusting = true;
+      plan.history.push_back(s);
+    };
+    for (std::int64_t n = 0; static_cast<double>(n) * step < solution.time_s; ++n) {
+      push(static_cast<double>(n) * step);
+    }
+    push(solution.time_s);
+  }
+  return plan;
+}
+
+engine::Schedule averaged_steering_schedule(const TransferRequest& request,
+                                            const AveragedTransfer& solution) {
+  // Shared by every copy of the steering law and of the end detector.
+  const auto trajectory = std::make_shared<const AveragedTrajectory>(solution.trajectory);
+  const double duration_s = solution.time_s;
+  const double a_target_km = request.target_orbit.radius_km;
+  // The direction of the averaged path's last approach to the target's semi-major axis.
+  const double approach =
+      trajectory->at(kEndArmedFraction * duration_s).elements.a_km < a_target_km ? 1.0 : -1.0;
+
+  engine::PhaseSpec spec;
+  spec.phase = Phase::kSpiral;
+  spec.burn_kind = ArcKind::kSpiral;
+  spec.fire_at_start = true;
+  spec.steering = [trajectory, approach](const engine::OrbitPoint& pt) -> Vector3 {
+    const double true_longitude = true_longitude_rad(pt.el, pt.eccentric_longitude_rad);
+    const LocalFrame frame = local_frame_fgw(true_longitude);
+    const std::optional<Vector3> u = trajectory->steering_rtn(pt.el, pt.t_s);
+    // Degenerate costates (Bᵀλ = 0) only at isolated points: along-track meanwhile.
+    if (!u) return approach * frame.transverse;
+    return (*u)[0] * frame.radial + (*u)[1] * frame.transverse + (*u)[2] * frame.normal;
+  };
+  const double armed_from_s = kEndArmedFraction * duration_s;
+  spec.end = engine::EventDetector{
+      [approach, a_target_km](const engine::OrbitPoint& pt) { return approach * (pt.el.a_km - a_target_km); },
+      engine::Crossing::kRising,
+      [armed_from_s](const engine::OrbitPoint& pt) { return pt.t_s >= armed_from_s; }};
+
+  engine::Schedule schedule;
+  schedule.start = start_state_of(request);
+  schedule.phases.push_back([spec](const engine::OrbitPoint&) { return spec; });
+  return schedule;
+}
+
+}  // namespace apsis

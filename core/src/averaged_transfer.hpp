@@ -1,0 +1,31 @@
+#pragma once
+
+// Minimum-time transfers through the orbit-averaged model (averaged_minimum_time.hpp), as
+// plan_transfer answers them: FIDELITY_AVERAGED, and the osculating flight of the same optimal
+// steering (FIDELITY_OSCULATING from an elliptical start or below
+// kMinOsculatingThrustToMassNPerKg). Private to core/src.
+
+#include "apsis/averaged_minimum_time.hpp"
+#include "apsis/phase_engine.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis {
+
+// The request's start as an elliptical orbit (a circular initial_orbit has e = 0, its node on
+// the f axis and the start at its node).
+EllipticalStartOrbit start_orbit_of(const TransferRequest& request);
+// The osculating state at the start (mass ratio 1).
+engine::StateVector start_state_of(const TransferRequest& request);
+
+Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled);
+
+// The plan of an averaged solution: one spiral arc, the slow elements as its history.
+Expected<TransferPlan> averaged_plan(const TransferRequest& request, const AveragedTransfer& solution);
+
+// The osculating flight of the averaged optimum's steering: u* = Bᵀλ/|Bᵀλ| at the osculating
+// state, λ the averaged costates at the same time; the spiral ends where the semi-major axis
+// reaches the target's on the averaged path's last approach to it.
+engine::Schedule averaged_steering_schedule(const TransferRequest& request,
+                                            const AveragedTransfer& solution);
+
+}  // namespace apsis

@@ -1,0 +1,147 @@
+// Electric orbit raising through plan_transfer: the averaged fidelity from elliptical starts,
+// thrust and mass in newtons and kilograms, shadow, bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "apsis/constants.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis {
+namespace {
+
+constexpr double kGeoRadiusKm = 42164.0;
+// The landing tolerances at GEO: 1e-3 in e, 0.01° in i, 0.05 % in a.
+constexpr double kLandingEccentricity = 1e-3;
+constexpr double kLandingInclinationDeg = 0.01;
+constexpr double kLandingSemiMajorAxisRel = 5e-4;
+
+// Ariane-type GTO: 250 × 35786 km altitude, argument of perigee 180°.
+EllipticalStartOrbit gto(double inclination_deg) {
+  return {kEarthEquatorialRadiusKm + 250.0, kEarthEquatorialRadiusKm + 35786.0, inclination_deg, 0.0, 180.0, 0.0};
+}
+
+TransferRequest electric(const EllipticalStartOrbit& start, double thrust_to_mass_n_per_kg) {
+  TransferRequest r;
+  r.strategy = Strategy::kMinimumTime;
+  r.initial_elliptical_orbit = start;
+  r.target_orbit = {kGeoRadiusKm, 0.0};
+  r.thrust_to_mass_n_per_kg = thrust_to_mass_n_per_kg;
+  r.specific_impulse_s = 1500.0;
+  r.final_eccentricity_tolerance = kLandingEccentricity;
+  return r;
+}
+
+TransferPlan plan_or_fail(const TransferRequest& request) {
+  auto plan = plan_transfer(request);
+  EXPECT_TRUE(plan.ok()) << (plan.ok() ? "" : plan.error().message);
+  if (!plan.ok()) return {};
+  std::printf("%s: dv %.2f m/s, %.3f d, eclipse %.3f d, revs %.1f, final a %.3f km e %.2e i %.2e deg\n",
+              to_string(plan->fidelity), plan->effective_delta_v.total_mps, plan->transfer_time_s / 86400.0,
+              plan->eclipse_time_s / 86400.0, plan->work.revolutions, plan->final_orbit.semi_major_axis_km,
+              plan->final_orbit.eccentricity, plan->final_orbit.inclination_deg);
+  return std::move(plan).value();
+}
+
+void expect_landed(const TransferPlan& plan, double target_radius_km) {
+  EXPECT_LT(plan.final_orbit.eccentricity, kLandingEccentricity);
+  EXPECT_LT(plan.final_orbit.inclination_deg, kLandingInclinationDeg);
+  EXPECT_NEAR(plan.final_orbit.semi_major_axis_km, target_radius_km, kLandingSemiMajorAxisRel * target_radius_km);
+}
+
+TEST(AveragedTransfer, GtoToGeoIsPlannedAveragedByDefault) {
+  const TransferPlan plan = plan_or_fail(electric(gto(6.0), 1e-4));
+  EXPECT_EQ(plan.fidelity, Fidelity::kAveraged);
+  EXPECT_EQ(plan.strategy, Strategy::kMinimumTime);
+  // The figure for this transfer, from its own indirect averaged solver: 2202 m/s.
+  EXPECT_NEAR(plan.effective_delta_v.total_mps, 2202.0, 0.01 * 2202.0);
+  expect_landed(plan, kGeoRadiusKm);
+  ASSERT_EQ(plan.arcs.size(), 1u);
+  EXPECT_EQ(plan.arcs[0].kind, ArcKind::kSpiral);
+  EXPECT_FALSE(plan.bounds.has_value());  // the bounds are those of circular orbits
+  EXPECT_FALSE(plan.impulsive_delta_v.has_value());
+}
+
+TEST(AveragedTransfer, LeoAtElectricThrustMatchesTheCircularOptimum) {
+  TransferRequest r;
+  r.strategy = Strategy::kMinimumTime;
+  r.thrust_to_mass_n_per_kg = 1e-4;
+  const TransferPlan plan = plan_or_fail(r);
+  EXPECT_EQ(plan.fidelity, Fidelity::kAveraged);
+  ASSERT_TRUE(plan.bounds.has_value());
+  // The averaged circular optimum (bounds.cpp, itself checked against a direct NLopt oracle).
+  EXPECT_NEAR(plan.effective_delta_v.total_mps, plan.bounds->low_thrust_limit_mps, 1e-3 * plan.bounds->low_thrust_limit_mps);
+}
+
+// Mass in kilograms, thrust in newtons: a 2-tonne satellite with two 165 mN thrusters.
+TEST(AveragedTransfer, ThrustInNewtonsGivesThePropellantInKilograms) {
+  TransferRequest by_ratio = electric(gto(27.0), 0.33 / 2000.0);
+  by_ratio.specific_impulse_s = 3500.0;
+  TransferRequest by_mass = by_ratio;
+  by_mass.thrust_to_mass_n_per_kg = 0.0;
+  by_mass.thrust_n = 0.33;
+  by_mass.initial_mass_kg = 2000.0;
+  const TransferPlan a = plan_or_fail(by_ratio);
+  const TransferPlan b = plan_or_fail(by_mass);
+  EXPECT_DOUBLE_EQ(a.effective_delta_v.total_mps, b.effective_delta_v.total_mps);
+  EXPECT_FALSE(a.propellant_mass_kg.has_value());
+  ASSERT_TRUE(b.propellant_mass_kg && b.final_mass_kg);
+  EXPECT_NEAR(*b.final_mass_kg, 2000.0 * b.final_mass_ratio, 1e-9);
+  EXPECT_NEAR(*b.propellant_mass_kg + *b.final_mass_kg, 2000.0, 1e-9);
+  // The rocket equation on the reported Δv.
+  const double c_mps = 3500.0 * kStandardGravityMps2;
+  EXPECT_NEAR(*b.propellant_mass_kg, 2000.0 * (1.0 - std::exp(-b.effective_delta_v.total_mps / c_mps)), 1e-6);
+}
+
+TEST(AveragedTransfer, ShadowLengthensTheTransferAndLandsOnTheSameOrbit) {
+  TransferRequest lit = electric(gto(6.0), 1.5e-4);
+  lit.epoch_days_since_j2000_tt = 6368.5;  // 2017-06-08
+  TransferRequest shadowed = lit;
+  shadowed.earth_shadow = true;
+  const TransferPlan a = plan_or_fail(lit);
+  const TransferPlan b = plan_or_fail(shadowed);
+  EXPECT_EQ(a.eclipse_time_s, 0.0);
+  EXPECT_GT(b.eclipse_time_s, 0.0);
+  EXPECT_GT(b.transfer_time_s, a.transfer_time_s);
+  // Engine off in the shadow: the thrusting time is what it was without the shadow, to the
+  // change of the optimal path.
+  EXPECT_NEAR(b.transfer_time_s - b.eclipse_time_s, a.transfer_time_s, 0.02 * a.transfer_time_s);
+  expect_landed(b, kGeoRadiusKm);
+}
+
+TEST(AveragedTransfer, BadInputNamesTheField) {
+  auto field_of = [](const TransferRequest& r) -> std::string {
+    const auto violations = validate(r);
+    return violations.empty() ? "" : violations.front().field;
+  };
+  TransferRequest r = electric(gto(6.0), 1e-4);
+  r.initial_elliptical_orbit->apogee_radius_km = 6500.0;  // below the perigee
+  EXPECT_EQ(field_of(r), "initial_elliptical_orbit.apogee_radius_km");
+  r = electric(gto(6.0), 1e-4);
+  r.initial_elliptical_orbit->perigee_radius_km = kEarthEquatorialRadiusKm + 50.0;
+  EXPECT_EQ(field_of(r), "initial_elliptical_orbit.perigee_radius_km");
+  r = electric(gto(6.0), 0.0);
+  r.thrust_n = 0.3;
+  EXPECT_EQ(field_of(r), "thrust_n");  // without a mass
+  r = electric(gto(6.0), 1e-4);
+  r.thrust_n = 0.3;
+  r.initial_mass_kg = 2000.0;
+  EXPECT_EQ(field_of(r), "thrust_n");  // both forms of the thrust
+  r = electric(gto(6.0), 1e-4);
+  r.earth_shadow = true;
+  EXPECT_EQ(field_of(r), "epoch");
+  r = electric(gto(6.0), 1e-4);
+  r.strategy = Strategy::kSpencerCulp;
+  EXPECT_EQ(field_of(r), "initial_elliptical_orbit");
+  TransferRequest low;
+  low.thrust_to_mass_n_per_kg = 1e-4;  // the paper's strategy at 1e-4 N/kg
+  EXPECT_EQ(field_of(low), "thrust_to_mass_n_per_kg");
+  low.thrust_to_mass_n_per_kg = 5e-6;
+  low.strategy = Strategy::kMinimumTime;
+  EXPECT_EQ(field_of(low), "thrust_to_mass_n_per_kg");
+}
+
+}  // namespace
+}  // namespace apsis
