@@ -115,6 +115,30 @@ void add_epoch_options(CLI::App* app, apsis::client::TransferInputs& in, std::st
              "RAAN of the initial orbit, degrees (default 0: the ascending node on EME2000 +x)");
 }
 
+// The elliptical start, the spacecraft in kg and N, shadow, J2 and the fidelity (plan, sweep,
+// export).
+void add_electric_options(CLI::App* app, apsis::client::TransferInputs& in, std::string& fidelity) {
+  add_double(app, "--initial-perigee-radius-km", in.initial_perigee_radius_km,
+             "Perigee radius of an elliptical start orbit (with --initial-apogee-radius-km; "
+             "instead of --initial-radius-km; minimum-time only)");
+  add_double(app, "--initial-apogee-radius-km", in.initial_apogee_radius_km,
+             "Apogee radius of an elliptical start orbit");
+  add_double(app, "--initial-argument-of-perigee-deg", in.initial_argument_of_perigee_deg,
+             "Argument of perigee of the elliptical start (default 0; 180 for an Ariane GTO)");
+  add_double(app, "--initial-true-anomaly-deg", in.initial_true_anomaly_deg,
+             "True anomaly of the start on the elliptical orbit (default 0, at perigee)");
+  add_double(app, "--mass-kg", in.mass_kg,
+             "Initial mass in kg: the plan then reports propellant and final mass in kg");
+  add_double(app, "--thrust-n", in.thrust_n,
+             "Thrust in newtons (with --mass-kg, instead of --thrust-to-mass)");
+  app->add_flag("--earth-shadow", in.earth_shadow,
+                "Engine off in the Earth's shadow (needs --epoch; averaged fidelity)");
+  app->add_flag("--j2", in.j2, "Model the Earth's oblateness J2 (averaged fidelity)");
+  app->add_option("--fidelity", fidelity,
+                  "averaged or osculating (default: the planner chooses, and reports it)")
+      ->check(CLI::IsMember({"averaged", "osculating"}));
+}
+
 void apply_placement(const std::string& placement, apsis::client::TransferInputs& in) {
   if (placement == "apsides-on-nodes") {
     in.first_burn_placement = v1::FIRST_BURN_PLACEMENT_APSIDES_ON_NODES;
@@ -344,13 +368,18 @@ int main(int argc, char** argv) {
   std::string placement;
   std::string strategy;
 
+  std::string time_system;
+  std::string fidelity;
+
   auto* plan = app.add_subcommand("plan", "Plan one transfer");
   double thrust_to_mass_n_per_kg = 0.0;
-  plan->add_option("--thrust-to-mass", thrust_to_mass_n_per_kg,
-                   "Initial thrust-to-mass ratio T/m0 in N/kg")
-      ->required();
+  auto* plan_thrust = plan->add_option("--thrust-to-mass", thrust_to_mass_n_per_kg,
+                                       "Initial thrust-to-mass ratio T/m0 in N/kg (or --thrust-n "
+                                       "with --mass-kg)");
   add_transfer_options(plan, inputs, placement);
   add_strategy_options(plan, inputs, strategy);
+  add_epoch_options(plan, inputs, time_system);
+  add_electric_options(plan, inputs, fidelity);
 
   auto* sweep = app.add_subcommand("sweep", "Plan the transfer at many thrust levels (Table 1)");
   std::vector<double> thrust_levels;
@@ -371,6 +400,8 @@ int main(int argc, char** argv) {
       ->type_name("N");
   add_transfer_options(sweep, inputs, placement);
   add_strategy_options(sweep, inputs, strategy);
+  add_epoch_options(sweep, inputs, time_system);
+  add_electric_options(sweep, inputs, fidelity);
 
   auto* trade = app.add_subcommand(
       "trade",
@@ -461,10 +492,10 @@ int main(int argc, char** argv) {
                              "OBJECT_NAME (default: APSIS TRANSFER)");
   export_command->add_option("--object-id", export_inputs.object_id,
                              "OBJECT_ID (default: APSIS-0001)");
-  std::string time_system;
   add_transfer_options(export_command, inputs, placement);
   add_strategy_options(export_command, inputs, strategy);
   add_epoch_options(export_command, inputs, time_system);
+  add_electric_options(export_command, inputs, fidelity);
   export_command->footer("--history-step-s is the sampling between arc boundaries (default 60 s).");
 
   auto* health = app.add_subcommand(
@@ -486,6 +517,14 @@ int main(int argc, char** argv) {
     }
     apply_placement(placement, inputs);
     if (!strategy.empty()) inputs.strategy = apsis::client::parse_strategy(strategy);
+    if (!fidelity.empty()) inputs.fidelity = apsis::client::parse_fidelity(fidelity);
+    if (!time_system.empty()) inputs.time_system = apsis::client::parse_time_system(time_system);
+    if (*sweep && inputs.thrust_n) {
+      throw apsis::client::UsageError("sweep takes --thrust-levels in N/kg, not --thrust-n");
+    }
+    if (*plan && plan_thrust->count() == 0 && !inputs.thrust_n) {
+      throw apsis::client::UsageError("plan needs --thrust-to-mass, or --thrust-n with --mass-kg");
+    }
     const auto format = apsis::client::parse_output_format(global.format);
     const auto target = apsis::client::parse_server(global.server);
 

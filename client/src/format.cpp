@@ -176,19 +176,26 @@ std::string plan_table(const v1::PlanTransferResponse& plan) {
   out += "\n";
   out +=
       sweep_row("Effective", layout.columns(plan.effective_delta_v()), std::nullopt, false) + "\n";
-  out += sweep_row("3 Impulse Approx.", layout.columns(plan.impulsive_delta_v()), std::nullopt,
-                   false) +
-         "\n";
-  const auto& bounds = plan.bounds();
-  out += total_only_row("Impulsive optimum", fmt::format("{:.1f}", bounds.impulsive_optimum_mps()),
-                        layout);
-  out += total_only_row("Low-thrust limit", fmt::format("{:.1f}", bounds.low_thrust_limit_mps()),
-                        layout);
-  out += total_only_row("Edelbaum", fmt::format("{:.1f}", bounds.edelbaum_mps()), layout);
-  out +=
-      total_only_row("Gap to optimum",
-                     fmt::format("{:+.2f} %", bounds.gap_to_impulsive_optimum_percent()), layout);
+  // Both are absent for an elliptical start (they are those of circular orbits).
+  if (plan.has_impulsive_delta_v()) {
+    out += sweep_row("3 Impulse Approx.", layout.columns(plan.impulsive_delta_v()), std::nullopt,
+                     false) +
+           "\n";
+  }
+  if (plan.has_bounds()) {
+    const auto& bounds = plan.bounds();
+    out += total_only_row("Impulsive optimum", fmt::format("{:.1f}", bounds.impulsive_optimum_mps()),
+                          layout);
+    out += total_only_row("Low-thrust limit", fmt::format("{:.1f}", bounds.low_thrust_limit_mps()),
+                          layout);
+    out += total_only_row("Edelbaum", fmt::format("{:.1f}", bounds.edelbaum_mps()), layout);
+    out +=
+        total_only_row("Gap to optimum",
+                       fmt::format("{:+.2f} %", bounds.gap_to_impulsive_optimum_percent()), layout);
+  }
   out += "\n";
+  out += fmt::format("{:<{}}{}\n", "Fidelity", kLabelWidth,
+                     plan.fidelity() == v1::FIDELITY_AVERAGED ? "averaged" : "osculating");
   const auto& orbit = plan.final_orbit();
   out += fmt::format("{:<{}}{}\n", "Transfer time", kLabelWidth,
                      duration_text(plan.transfer_time_s()));
@@ -197,6 +204,15 @@ std::string plan_table(const v1::PlanTransferResponse& plan) {
       "Final orbit", kLabelWidth, orbit.semi_major_axis_km(), orbit.eccentricity(),
       orbit.inclination_deg(), orbit.apogee_radius_km(), orbit.perigee_radius_km());
   out += fmt::format("{:<{}}{:.5f}\n", "Final mass ratio", kLabelWidth, plan.final_mass_ratio());
+  if (plan.has_propellant_mass_kg() && plan.has_final_mass_kg()) {
+    out += fmt::format("{:<{}}{:.1f} kg (final mass {:.1f} kg)\n", "Propellant", kLabelWidth,
+                       plan.propellant_mass_kg(), plan.final_mass_kg());
+  }
+  if (plan.eclipse_time_s() > 0.0) {
+    out += fmt::format("{:<{}}{}\n", "Eclipse", kLabelWidth,
+                       duration_text(plan.eclipse_time_s()));
+  }
+  out += fmt::format("{:<{}}{:.4f} deg\n", "Final RAAN", kLabelWidth, plan.final_raan_deg());
   const auto& pc = plan.plane_change();
   if (pc.window_count() > 0 || plan.strategy() == v1::STRATEGY_SPENCER_CULP ||
       plan.strategy() == v1::STRATEGY_UNSPECIFIED) {

@@ -12,6 +12,28 @@ void set_orbit(const std::optional<double>& radius_km, const std::optional<doubl
   orbit->set_inclination_deg(inclination_deg.value_or(paper.inclination_deg));
 }
 
+// An elliptical start replaces the circular one: both radii, the inclination (the paper's when
+// not given, as for a circular start) and the orientation.
+template <typename Request>
+bool fill_elliptical_start(const TransferInputs& in, Request* request) {
+  if (!in.initial_perigee_radius_km && !in.initial_apogee_radius_km) return false;
+  if (!in.initial_perigee_radius_km || !in.initial_apogee_radius_km) {
+    throw UsageError("--initial-perigee-radius-km and --initial-apogee-radius-km go together");
+  }
+  if (in.initial_radius_km) {
+    throw UsageError("--initial-radius-km is a circular start; an elliptical one takes "
+                     "--initial-perigee-radius-km and --initial-apogee-radius-km instead");
+  }
+  apsis::v1::EllipticalOrbit* orbit = request->mutable_initial_elliptical_orbit();
+  orbit->set_perigee_radius_km(*in.initial_perigee_radius_km);
+  orbit->set_apogee_radius_km(*in.initial_apogee_radius_km);
+  orbit->set_inclination_deg(in.initial_inclination_deg.value_or(kPaperInitialOrbit.inclination_deg));
+  orbit->set_raan_deg(in.initial_raan_deg.value_or(0.0));
+  orbit->set_argument_of_perigee_deg(in.initial_argument_of_perigee_deg.value_or(0.0));
+  orbit->set_true_anomaly_deg(in.initial_true_anomaly_deg.value_or(0.0));
+  return true;
+}
+
 // The fields every request message shares.
 template <typename Request>
 void fill_transfer(const TransferInputs& in, Request* request) {
@@ -39,6 +61,14 @@ void fill_common(const TransferInputs& in, Request* request) {
   if (in.first_burn_placement) request->set_first_burn_placement(*in.first_burn_placement);
   if (in.epoch) request->set_epoch(*in.epoch);
   if (in.time_system) request->set_time_system(*in.time_system);
+  if (in.mass_kg) request->set_initial_mass_kg(*in.mass_kg);
+  request->set_earth_shadow(in.earth_shadow);
+  request->set_j2(in.j2);
+  if (in.fidelity) request->set_fidelity(*in.fidelity);
+  if (fill_elliptical_start(in, request)) {
+    request->clear_initial_orbit();
+    return;
+  }
   if (in.initial_raan_deg) request->set_initial_raan_deg(*in.initial_raan_deg);
 }
 
@@ -69,6 +99,13 @@ apsis::v1::Strategy parse_strategy(std::string_view name) {
   }
   throw UsageError("unknown strategy '" + std::string(name) +
                    "' (spencer-culp, minimum-time or minimum-propellant)");
+}
+
+apsis::v1::Fidelity parse_fidelity(std::string_view name) {
+  const std::string key = lower(name);
+  if (key == "averaged") return apsis::v1::FIDELITY_AVERAGED;
+  if (key == "osculating") return apsis::v1::FIDELITY_OSCULATING;
+  throw UsageError("unknown fidelity '" + std::string(name) + "' (averaged or osculating)");
 }
 
 apsis::v1::TimeSystem parse_time_system(std::string_view name) {
@@ -123,6 +160,11 @@ apsis::v1::PlanTransferRequest make_plan_request(const TransferInputs& inputs,
   apsis::v1::PlanTransferRequest request;
   fill_common(inputs, &request);
   request.set_thrust_to_mass_n_per_kg(thrust_to_mass_n_per_kg);
+  if (inputs.thrust_n) {
+    if (thrust_to_mass_n_per_kg != 0.0) throw UsageError("give --thrust-to-mass or --thrust-n with --mass-kg, not both");
+    if (!inputs.mass_kg) throw UsageError("--thrust-n needs --mass-kg");
+    request.set_thrust_n(*inputs.thrust_n);
+  }
   return request;
 }
 
@@ -158,6 +200,13 @@ apsis::v1::PlanTransferRequest plan_request_for_level(
   request.set_epoch(sweep.epoch());
   request.set_time_system(sweep.time_system());
   request.set_initial_raan_deg(sweep.initial_raan_deg());
+  if (sweep.has_initial_elliptical_orbit()) {
+    *request.mutable_initial_elliptical_orbit() = sweep.initial_elliptical_orbit();
+  }
+  request.set_initial_mass_kg(sweep.initial_mass_kg());
+  request.set_earth_shadow(sweep.earth_shadow());
+  request.set_j2(sweep.j2());
+  request.set_fidelity(sweep.fidelity());
   return request;
 }
 

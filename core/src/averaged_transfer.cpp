@@ -1,6 +1,10 @@
-#include "averaged_transfer.hpp"
+#include "apsis/averaged_transfer.hpp"
 
+#include <array>
 #include <cmath>
+#include <deque>
+#include <mutex>
+#include <optional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -53,6 +57,56 @@ engine::StateVector start_state_of(const TransferRequest& request) {
   return engine::make_state(el, 1.0);
 }
 
+namespace {
+
+// The shooting unknowns of recent solves, by everything but the thrust level. Without shadow
+// and J2 the scaled averaged problem does not depend on T/m0 (averaged_minimum_time.hpp), so a
+// sweep over thrust levels, or a repeated plan, solves in one shooting evaluation from them;
+// with shadow or J2 they are a close first guess. A guess that fails costs one shooting and the
+// solve falls back to the continuation, so the cache changes the work done, never the answer's
+// tolerance.
+class WarmStarts {
+ public:
+  using Key = std::array<double, 10>;
+  static Key key_of(const TransferRequest& request) {
+    const EllipticalStartOrbit o = start_orbit_of(request);
+    return {o.perigee_radius_km, o.apogee_radius_km, o.inclination_deg, o.raan_deg,
+            o.argument_of_perigee_deg, request.target_orbit.radius_km, request.specific_impulse_s,
+            request.earth_shadow ? 1.0 : 0.0, request.j2 ? 1.0 : 0.0,
+            request.epoch_days_since_j2000_tt.value_or(0.0)};
+  }
+  std::optional<Eigen::VectorXd> find(const Key& key) {
+    const std::lock_guard lock(mutex_);
+    for (const auto& [k, z] : entries_) {
+      if (k == key) return z;
+    }
+    return std::nullopt;
+  }
+  void store(const Key& key, const Eigen::VectorXd& z) {
+    const std::lock_guard lock(mutex_);
+    for (auto& [k, stored] : entries_) {
+      if (k == key) {
+        stored = z;
+        return;
+      }
+    }
+    if (entries_.size() >= kCapacity) entries_.pop_front();
+    entries_.emplace_back(key, z);
+  }
+
+ private:
+  static constexpr std::size_t kCapacity = 64;
+  std::mutex mutex_;
+  std::deque<std::pair<Key, Eigen::VectorXd>> entries_;
+};
+
+WarmStarts& warm_starts() {
+  static WarmStarts cache;
+  return cache;
+}
+
+}  // namespace
+
 Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled) {
   AveragedTransferOptions options;
   options.target_radius_km = request.target_orbit.radius_km;
@@ -61,7 +115,11 @@ Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const 
   options.earth_shadow = request.earth_shadow;
   options.epoch_days_since_j2000_tt = request.epoch_days_since_j2000_tt.value_or(0.0);
   options.j2 = request.j2;
-  return solve_averaged_minimum_time(start_orbit_of(request), options, cancelled);
+  const WarmStarts::Key key = WarmStarts::key_of(request);
+  options.warm_start = warm_starts().find(key);
+  auto solution = solve_averaged_minimum_time(start_orbit_of(request), options, cancelled);
+  if (solution) warm_starts().store(key, solution->shooting_unknowns);
+  return solution;
 }
 
 Expected<TransferPlan> averaged_plan(const TransferRequest& request, const AveragedTransfer& solution) {

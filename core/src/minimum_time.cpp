@@ -28,7 +28,7 @@
 #include <string>
 #include <utility>
 
-#include "averaged_transfer.hpp"
+#include "apsis/averaged_transfer.hpp"
 #include "format_number.hpp"
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"

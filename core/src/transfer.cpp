@@ -11,7 +11,7 @@
 #include "apsis/constants.hpp"
 #include "apsis/phase_engine.hpp"
 #include "apsis/strategy.hpp"
-#include "averaged_transfer.hpp"
+#include "apsis/averaged_transfer.hpp"
 #include "format_number.hpp"
 
 namespace apsis {
@@ -147,7 +147,7 @@ double initial_thrust_to_mass_n_per_kg(const TransferRequest& request) {
 Fidelity resolved_fidelity(const TransferRequest& request) {
   if (request.fidelity != Fidelity::kAutomatic) return request.fidelity;
   const bool many_revolutions =
-      initial_thrust_to_mass_n_per_kg(request) <= kAutomaticAveragedThrustToMassNPerKg;
+      initial_thrust_to_mass_n_per_kg(request) < kAutomaticAveragedThrustToMassNPerKg;
   const bool averaged_only = request.earth_shadow || request.j2;
   if (request.strategy == Strategy::kMinimumTime &&
       (many_revolutions || averaged_only || request.initial_elliptical_orbit)) {

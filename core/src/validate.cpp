@@ -118,11 +118,13 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
                "is modelled by the averaged fidelity only (FIDELITY_AVERAGED or unspecified)");
   }
   if (averaged && initial_thrust_to_mass_n_per_kg(request) > kMaxAveragedThrustToMassNPerKg) {
-    check.fail("fidelity", "the averaged model needs T/m0 at most " + format_number(kMaxAveragedThrustToMassNPerKg) +
+    check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg", "the averaged model needs T/m0 at most " + format_number(kMaxAveragedThrustToMassNPerKg) +
                                " N/kg (fewer revolutions than that are not a many-revolution transfer)");
   }
-  if (request.strategy != Strategy::kMinimumTime &&
-      initial_thrust_to_mass_n_per_kg(request) < kMinOsculatingThrustToMassNPerKg) {
+  const double ratio = initial_thrust_to_mass_n_per_kg(request);
+  // (Out of range altogether is validate_spacecraft's violation.)
+  if (request.strategy != Strategy::kMinimumTime && ratio >= kMinThrustToMassNPerKg &&
+      ratio < kMinOsculatingThrustToMassNPerKg) {
     check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg",
                "below " + format_number(kMinOsculatingThrustToMassNPerKg) +
                    " N/kg only STRATEGY_MINIMUM_TIME is planned");

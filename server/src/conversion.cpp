@@ -44,11 +44,49 @@ TransferRequest transfer_inputs(const Message& message) {
   return request;
 }
 
-// PlanTransferRequest and SweepThrustLevelsRequest also share the history, placement, strategy
-// and time limit.
+Fidelity to_core(v1::Fidelity fidelity) {
+  // Unknown values are rejected by validation before conversion matters.
+  switch (fidelity) {
+    case v1::FIDELITY_AVERAGED:
+      return Fidelity::kAveraged;
+    case v1::FIDELITY_OSCULATING:
+      return Fidelity::kOsculating;
+    default:
+      return Fidelity::kAutomatic;
+  }
+}
+
+TimeSystem to_core(v1::TimeSystem system);
+
+// The start orbit, the spacecraft's mass and the force model (electric orbit raising).
+template <typename Message>
+void electric_inputs(const Message& message, TransferRequest& request) {
+  if (message.has_initial_elliptical_orbit()) {
+    const v1::EllipticalOrbit& o = message.initial_elliptical_orbit();
+    request.initial_elliptical_orbit =
+        EllipticalStartOrbit{o.perigee_radius_km(), o.apogee_radius_km(), o.inclination_deg(),
+                             o.raan_deg(), o.argument_of_perigee_deg(), o.true_anomaly_deg()};
+  }
+  if (message.initial_mass_kg() != 0.0) request.initial_mass_kg = message.initial_mass_kg();
+  request.earth_shadow = message.earth_shadow();
+  request.j2 = message.j2();
+  request.fidelity = to_core(message.fidelity());
+  if (!message.epoch().empty()) {
+    // An unparsable epoch or unknown time system is reported by the placement's validation.
+    const TimeSystem system =
+        v1::TimeSystem_IsValid(message.time_system()) ? to_core(message.time_system()) : TimeSystem::kUtc;
+    if (Expected<Epoch> epoch = parse_iso8601(message.epoch(), system, "epoch")) {
+      request.epoch_days_since_j2000_tt = days_since_j2000_tt(*epoch);
+    }
+  }
+}
+
+// PlanTransferRequest and SweepThrustLevelsRequest also share the history, placement, strategy,
+// time limit, start orbit, spacecraft and force model.
 template <typename Message>
 TransferRequest common_inputs(const Message& message) {
   TransferRequest request = transfer_inputs(message);
+  electric_inputs(message, request);
   if (message.history_step_s() != 0.0) request.history_step_s = message.history_step_s();
   request.options.first_burn_placement = to_core(message.first_burn_placement());
   request.strategy = to_core(message.strategy());
@@ -223,6 +261,7 @@ void to_proto(const OrbitSummary& orbit, v1::OrbitSummary* out) {
 TransferRequest to_core(const v1::PlanTransferRequest& request) {
   TransferRequest core = common_inputs(request);
   core.thrust_to_mass_n_per_kg = request.thrust_to_mass_n_per_kg();
+  if (request.thrust_n() != 0.0) core.thrust_n = request.thrust_n();
   return core;
 }
 
@@ -264,6 +303,11 @@ void to_proto(const TransferPlan& plan, const std::string& served_by, v1::PlanTr
   out->set_strategy(to_proto(plan.strategy));
   if (plan.bounds) to_proto(*plan.bounds, out->mutable_bounds());
   out->set_initial_argument_of_latitude_deg(initial_argument_of_latitude_deg(plan));
+  out->set_fidelity(plan.fidelity == Fidelity::kAveraged ? v1::FIDELITY_AVERAGED : v1::FIDELITY_OSCULATING);
+  out->set_eclipse_time_s(plan.eclipse_time_s);
+  if (plan.propellant_mass_kg) out->set_propellant_mass_kg(*plan.propellant_mass_kg);
+  if (plan.final_mass_kg) out->set_final_mass_kg(*plan.final_mass_kg);
+  out->set_final_raan_deg(plan.final_raan_deg);
   if (with_history) {
     out->mutable_history()->Reserve(static_cast<int>(plan.history.size()));
     for (const HistorySample& sample : plan.history) to_proto(sample, out->add_history());

@@ -66,6 +66,32 @@ void check_placement_inputs(const Message& message, std::vector<FieldViolation>*
   }
 }
 
+// The two forms of the start orbit, and the fidelity (PlanTransfer and sweep requests).
+template <typename Message>
+void check_electric_inputs(const Message& message, std::vector<FieldViolation>* out) {
+  if (message.has_initial_orbit() && message.has_initial_elliptical_orbit()) {
+    out->push_back({"initial_elliptical_orbit", "give initial_orbit or initial_elliptical_orbit, not both"});
+  }
+  if (message.has_initial_elliptical_orbit() && message.initial_raan_deg() != 0.0) {
+    out->push_back({"initial_raan_deg",
+                    "with initial_elliptical_orbit the node is initial_elliptical_orbit.raan_deg; leave "
+                    "initial_raan_deg at 0"});
+  }
+  if (!v1::Fidelity_IsValid(message.fidelity())) {
+    out->push_back({"fidelity", "unknown value " + std::to_string(message.fidelity())});
+  }
+}
+
+// One violation per field: the first found (an unparsable epoch with earth_shadow is also an
+// absent epoch to core; the request is told once).
+void keep_first_per_field(std::vector<FieldViolation>& violations) {
+  std::vector<FieldViolation> kept;
+  for (FieldViolation& v : violations) {
+    if (!names(kept, v.field)) kept.push_back(std::move(v));
+  }
+  violations = std::move(kept);
+}
+
 // A KVN value or file name: printable ASCII (no line breaks, which would end the KVN line)
 // within `max_length`, and none of `forbidden`.
 void check_text(const std::string& text, const std::string& field, std::size_t max_length,
@@ -182,16 +208,19 @@ std::vector<FieldViolation> wire_type_violations(const google::protobuf::Message
 }
 
 double min_transfer_time_s(const TransferRequest& request) {
-  const double r1_km = request.initial_orbit.radius_km;
+  // From an elliptical start, the circle through its apogee: a low estimate of the cost (it is
+  // only used to reject a history step that must give too many samples).
+  const double r1_km = request.initial_elliptical_orbit ? request.initial_elliptical_orbit->apogee_radius_km
+                                                        : request.initial_orbit.radius_km;
   const double r2_km = request.target_orbit.radius_km;
   const double v1_kmps = std::sqrt(kMuEarthKm3PerS2 / r1_km);
   const double v2_kmps = std::sqrt(kMuEarthKm3PerS2 / r2_km);
   const double hohmann_kmps = v1_kmps * (std::sqrt(2.0 * r2_km / (r1_km + r2_km)) - 1.0) +
                               v2_kmps * (1.0 - std::sqrt(2.0 * r1_km / (r1_km + r2_km)));
   const double biparabolic_kmps = (std::sqrt(2.0) - 1.0) * (v1_kmps + v2_kmps);
-  const double min_delta_v_mps = std::min(hohmann_kmps, biparabolic_kmps) * kMetersPerKm;
+  const double min_delta_v_mps = std::max(0.0, std::min(hohmann_kmps, biparabolic_kmps) * kMetersPerKm);
   const double exhaust_speed_mps = request.specific_impulse_s * kStandardGravityMps2;
-  return exhaust_speed_mps / request.thrust_to_mass_n_per_kg *
+  return exhaust_speed_mps / initial_thrust_to_mass_n_per_kg(request) *
          -std::expm1(-min_delta_v_mps / exhaust_speed_mps);
 }
 
@@ -203,6 +232,8 @@ std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request
   for (FieldViolation& v : validate(core)) violations.push_back(std::move(v));
   check_time_limit(request.max_transfer_time_s(), kTimeLimitField, &violations);
   check_placement_inputs(request, &violations);
+  check_electric_inputs(request, &violations);
+  keep_first_per_field(violations);
   if (violations.empty() && core.history_step_s.has_value()) {
     const double samples = min_history_samples(min_transfer_time_s(core), *core.history_step_s);
     if (samples > static_cast<double>(kMaxHistorySamplesPerPlan)) {
@@ -283,6 +314,11 @@ std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& r
   }
   check_time_limit(request.max_transfer_time_s(), kTimeLimitField, &violations);
   check_placement_inputs(request, &violations);
+  check_electric_inputs(request, &violations);
+  keep_first_per_field(violations);
+  if (request.thrust_n() != 0.0) {
+    violations.push_back({"thrust_n", "a sweep's levels are thrust_to_mass_n_per_kg; leave thrust_n at 0"});
+  }
   const int level_count = request.thrust_to_mass_n_per_kg_size();
   if (level_count > kMaxThrustLevelsPerSweep) {
     violations.push_back({kThrustField, std::to_string(level_count) + " levels; at most " +

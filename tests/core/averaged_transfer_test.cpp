@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <string>
 
+#include "apsis/averaged_transfer.hpp"
 #include "apsis/constants.hpp"
+#include "apsis/phase_engine.hpp"
 #include "apsis/transfer.hpp"
 
 namespace apsis {
@@ -109,6 +111,57 @@ TEST(AveragedTransfer, ShadowLengthensTheTransferAndLandsOnTheSameOrbit) {
   // change of the optimal path.
   EXPECT_NEAR(b.transfer_time_s - b.eclipse_time_s, a.transfer_time_s, 0.02 * a.transfer_time_s);
   expect_landed(b, kGeoRadiusKm);
+}
+
+// The averaged model against the full osculating propagation of the same steering (u* = Bᵀλ/|Bᵀλ|
+// with the averaged costates at the same time, the osculating elements in B), flown until the
+// semi-major axis reaches the target's: Δv and transfer time agree within 0.5 % (the issue's
+// figure). The flight is open loop, so its final e and i are printed, not required here.
+constexpr double kFidelityAgreementRel = 5e-3;
+
+void expect_fidelities_agree(const TransferRequest& request, double agreement_rel) {
+  auto averaged = solve_averaged(request, {});
+  ASSERT_TRUE(averaged.ok()) << averaged.error().message;
+  const engine::Schedule schedule = averaged_steering_schedule(request, *averaged);
+  const engine::Propulsion propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
+                                      request.specific_impulse_s * kStandardGravityMps2 / 1000.0};
+  engine::IntegratorSettings settings;
+  settings.abs_tol = 1e-10;
+  settings.rel_tol = 1e-10;
+  auto flown = engine::fly(schedule, propulsion, settings, {}, nullptr);
+  ASSERT_TRUE(flown.ok()) << flown.error().message;
+  const double dv_mps = propulsion.delta_v_mps(1.0, flown->x[6]);
+  const OrbitSummary end = summarize(engine::elements_of(flown->x));
+  std::printf("T/m0 %.0e: averaged %.2f m/s %.4f d; osculating %.2f m/s %.4f d (%+.3f %%, %+.3f %%), %zu arcs, "
+              "final e %.2e i %.4f deg a %.1f km\n",
+              request.thrust_to_mass_n_per_kg, averaged->delta_v_mps, averaged->time_s / 86400.0, dv_mps,
+              flown->t_s / 86400.0, (dv_mps / averaged->delta_v_mps - 1.0) * 100.0,
+              (flown->t_s / averaged->time_s - 1.0) * 100.0, flown->arcs.size(), end.eccentricity,
+              end.inclination_deg, end.semi_major_axis_km);
+  EXPECT_NEAR(dv_mps, averaged->delta_v_mps, agreement_rel * averaged->delta_v_mps);
+  EXPECT_NEAR(flown->t_s, averaged->time_s, agreement_rel * averaged->time_s);
+}
+
+TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringAgreesFromLeo) {
+  TransferRequest r;
+  r.strategy = Strategy::kMinimumTime;
+  r.target_orbit = {kGeoRadiusKm, 0.0};
+  r.specific_impulse_s = 1500.0;
+  for (const double level : {1e-3, 1e-4}) {
+    r.thrust_to_mass_n_per_kg = level;
+    expect_fidelities_agree(r, kFidelityAgreementRel);
+  }
+}
+
+// From a GTO (e = 0.73) the averaged model drops larger short-period terms: at 1e-4 N/kg the
+// open-loop osculating flight reaches the target's semi-major axis 0.55 % sooner and cheaper
+// than the averaged plan (measured), over the 0.5 %; this bounds it at 1 % so that a
+// regression shows. At 1e-3 N/kg (33 revolutions) the disagreement is 6 %: not a
+// many-revolution transfer.
+constexpr double kGtoFidelityAgreementRel = 1e-2;
+
+TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringFromGto) {
+  expect_fidelities_agree(electric(gto(6.0), 1e-4), kGtoFidelityAgreementRel);
 }
 
 TEST(AveragedTransfer, BadInputNamesTheField) {

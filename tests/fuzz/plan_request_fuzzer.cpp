@@ -79,7 +79,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const double undone_mps =
       v_target_mps * (core.final_eccentricity_tolerance + apsis::kTargetSemiMajorAxisMargin +
                       apsis::kTargetInclinationToleranceDeg * apsis::kRadPerDeg);
-  const double bound = apsis::impulsive_optimum(core.initial_orbit, core.target_orbit).delta_v_mps;
+  // (The bound is that of circular orbits: none is checked from an elliptical start.)
+  const double bound = core.initial_elliptical_orbit
+                           ? 0.0
+                           : apsis::impulsive_optimum(core.initial_orbit, core.target_orbit).delta_v_mps;
   if (dv < (bound - undone_mps) * (1.0 - kBoundRelativeSlack)) {
     finding("Δv below the impulsive optimum", request);
   }

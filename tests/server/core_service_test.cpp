@@ -80,7 +80,7 @@ TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
   TestServer t(std::move(options));
   v1::SweepThrustLevelsRequest request;
   for (int i = 0; i < kMaxThrustLevelsPerSweep; ++i) {
-    request.add_thrust_to_mass_n_per_kg(kMinThrustToMassNPerKg);
+    request.add_thrust_to_mass_n_per_kg(kMinOsculatingThrustToMassNPerKg);
   }
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + milliseconds(300));

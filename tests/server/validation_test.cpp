@@ -55,6 +55,31 @@ void set_target(v1::PlanTransferRequest& r, double radius_km, double inclination
   r.mutable_target_orbit()->set_radius_km(radius_km);
   r.mutable_target_orbit()->set_inclination_deg(inclination_deg);
 }
+// An Ariane GTO (250 x 35786 km altitude, 6 deg) to GEO at 1e-4 N/kg, minimum time: valid.
+void set_gto(v1::PlanTransferRequest& r) {
+  v1::EllipticalOrbit* o = r.mutable_initial_elliptical_orbit();
+  o->set_perigee_radius_km(6628.137);
+  o->set_apogee_radius_km(42164.137);
+  o->set_inclination_deg(6.0);
+  o->set_argument_of_perigee_deg(180.0);
+  set_target(r, 42164.0, 0.0);
+  r.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  r.set_thrust_to_mass_n_per_kg(1e-4);
+}
+
+TEST(PlanValidation, AGtoStartIsValid) {
+  v1::PlanTransferRequest request;
+  request.set_thrust_to_mass_n_per_kg(1.0);
+  set_gto(request);
+  EXPECT_TRUE(validate_plan(request).empty());
+  request.set_earth_shadow(true);
+  request.set_j2(true);
+  request.set_epoch("2017-06-08T00:00:00Z");
+  request.set_thrust_to_mass_n_per_kg(0.0);
+  request.set_thrust_n(0.33);
+  request.set_initial_mass_kg(2000.0);
+  EXPECT_TRUE(validate_plan(request).empty());
+}
 
 INSTANTIATE_TEST_SUITE_P(
     EveryRule, PlanValidation,
@@ -124,6 +149,64 @@ INSTANTIATE_TEST_SUITE_P(
                  "max_transfer_time_s"},
         PlanCase{"MaxTransferTimeInfinite", [](auto& r) { r.set_max_transfer_time_s(kInfinity); },
                  "max_transfer_time_s"},
+        // Electric orbit raising (the bad-input list).
+        PlanCase{"EllipticalApogeeBelowPerigee",
+                 [](auto& r) {
+                   set_gto(r);
+                   r.mutable_initial_elliptical_orbit()->set_apogee_radius_km(6500.0);
+                 },
+                 "initial_elliptical_orbit.apogee_radius_km"},
+        PlanCase{"EllipticalPerigeeInsideTheAtmosphereFloor",
+                 [](auto& r) {
+                   set_gto(r);
+                   r.mutable_initial_elliptical_orbit()->set_perigee_radius_km(6400.0);
+                 },
+                 "initial_elliptical_orbit.perigee_radius_km"},
+        PlanCase{"EpochUnparsable",
+                 [](auto& r) {
+                   set_gto(r);
+                   r.set_earth_shadow(true);
+                   r.set_epoch("2017-06-08 noon");
+                 },
+                 "epoch"},
+        PlanCase{"ShadowWithoutEpoch",
+                 [](auto& r) {
+                   set_gto(r);
+                   r.set_earth_shadow(true);
+                 },
+                 "epoch"},
+        PlanCase{"ThrustInNewtonsWithoutMass",
+                 [](auto& r) {
+                   set_gto(r);
+                   r.set_thrust_to_mass_n_per_kg(0.0);
+                   r.set_thrust_n(0.33);
+                 },
+                 "thrust_n"},
+        PlanCase{"BothFormsOfTheThrust",
+                 [](auto& r) {
+                   set_gto(r);
+                   r.set_initial_mass_kg(2000.0);
+                   r.set_thrust_n(0.33);
+                 },
+                 "thrust_n"},
+        PlanCase{"BothFormsOfTheStartOrbit",
+                 [](auto& r) {
+                   set_gto(r);
+                   set_initial(r, 7000.0, 28.5);
+                 },
+                 "initial_elliptical_orbit"},
+        PlanCase{"EllipticalStartForThePapersStrategy",
+                 [](auto& r) {
+                   set_gto(r);
+                   r.set_thrust_to_mass_n_per_kg(0.5);
+                   r.set_strategy(v1::STRATEGY_SPENCER_CULP);
+                 },
+                 "initial_elliptical_orbit"},
+        PlanCase{"FidelityUnknown", [](auto& r) { r.set_fidelity(static_cast<v1::Fidelity>(9)); },
+                 "fidelity"},
+        PlanCase{"ElectricThrustForThePapersStrategy",
+                 [](auto& r) { r.set_thrust_to_mass_n_per_kg(1e-4); },
+                 "thrust_to_mass_n_per_kg"},
         PlanCase{
             "FirstBurnPlacementUnknown",
             [](auto& r) { r.set_first_burn_placement(static_cast<v1::FirstBurnPlacement>(9)); },

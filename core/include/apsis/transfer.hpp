@@ -31,9 +31,9 @@ inline constexpr double kPaperCoastRadiusRatio = 1.01;
 // thousands of revolutions are beyond the osculating engine's revolution budget).
 inline constexpr double kMinThrustToMassNPerKg = 1e-5;
 inline constexpr double kMinOsculatingThrustToMassNPerKg = 1e-3;
-// At or below this T/m0 the planner's automatic choice of fidelity is the averaged model (some
-// 200 or more revolutions LEO to GEO; tests/core/averaged_transfer_test.cpp measures its
-// agreement with the osculating flight of the same steering).
+// Below this T/m0 the planner's automatic choice of fidelity for minimum time is the averaged
+// model (over 300 revolutions LEO to GEO); at and above it the osculating spiral, as before the
+// averaged fidelity existed, so every answer at those levels is unchanged.
 inline constexpr double kAutomaticAveragedThrustToMassNPerKg = 1e-3;
 // The averaged model's upper limit: above it a LEO-to-GEO transfer is tens of revolutions.
 inline constexpr double kMaxAveragedThrustToMassNPerKg = 1e-2;
@@ -146,7 +146,7 @@ struct TransferRequest {
 
 // T/m0 of the request: thrust_n / initial_mass_kg when the thrust is given in newtons.
 double initial_thrust_to_mass_n_per_kg(const TransferRequest& request);
-// The fidelity plan_transfer flies the request at: kAveraged for minimum time at or below
+// The fidelity plan_transfer flies the request at: kAveraged for minimum time below
 // kAutomaticAveragedThrustToMassNPerKg or from an elliptical start or with shadow or J2,
 // kOsculating otherwise, unless the request names one.
 Fidelity resolved_fidelity(const TransferRequest& request);

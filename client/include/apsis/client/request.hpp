@@ -29,7 +29,22 @@ struct TransferInputs {
   std::optional<std::string> epoch;
   std::optional<apsis::v1::TimeSystem> time_system;
   std::optional<double> initial_raan_deg;
+  // An elliptical start (--initial-perigee-radius-km with --initial-apogee-radius-km): its
+  // inclination is --initial-inclination-deg and its node --initial-raan-deg.
+  std::optional<double> initial_perigee_radius_km;
+  std::optional<double> initial_apogee_radius_km;
+  std::optional<double> initial_argument_of_perigee_deg;
+  std::optional<double> initial_true_anomaly_deg;
+  // The spacecraft in kilograms and newtons, and the force model.
+  std::optional<double> mass_kg;
+  std::optional<double> thrust_n;
+  bool earth_shadow = false;
+  bool j2 = false;
+  std::optional<apsis::v1::Fidelity> fidelity;
 };
+
+// "averaged", "osculating" (the --fidelity values); throws UsageError otherwise.
+apsis::v1::Fidelity parse_fidelity(std::string_view name);
 
 // "utc", "tai", "tt" (the --time-system values, upper case accepted too); throws UsageError
 // otherwise.

@@ -3,7 +3,7 @@
 // Minimum-time transfers through the orbit-averaged model (averaged_minimum_time.hpp), as
 // plan_transfer answers them: FIDELITY_AVERAGED, and the osculating flight of the same optimal
 // steering (FIDELITY_OSCULATING from an elliptical start or below
-// kMinOsculatingThrustToMassNPerKg). Private to core/src.
+// kMinOsculatingThrustToMassNPerKg).
 
 #include "apsis/averaged_minimum_time.hpp"
 #include "apsis/phase_engine.hpp"
