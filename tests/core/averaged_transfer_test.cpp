@@ -87,7 +87,9 @@ TEST(AveragedTransfer, ThrustInNewtonsGivesThePropellantInKilograms) {
   by_mass.initial_mass_kg = 2000.0;
   const TransferPlan a = plan_or_fail(by_ratio);
   const TransferPlan b = plan_or_fail(by_mass);
-  EXPECT_DOUBLE_EQ(a.effective_delta_v.total_mps, b.effective_delta_v.total_mps);
+  // The same transfer; the second solve starts from the first one's unknowns (the warm-start
+  // cache), so the two agree to the shooting's convergence (residual 1e-8), not bit for bit.
+  EXPECT_NEAR(a.effective_delta_v.total_mps, b.effective_delta_v.total_mps, 1e-6 * a.effective_delta_v.total_mps);
   EXPECT_FALSE(a.propellant_mass_kg.has_value());
   ASSERT_TRUE(b.propellant_mass_kg && b.final_mass_kg);
   EXPECT_NEAR(*b.final_mass_kg, 2000.0 * b.final_mass_ratio, 1e-9);
