@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 #include <mutex>
+#include <optional>
 
+#include "apsis/constants.hpp"
 #include "apsis/server/validation.hpp"
 #include "test_support.hpp"
 
@@ -98,6 +101,101 @@ TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
   // At most one poll after the deadline per level running at it, then each returned.
   EXPECT_GE(work->cancel_polls_after_stop.load(), 1);
   EXPECT_LE(work->cancel_polls_after_stop.load(), kThreads);
+}
+
+// An Ariane GTO (250 x 35786 km altitude, 6 deg, perigee at the descending node) to GEO.
+void set_gto(v1::EllipticalOrbit* o) {
+  o->set_perigee_radius_km(6628.137);
+  o->set_apogee_radius_km(42164.137);
+  o->set_inclination_deg(6.0);
+  o->set_argument_of_perigee_deg(180.0);
+}
+
+TEST(RealPlanner, AnElectricSatelliteFromGtoIsPlannedAveragedWithItsPropellantInKilograms) {
+  TestServer t(ServiceOptions{});
+  v1::PlanTransferRequest request;
+  set_gto(request.mutable_initial_elliptical_orbit());
+  request.mutable_target_orbit()->set_radius_km(42164.0);
+  request.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  request.set_initial_mass_kg(3550.0);
+  request.set_thrust_n(0.5);
+  request.set_specific_impulse_s(1800.0);
+  request.set_final_eccentricity_tolerance(1e-3);
+  const v1::PlanTransferResponse response = plan(t, request);
+  EXPECT_EQ(response.fidelity(), v1::FIDELITY_AVERAGED);
+  EXPECT_EQ(response.strategy(), v1::STRATEGY_MINIMUM_TIME);
+  ASSERT_TRUE(response.has_propellant_mass_kg() && response.has_final_mass_kg());
+  EXPECT_NEAR(response.propellant_mass_kg() + response.final_mass_kg(), 3550.0, 1e-9);
+  EXPECT_NEAR(response.final_mass_kg(), 3550.0 * response.final_mass_ratio(), 1e-9);
+  EXPECT_FALSE(response.has_bounds());  // the bounds are those of circular orbits
+  EXPECT_LT(response.final_orbit().eccentricity(), 1e-3);
+  EXPECT_LT(response.final_orbit().inclination_deg(), 0.01);
+}
+
+// Two-body, constant thrust: the averaged minimum-time path in s = ∫ f dt does not depend on
+// T/m0, so every level of a sweep costs the same Δv and takes t = (c/f0)(1 − exp(−Δv/c)).
+TEST(RealPlanner, AnElectricSweepCostsTheSameDeltaVAtEveryLevel) {
+  TestServer t(ServiceOptions{});
+  v1::SweepThrustLevelsRequest request;
+  set_gto(request.mutable_initial_elliptical_orbit());
+  request.mutable_target_orbit()->set_radius_km(42164.0);
+  request.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  request.set_specific_impulse_s(1500.0);
+  request.set_final_eccentricity_tolerance(1e-3);
+  for (const double level : {5e-5, 1e-4, 2e-4, 4e-4}) request.add_thrust_to_mass_n_per_kg(level);
+  grpc::ClientContext context;
+  auto reader = t.stub->SweepThrustLevels(&context, request);
+  std::vector<v1::SweepThrustLevelsResponse> levels;
+  v1::SweepThrustLevelsResponse response;
+  while (reader->Read(&response)) levels.push_back(response);
+  const grpc::Status status = reader->Finish();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_EQ(levels.size(), 4u);
+  const double dv_mps = levels.front().plan().effective_delta_v().total_mps();
+  const double c_mps = 1500.0 * kStandardGravityMps2;
+  for (const auto& level : levels) {
+    EXPECT_EQ(level.plan().fidelity(), v1::FIDELITY_AVERAGED);
+    // To the shooting's convergence (residual 1e-8).
+    EXPECT_NEAR(level.plan().effective_delta_v().total_mps(), dv_mps, 1e-6 * dv_mps);
+    const double expected_s =
+        c_mps / level.thrust_to_mass_n_per_kg() * -std::expm1(-dv_mps / c_mps);
+    EXPECT_NEAR(level.plan().transfer_time_s(), expected_s, 1e-6 * expected_s);
+  }
+}
+
+// A shadowed electric transfer takes seconds of averaged solving: the deadline stops it, and
+// the solve returns as cancelled after at most one poll past the deadline (the averaged solver
+// polls every 16 integrator steps, milliseconds of work).
+TEST(RealPlanner, AShadowedElectricTransferStopsAtTheDeadline) {
+  std::mutex mutex;
+  std::optional<ErrorCode> outcome;
+  ServiceOptions options;
+  const std::shared_ptr<WorkCounters> work = options.work;
+  options.planner = [&](const TransferRequest& r, const CancelCheck& cancelled) {
+    auto result = plan_transfer(r, cancelled);
+    std::lock_guard lock(mutex);
+    if (!result.ok()) outcome = result.error().code;
+    return result;
+  };
+  TestServer t(std::move(options));
+  v1::PlanTransferRequest request;
+  set_gto(request.mutable_initial_elliptical_orbit());
+  request.mutable_target_orbit()->set_radius_km(42164.0);
+  request.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  request.set_thrust_to_mass_n_per_kg(2e-5);
+  request.set_final_eccentricity_tolerance(1e-3);
+  request.set_earth_shadow(true);
+  request.set_j2(true);
+  request.set_epoch("2017-06-08T00:00:00Z");
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + milliseconds(200));
+  v1::PlanTransferResponse response;
+  EXPECT_EQ(t.stub->PlanTransfer(&context, request, &response).error_code(),
+            grpc::StatusCode::DEADLINE_EXCEEDED);
+  t.server->shutdown(milliseconds(0));  // joins the handler: the computation has returned
+  std::lock_guard lock(mutex);
+  EXPECT_EQ(outcome, ErrorCode::kCancelled);
+  EXPECT_LE(work->cancel_polls_after_stop.load(), 1);
 }
 
 TEST(RealPlanner, PapersStrategyPlanNamesItselfAndCarriesConsistentBounds) {
