@@ -2,11 +2,13 @@
 // Δv, transfer time and averaged right-hand sides evaluated as counters. Cases: LEO 7000 km /
 // 28.5° → GEO at 1e-4 N/kg (two-body), GTO 250 × 35786 km / 6° → GEO at 1.5e-4 N/kg two-body,
 // and with shadow (epoch 2017-06-08) and J2. Goal (issue 9): under 100 ms each.
+// And a 64-level electric sweep through plan_transfer (BM_ElectricSweep64Levels).
 // Run: build/bench/apsis_averaged_bench
 #include <benchmark/benchmark.h>
 
 #include "apsis/averaged_minimum_time.hpp"
 #include "apsis/constants.hpp"
+#include "apsis/transfer.hpp"
 #include "apsis/sun.hpp"
 
 namespace {
@@ -53,5 +55,35 @@ void BM_AveragedMinimumTime(benchmark::State& state) {
   state.counters["rhs_evaluations"] = rhs;
 }
 BENCHMARK(BM_AveragedMinimumTime)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+
+// Issue 9's sweep: 64 thrust levels from 1e-4 N/kg up (1 % apart) from the GTO to GEO through
+// plan_transfer on one core, as the service plans each level. The first level solves cold (each
+// iteration uses its own Isp, 1500 s + n µs, so no earlier solve is reused); the other 63 start
+// from its unknowns (the scaled two-body problem does not depend on T/m0).
+void BM_ElectricSweep64Levels(benchmark::State& state) {
+  apsis::TransferRequest request;
+  request.strategy = apsis::Strategy::kMinimumTime;
+  request.initial_elliptical_orbit = apsis::EllipticalStartOrbit{kRe + 250.0, kRe + 35786.0, 6.0, 0.0, 180.0, 0.0};
+  request.target_orbit = {42164.0, 0.0};
+  request.final_eccentricity_tolerance = 1e-3;
+  int iteration = 0;
+  double first_dv_mps = 0.0;
+  for (auto _ : state) {
+    request.specific_impulse_s = 1500.0 + 1e-6 * iteration++;
+    for (int level = 0; level < 64; ++level) {
+      request.thrust_to_mass_n_per_kg = 1e-4 * (1.0 + 0.01 * level);
+      auto plan = apsis::plan_transfer(request);
+      if (!plan) {
+        state.SkipWithError(plan.error().message.c_str());
+        return;
+      }
+      if (level == 0) first_dv_mps = plan->effective_delta_v.total_mps;
+      benchmark::DoNotOptimize(plan);
+    }
+  }
+  state.counters["delta_v_mps"] = first_dv_mps;
+  state.counters["levels"] = 64;
+}
+BENCHMARK(BM_ElectricSweep64Levels)->Unit(benchmark::kMillisecond);
 
 }  // namespace
