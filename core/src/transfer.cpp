@@ -160,6 +160,8 @@ namespace {
 
 // What every plan reports the same way, whatever flew it.
 void complete(const TransferRequest& request, TransferPlan& plan) {
+  plan.provenance = {request.options.integrator_abs_tol, request.options.integrator_rel_tol,
+                     request.earth_shadow, request.j2};
   plan.final_raan_deg = std::atan2(plan.final_elements.p, plan.final_elements.q) * kDegPerRad;
   if (request.initial_mass_kg) {
     plan.final_mass_kg = *request.initial_mass_kg * plan.final_mass_ratio;

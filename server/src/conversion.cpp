@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iterator>
 
+#include "apsis/averaged_dynamics.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
 #include "apsis/frames.hpp"
@@ -308,6 +309,7 @@ void to_proto(const TransferPlan& plan, const std::string& served_by, v1::PlanTr
   if (plan.propellant_mass_kg) out->set_propellant_mass_kg(*plan.propellant_mass_kg);
   if (plan.final_mass_kg) out->set_final_mass_kg(*plan.final_mass_kg);
   out->set_final_raan_deg(plan.final_raan_deg);
+  for (std::string& line : reproducibility_stamp(plan)) out->add_reproducibility_stamp(std::move(line));
   if (with_history) {
     out->mutable_history()->Reserve(static_cast<int>(plan.history.size()));
     for (const HistorySample& sample : plan.history) to_proto(sample, out->add_history());
@@ -339,30 +341,51 @@ Expected<PlanPlacement> to_core_placement(const v1::SweepThrustLevelsRequest& re
   return placement_inputs(request);
 }
 
-std::vector<std::string> reproducibility_stamp(const TransferRequest& core) {
-  char integrator[160];
-  std::snprintf(integrator, sizeof integrator,
-                "integrator Dormand-Prince 5(4), abs tol %.3g, rel tol %.3g; two-body, mu %.10g "
-                "km**3/s**2",
-                core.options.integrator_abs_tol, core.options.integrator_rel_tol, kMuEarthKm3PerS2);
+std::vector<std::string> reproducibility_stamp(const TransferPlan& plan) {
+  std::vector<std::string> lines{std::string("Apsis ") + kVersion + " (git " + kGitRevision +
+                                 "), strategy " + to_string(plan.strategy) + ", fidelity " +
+                                 to_string(plan.fidelity)};
+  char model[200];
+  std::snprintf(model, sizeof model, "model: mu %.10g km**3/s**2%s%s", kMuEarthKm3PerS2,
+                plan.provenance.j2 ? ", J2 1.08262668e-3 with R 6378.137 km (secular)" : ", two-body",
+                plan.provenance.earth_shadow
+                    ? ", cylindrical Earth shadow, Sun from the Almanac's low-precision formula"
+                    : "");
+  lines.emplace_back(model);
+  char integrator[200];
+  if (plan.fidelity == Fidelity::kAveraged) {
+    std::snprintf(integrator, sizeof integrator,
+                  "integrator: Gauss equations averaged by %d-node Gauss-Legendre quadrature, "
+                  "Dormand-Prince 5(4) at tol 1e-9, shooting residual 1e-8",
+                  kDefaultQuadratureNodes);
+  } else {
+    std::snprintf(integrator, sizeof integrator,
+                  "integrator: Dormand-Prince 5(4) on equinoctial elements, abs tol %.3g, rel tol %.3g",
+                  plan.provenance.integrator_abs_tol, plan.provenance.integrator_rel_tol);
+  }
+  lines.emplace_back(integrator);
+  return lines;
+}
+
+std::vector<std::string> reproducibility_stamp(const TransferRequest& core, const TransferPlan& plan) {
+  std::vector<std::string> lines = reproducibility_stamp(plan);
   char inputs[256];
   std::snprintf(inputs, sizeof inputs,
                 "inputs: initial %.6g km / %.6g deg, target %.6g km / %.6g deg, T/m0 %.6g N/kg, "
                 "Isp %.6g s, final e %.6g",
                 core.initial_orbit.radius_km, core.initial_orbit.inclination_deg,
                 core.target_orbit.radius_km, core.target_orbit.inclination_deg,
-                core.thrust_to_mass_n_per_kg, core.specific_impulse_s,
+                initial_thrust_to_mass_n_per_kg(core), core.specific_impulse_s,
                 core.final_eccentricity_tolerance);
-  return {std::string("Apsis ") + kVersion + " (git " + kGitRevision + "), strategy " +
-              to_string(core.strategy),
-          integrator, inputs};
+  lines.emplace_back(inputs);
+  return lines;
 }
 
 ExportOptions to_core_export_options(const v1::ExportTrajectoryRequest& request,
-                                     const TransferRequest& core, const PlanPlacement& placement,
-                                     const Epoch& creation_date) {
+                                     const TransferRequest& core, const TransferPlan& plan,
+                                     const PlanPlacement& placement, const Epoch& creation_date) {
   ExportOptions options;
-  options.comments = reproducibility_stamp(core);
+  options.comments = reproducibility_stamp(core, plan);
   options.epoch = placement.epoch;
   options.time_system = placement.time_system;
   options.initial_raan_deg = placement.initial_raan_deg;

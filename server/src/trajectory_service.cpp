@@ -159,7 +159,7 @@ grpc::Status TransferPlannerServiceImpl::ExportTrajectory(
 
     const Expected<EphemerisExport> ephemeris = export_from_plan(
         trajectory.request, plan,
-        to_core_export_options(*request, trajectory.request, trajectory.placement, now_epoch()));
+        to_core_export_options(*request, trajectory.request, plan, trajectory.placement, now_epoch()));
     if (!ephemeris) return to_grpc_status(ephemeris.error());
     response->set_format(request->format());
     switch (request->format()) {

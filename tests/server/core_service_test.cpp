@@ -128,6 +128,11 @@ TEST(RealPlanner, AnElectricSatelliteFromGtoIsPlannedAveragedWithItsPropellantIn
   EXPECT_NEAR(response.propellant_mass_kg() + response.final_mass_kg(), 3550.0, 1e-9);
   EXPECT_NEAR(response.final_mass_kg(), 3550.0 * response.final_mass_ratio(), 1e-9);
   EXPECT_FALSE(response.has_bounds());  // the bounds are those of circular orbits
+  // The reproducibility stamp: version, strategy and fidelity; model; integrator.
+  ASSERT_EQ(response.reproducibility_stamp_size(), 3);
+  EXPECT_NE(response.reproducibility_stamp(0).find("strategy minimum-time, fidelity averaged"), std::string::npos);
+  EXPECT_NE(response.reproducibility_stamp(1).find("two-body"), std::string::npos);
+  EXPECT_NE(response.reproducibility_stamp(2).find("Gauss-Legendre"), std::string::npos);
   EXPECT_LT(response.final_orbit().eccentricity(), 1e-3);
   EXPECT_LT(response.final_orbit().inclination_deg(), 0.01);
 }

@@ -248,6 +248,15 @@ struct PlanningWork {
   double revolutions = 0.0;           // revolutions flown, in true longitude / 2π
 };
 
+// How a plan was computed: the model and the integrator (with the strategy and fidelity, the
+// reproducibility stamp of every response and export).
+struct PlanProvenance {
+  double integrator_abs_tol = 0.0;
+  double integrator_rel_tol = 0.0;
+  bool earth_shadow = false;
+  bool j2 = false;
+};
+
 struct TransferPlan {
   Strategy strategy = Strategy::kSpencerCulp;
   std::vector<Arc> arcs;
@@ -272,6 +281,7 @@ struct TransferPlan {
   // When the request gives initial_mass_kg.
   std::optional<double> propellant_mass_kg;
   std::optional<double> final_mass_kg;
+  PlanProvenance provenance;
 };
 
 // Called often while integrating; returning true stops the plan with ErrorCode::kCancelled.

@@ -71,13 +71,16 @@ Expected<PlanPlacement> to_core_placement(const v1::PlanTransferRequest& request
 Expected<PlanPlacement> to_core_placement(const v1::SweepThrustLevelsRequest& request);
 
 // Core's export options for an ExportTrajectory request (empty names = core's defaults), with
-// reproducibility_stamp(core) as the export's comments.
+// reproducibility_stamp(core, plan) as the export's comments.
 ExportOptions to_core_export_options(const v1::ExportTrajectoryRequest& request,
-                                     const TransferRequest& core, const PlanPlacement& placement,
-                                     const Epoch& creation_date);
-// What reproduces a plan, one line each: the Apsis version and git revision, the strategy, the
-// integrator and its tolerances, and the inputs that are not in the message's own keywords.
-std::vector<std::string> reproducibility_stamp(const TransferRequest& core);
+                                     const TransferRequest& core, const TransferPlan& plan,
+                                     const PlanPlacement& placement, const Epoch& creation_date);
+// What reproduces a plan, one line each: the Apsis version and git revision, the strategy and
+// fidelity, the force model and its constants, the integrator and its tolerances
+// (PlanTransferResponse.reproducibility_stamp).
+std::vector<std::string> reproducibility_stamp(const TransferPlan& plan);
+// The same, and the inputs that are not in an export's own keywords (the export's comments).
+std::vector<std::string> reproducibility_stamp(const TransferRequest& core, const TransferPlan& plan);
 // The GMAT thrust history file name of a request (empty = "apsis_transfer.thf").
 std::string thrust_history_file_name(const v1::ExportTrajectoryRequest& request);
 
