@@ -13,6 +13,7 @@ add_library(apsis_client_lib
   src/fit.cpp
   src/format.cpp
   src/paper.cpp
+  src/plan_plot.cpp
   src/progress.cpp
   src/request.cpp
   src/status_report.cpp

@@ -152,11 +152,30 @@ int fail(const grpc::Status& status, const std::string& server) {
   return to_int(apsis::client::exit_code_for(status.error_code()));
 }
 
-int run_plan(apsis::client::Client& client, const v1::PlanTransferRequest& request,
-             apsis::client::OutputFormat format, const std::string& server) {
+// Samples of the history --plot asks for when --history-step-s is not given.
+constexpr double kPlotSamples = 1500.0;
+
+int run_plan(apsis::client::Client& client, v1::PlanTransferRequest request,
+             apsis::client::OutputFormat format, const std::string& plot_path,
+             const std::string& server) {
   v1::PlanTransferResponse response;
-  const grpc::Status status = client.plan(request, &response);
+  grpc::Status status = client.plan(request, &response);
   if (!status.ok()) return fail(status, server);
+  if (!plot_path.empty()) {
+    v1::PlanTransferResponse with_history;
+    if (request.history_step_s() == 0.0) {
+      // The plan once more, with a history of about kPlotSamples samples over its length.
+      request.set_history_step_s(std::max(response.transfer_time_s() / kPlotSamples, 1e-3));
+      status = client.plan(request, &with_history);
+      if (!status.ok()) return fail(status, server);
+    }
+    std::ofstream plot(plot_path);
+    plot << apsis::client::plan_svg(with_history.arcs_size() > 0 ? with_history : response);
+    if (!plot.flush()) {
+      std::cerr << "apsis: cannot write " << plot_path << "\n";
+      return to_int(ExitCode::kUsage);
+    }
+  }
   switch (format) {
     case apsis::client::OutputFormat::kTable:
       std::cout << apsis::client::plan_table(response);
@@ -380,6 +399,12 @@ int main(int argc, char** argv) {
   add_strategy_options(plan, inputs, strategy);
   add_epoch_options(plan, inputs, time_system);
   add_electric_options(plan, inputs, fidelity);
+  std::string plan_plot;
+  plan->add_option("--plot", plan_plot,
+                   "Also draw a, e, i, mass and the thrust angles in RTN over the transfer to "
+                   "FILE.svg (the plan is asked again with a history when --history-step-s is "
+                   "not given)")
+      ->type_name("FILE.svg");
 
   auto* sweep = app.add_subcommand("sweep", "Plan the transfer at many thrust levels (Table 1)");
   std::vector<double> thrust_levels;
@@ -542,7 +567,7 @@ int main(int argc, char** argv) {
 
     if (*plan) {
       return run_plan(client, apsis::client::make_plan_request(inputs, thrust_to_mass_n_per_kg),
-                      format, global.server);
+                      format, plan_plot, global.server);
     }
     if (*sweep) {
       sweep_settings.format = format;

@@ -128,7 +128,11 @@ void to_proto(const Arc& arc, v1::Arc* out) {
   to_proto(summarize(arc.end.elements), out->mutable_end_orbit());
 }
 
-void to_proto(const HistorySample& sample, v1::HistorySample* out) {
+void to_proto(const Vector3& v, v1::Vector3* out);
+
+// `with_direction`: the sample's yaw and pitch are a thrust direction (not in an averaged plan,
+// whose steering turns within each revolution).
+void to_proto(const HistorySample& sample, bool with_direction, v1::HistorySample* out) {
   out->set_time_s(sample.t_s);
   to_proto(sample.elements, out->mutable_elements());
   out->set_eccentricity(sample.eccentricity);
@@ -141,6 +145,15 @@ void to_proto(const HistorySample& sample, v1::HistorySample* out) {
   out->set_yaw_rad(sample.yaw_rad);
   out->set_pitch_rad(sample.pitch_rad);
   out->set_arc_index(sample.arc_index);
+  if (with_direction && sample.thrusting) {
+    const double cos_pitch = std::cos(sample.pitch_rad);
+    const Vector3 u_fgw(std::cos(sample.yaw_rad) * cos_pitch, std::sin(sample.yaw_rad) * cos_pitch,
+                        std::sin(sample.pitch_rad));
+    const LocalFrame frame = local_frame_fgw(
+        true_longitude_rad(sample.elements, eccentric_longitude_rad(sample.elements)));
+    to_proto(Vector3(u_fgw.dot(frame.radial), u_fgw.dot(frame.transverse), u_fgw.dot(frame.normal)),
+             out->mutable_thrust_direction_rtn());
+  }
 }
 
 void to_proto(const Vector3& v, v1::Vector3* out) {
@@ -312,7 +325,8 @@ void to_proto(const TransferPlan& plan, const std::string& served_by, v1::PlanTr
   for (std::string& line : reproducibility_stamp(plan)) out->add_reproducibility_stamp(std::move(line));
   if (with_history) {
     out->mutable_history()->Reserve(static_cast<int>(plan.history.size()));
-    for (const HistorySample& sample : plan.history) to_proto(sample, out->add_history());
+    const bool with_direction = plan.fidelity != Fidelity::kAveraged;
+    for (const HistorySample& sample : plan.history) to_proto(sample, with_direction, out->add_history());
   }
   out->set_served_by(served_by);
 }

@@ -16,6 +16,7 @@ _apsis_client_test(apsis_client_unit_test
   LIBS apsis::client)
 
 _apsis_client_test(apsis_client_fit_unit_test SOURCES fit_svg_test.cpp LIBS apsis::client)
+_apsis_client_test(apsis_client_plan_svg_test SOURCES plan_svg_test.cpp LIBS apsis::client)
 
 _apsis_client_test(apsis_client_trade_unit_test SOURCES trade_test.cpp LIBS apsis::client)
 

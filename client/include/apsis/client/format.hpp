@@ -26,6 +26,11 @@ std::string to_json_line(const google::protobuf::Message& message);
 // time, the final orbit and who computed it.
 std::string plan_table(const apsis::v1::PlanTransferResponse& plan);
 
+// `apsis plan --plot`: an SVG of the history in five panels on one time axis (hours, or days
+// past two days): a, e, i, mass ratio, the thrust direction in RTN as two angles (in-plane from
+// T toward R, out of the plane toward N); every arc shaded by its kind (rect class "arc KIND").
+std::string plan_svg(const apsis::v1::PlanTransferResponse& plan);
+
 // A plan's arcs, one row each.
 std::string plan_arcs_csv(const apsis::v1::PlanTransferResponse& plan);
 
