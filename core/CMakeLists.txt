@@ -15,6 +15,8 @@ add_library(apsis_core
   src/fit.cpp
   src/guidance.cpp
   src/guidance_replay.cpp
+  src/guidance_set.cpp
+  src/guidance_flight.cpp
   src/averaged_dynamics.cpp
   src/averaged_minimum_time.cpp
   src/sun.cpp

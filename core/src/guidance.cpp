@@ -4,10 +4,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <utility>
 
 #include "apsis/constants.hpp"
+#include "apsis/phase_engine.hpp"
+#include "apsis/steering.hpp"
 
 namespace apsis {
 
@@ -124,8 +127,11 @@ TransferFitOptions paper_fit_options() {
     o.coefficients = count;
     return o;
   };
-  return {fourier(kPaperFirstBurnCoefficients), fourier(kPaperPlaneChangeCoefficients),
-          fourier(kPaperRecircularizationCoefficients)};
+  TransferFitOptions o;
+  o.first_burn = fourier(kPaperFirstBurnCoefficients);
+  o.plane_change = fourier(kPaperPlaneChangeCoefficients);
+  o.recircularization = fourier(kPaperRecircularizationCoefficients);
+  return o;
 }
 
 namespace {
@@ -224,9 +230,14 @@ Error on_arc(Error e, const PlannedFit& p) {
 
 }  // namespace
 
-Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
-                                           const TransferFitOptions& options,
-                                           const FitControl& control) {
+namespace {
+
+using ArcSampler = std::function<Expected<ArcSamples>(int arc_index, FitQuantity quantity)>;
+
+Expected<std::vector<ArcFit>> fit_sampled(const TransferPlan& plan,
+                                          const TransferFitOptions& options,
+                                          const FitControl& control, const ArcSampler& sampler,
+                                          bool needs_history) {
   const Error stopped{ErrorCode::kCancelled, "fit stopped", {}};
   // Every selected arc with its samples and options, before any fit (the budget is checked on
   // the whole request first).
@@ -236,7 +247,7 @@ Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
     const Arc& arc = plan.arcs[j];
     const auto sel = selection_for(options, arc.kind);
     if (!sel || !sel->options->has_value()) continue;
-    if (plan.history.empty()) {
+    if (needs_history && plan.history.empty()) {
       return invalid_argument("history", "the plan has no history; plan with history_step_s set");
     }
     PlannedFit p;
@@ -244,7 +255,7 @@ Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
     p.kind = arc.kind;
     p.phase = arc.phase;
     p.chosen = *sel;
-    auto samples = arc_samples(plan, p.index, sel->quantity);
+    auto samples = sampler(p.index, sel->quantity);
     if (!samples) return samples.error();
     p.samples = *std::move(samples);
     p.options = **sel->options;
@@ -299,6 +310,100 @@ Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
         ArcFit{p.index, p.kind, p.phase, p.chosen.quantity, p.requested, *std::move(fit)});
   }
   return fits;
+}
+
+}  // namespace
+
+Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
+                                           const TransferFitOptions& options,
+                                           const FitControl& control) {
+  if (options.samples_per_arc) {
+    return invalid_argument("samples_per_arc", "resampling the arcs needs the transfer request");
+  }
+  return fit_sampled(
+      plan, options, control,
+      [&plan](int arc_index, FitQuantity quantity) { return arc_samples(plan, arc_index, quantity); },
+      true);
+}
+
+Expected<std::vector<ArcFit>> fit_transfer(const TransferRequest& request, const TransferPlan& plan,
+                                           const TransferFitOptions& options,
+                                           const FitControl& control) {
+  if (!options.samples_per_arc) return fit_transfer(plan, options, control);
+  const int n = *options.samples_per_arc;
+  return fit_sampled(
+      plan, options, control,
+      [&](int arc_index, FitQuantity quantity) {
+        return resampled_arc(request, plan, arc_index, quantity, n);
+      },
+      false);
+}
+
+Expected<ArcSamples> resampled_arc(const TransferRequest& request, const TransferPlan& plan,
+                                   int arc_index, FitQuantity quantity, int samples) {
+  if (arc_index < 0 || arc_index >= static_cast<int>(plan.arcs.size())) {
+    return invalid_argument("arc_index", "no arc " + std::to_string(arc_index) + " in the plan");
+  }
+  if (samples < kMinFitSamples || samples > kMaxFitSamples) {
+    return invalid_argument("samples_per_arc", "must be in [" + std::to_string(kMinFitSamples) +
+                                                   ", " + std::to_string(kMaxFitSamples) + "]");
+  }
+  const Arc& arc = plan.arcs[static_cast<std::size_t>(arc_index)];
+  engine::PhaseSpec spec;
+  spec.phase = arc.phase;
+  spec.burn_kind = arc.kind;
+  switch (arc.kind) {
+    case ArcKind::kRaiseApogee:
+      spec.steering = [](const engine::OrbitPoint& pt) {
+        return max_semi_major_axis_rate_direction(pt.el, pt.eccentric_longitude_rad);
+      };
+      break;
+    case ArcKind::kPlaneChange: {
+      const double sign = plan.plane_change.normal_thrust_sign;
+      spec.steering = [sign](const engine::OrbitPoint&) { return Vector3(0.0, 0.0, sign); };
+      break;
+    }
+    case ArcKind::kRecircularize:
+      spec.steering = [](const engine::OrbitPoint& pt) {
+        return apogee_holding_direction(pt.el, pt.eccentric_longitude_rad);
+      };
+      break;
+    default:
+      return invalid_argument("arc_index", "arc " + std::to_string(arc_index) + " is a " +
+                                               to_string(arc.kind) +
+                                               ", not a burn of the paper's phases");
+  }
+  // The burn clock: the arc ends when η reaches its planned end, i.e. after its planned burn time.
+  const double eta_end = arc.end.mass_ratio;
+  spec.fire_at_start = true;
+  spec.end = engine::EventDetector{
+      [eta_end](const engine::OrbitPoint& pt) { return pt.mass_ratio - eta_end; },
+      engine::Crossing::kFalling,
+      {}};
+  const double step = arc.duration_s / (samples - 1);
+  std::vector<HistorySample> history;
+  engine::HistoryRecorder recorder(step, history);
+  engine::Propulsion propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
+                                request.specific_impulse_s * kStandardGravityMps2 / 1000.0};
+  engine::IntegratorSettings settings;
+  settings.abs_tol = request.options.integrator_abs_tol;
+  settings.rel_tol = request.options.integrator_rel_tol;
+  auto run = engine::run_phase(spec, engine::make_state(arc.start.elements, arc.start.mass_ratio),
+                               0.0, propulsion, settings, {}, &recorder);
+  if (!run) return run.error();
+  std::vector<double> t;
+  std::vector<double> y;
+  for (const HistorySample& h : history) {
+    if (h.t_s >= arc.duration_s - 0.5 * step) break;
+    t.push_back(arc.start_time_s + h.t_s);
+    y.push_back(quantity == FitQuantity::kEccentricity ? h.eccentricity : h.inclination_deg);
+  }
+  t.push_back(arc.start_time_s + arc.duration_s);
+  y.push_back(quantity_of(arc.end.elements, quantity));
+  ArcSamples out;
+  out.t_s = Eigen::Map<const Eigen::VectorXd>(t.data(), static_cast<Eigen::Index>(t.size()));
+  out.values = Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size()));
+  return out;
 }
 
 }  // namespace apsis

@@ -11,6 +11,7 @@
 
 #include "apsis/constants.hpp"
 #include "apsis/guidance.hpp"
+#include "apsis/guidance_set.hpp"
 
 namespace apsis {
 
@@ -113,13 +114,14 @@ struct ArcGuidance {
 
 struct Rhs {
   const ArcGuidance& guidance;
+  double true_thrust_to_mass_kmps2;  // the flown engine's (the guidance uses the nominal one)
   double mass_rate_per_s;
 
   void operator()(const State& x, State& dxdt, double t) const {
     const Equinoctial el{x[0], x[1], x[2], x[3], x[4], x[5]};
     const GaussMatrix m = gauss_matrix(el, eccentric_longitude_rad(el));
     const Control c = guidance(t, el, m, x[6]);
-    const Eigen::Matrix<double, 6, 1> rates = (guidance.thrust_to_mass_kmps2 / x[6]) * (m * c.u);
+    const Eigen::Matrix<double, 6, 1> rates = (true_thrust_to_mass_kmps2 / x[6]) * (m * c.u);
     for (std::size_t i = 0; i < 6; ++i) dxdt[i] = rates(static_cast<Eigen::Index>(i));
     dxdt[5] += mean_motion_rad_per_s(el.a_km);
     dxdt[6] = mass_rate_per_s;
@@ -153,20 +155,28 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
                                             *options.feedback_time_constant_s > 0.0)) {
     return invalid_argument("feedback_time_constant_s", "must be finite and > 0");
   }
+  if (auto v = validate(options.perturbation, "perturbation."); !v.empty()) {
+    return invalid_arguments(std::move(v));
+  }
   if (plan.arcs.empty()) return invalid_argument("plan", "the plan has no arcs");
   if (plan.history.empty()) {
     return invalid_argument("history", "the plan has no history; plan with history_step_s set");
   }
-  auto fits = fit_transfer(plan, options.fits, control);
+  auto fits = fit_transfer(request, plan, options.fits, control);
   if (!fits) return fits.error();
 
   ReplayResult out;
   out.fits = *std::move(fits);
+  const Perturbation& perturbation = options.perturbation;
   const double thrust_to_mass_kmps2 = request.thrust_to_mass_n_per_kg / 1000.0;
-  const double exhaust_kmps = request.specific_impulse_s * kStandardGravityMps2 / 1000.0;
-  const double mass_rate = -thrust_to_mass_kmps2 / exhaust_kmps;
+  const double true_thrust_to_mass_kmps2 =
+      thrust_to_mass_kmps2 * (1.0 + perturbation.thrust_error_percent / 100.0);
+  const double exhaust_kmps = request.specific_impulse_s *
+                              (1.0 + perturbation.isp_error_percent / 100.0) *
+                              kStandardGravityMps2 / 1000.0;
+  const double mass_rate = -true_thrust_to_mass_kmps2 / exhaust_kmps;
 
-  State x = state_of(plan.arcs.front().start);
+  State x = state_of(perturbed_start(plan.arcs.front().start, perturbation));
   std::size_t next_fit = 0;
   auto stepper = odeint::make_controlled(options.abs_tol, options.rel_tol,
                                          odeint::runge_kutta_dopri5<State>());
@@ -204,7 +214,7 @@ Expected<ReplayResult> replay_transfer(const TransferRequest& request, const Tra
     }
     const ArcGuidance guidance{planned, fit, thrust_to_mass_kmps2, options.singular_eccentricity,
                                options.feedback_time_constant_s};
-    const Rhs rhs{guidance, mass_rate};
+    const Rhs rhs{guidance, true_thrust_to_mass_kmps2, mass_rate};
     const double eta0 = x[6];
     double t = t0;
     double dt = std::max(1e-3, 1e-3 * std::min(arc.duration_s, orbital_period_s(x[0])));

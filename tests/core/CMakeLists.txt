@@ -17,3 +17,6 @@ apsis_add_test(apsis_core_averaged_dynamics_test SOURCES averaged_dynamics_test.
 apsis_add_test(apsis_core_averaged_minimum_time_test SOURCES averaged_minimum_time_test.cpp LIBS apsis::core Boost::boost nlopt)
 apsis_add_test(apsis_core_ccsds_test SOURCES ccsds_test.cpp ccsds_reader.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_ocm_reflight_test SOURCES ocm_reflight_test.cpp ccsds_reader.cpp LIBS apsis::core Boost::boost)
+apsis_add_test(apsis_core_guidance_landing_test SOURCES guidance_landing_test.cpp LIBS apsis::core)
+# kPaperTable1 (the eight levels) from the client header, header only.
+target_include_directories(apsis_core_guidance_landing_test PRIVATE ${PROJECT_SOURCE_DIR}/client/include)

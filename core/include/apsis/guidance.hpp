@@ -23,6 +23,7 @@
 // node) are singular: the reference pitch is flown.
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "apsis/dynamics.hpp"
@@ -89,6 +90,11 @@ struct TransferFitOptions {
   // With a count: false rejects an arc with fewer samples than the count (kInvalidArgument);
   // true fits such an arc with the largest count its samples support (ArcFit says so).
   bool clamp_coefficients_to_samples = false;
+  // When set, every fitted arc is sampled at this many uniform times over its own span by flying
+  // it again from its planned start with its phase's law (resampled_arc), instead of taking the
+  // plan's history: at 1e5 N/kg a 23 ms first burn has no history sample at any step the
+  // transfer's 200000-sample cap allows. Needs the request (fit_transfer's request overload).
+  std::optional<int> samples_per_arc;
 };
 // The paper's counts, Fourier on every phase: 317 (first burn), 81 (plane change), 563 (recirc).
 inline constexpr int kPaperFirstBurnCoefficients = 317;
@@ -123,8 +129,40 @@ struct ArcFit {
 Expected<std::vector<ArcFit>> fit_transfer(const TransferPlan& plan,
                                            const TransferFitOptions& options,
                                            const FitControl& control = {});
+// The same, and with options.samples_per_arc the arcs resampled (request: the engine's T/m0, Isp).
+Expected<std::vector<ArcFit>> fit_transfer(const TransferRequest& request, const TransferPlan& plan,
+                                           const TransferFitOptions& options,
+                                           const FitControl& control = {});
+
+// One burn arc flown again from its planned start with its phase's law (flight direction, orbit
+// normal, apogee holding) until its mass ratio reaches the planned end's, i.e. for exactly its
+// planned burn time, sampled at `samples` uniform times (plan time) from start to end.
+// kInvalidArgument: "arc_index" (a coast, or not one of the paper's burn kinds), "samples_per_arc"
+// (below kMinFitSamples or above kMaxFitSamples).
+Expected<ArcSamples> resampled_arc(const TransferRequest& request, const TransferPlan& plan,
+                                   int arc_index, FitQuantity quantity, int samples);
 
 // ---- Replay -----------------------------------------------------------------------------------
+
+// Engine and navigation errors of a flight (all zero: the nominal flight).
+struct Perturbation {
+  double thrust_error_percent = 0.0;  // T = T_nominal·(1 + x/100)
+  double isp_error_percent = 0.0;     // Isp = Isp_nominal·(1 + x/100)
+  // Initial-state error: the position moved along the local radial direction by this much, the
+  // velocity along the flight direction (signed; the orbit is recomputed from the moved state).
+  double position_error_km = 0.0;
+  double velocity_error_mps = 0.0;
+};
+inline constexpr double kMaxThrustErrorPercent = 20.0;
+inline constexpr double kMaxIspErrorPercent = 20.0;
+inline constexpr double kMaxPositionErrorKm = 100.0;
+inline constexpr double kMaxVelocityErrorMps = 100.0;
+// Every violation, named by the field (thrust_error_percent, ...), prefixed by `prefix`.
+std::vector<FieldViolation> validate(const Perturbation& p, const std::string& prefix = "");
+bool is_nominal(const Perturbation& p);
+// The start state with the initial-state error applied (mass ratio unchanged).
+ArcState perturbed_start(const ArcState& start, const Perturbation& p);
+
 
 inline constexpr double kReplayPlannedYawBelowEccentricity = 1e-3;
 
@@ -144,6 +182,10 @@ struct ReplayOptions {
   // Not in the paper: when set, the commanded rate also pulls the flown value back to the fit,
   // rate = fit'(t) + (fit(t) − value)/τ (e and i in their fitted units), τ in seconds.
   std::optional<double> feedback_time_constant_s;
+  // Engine and navigation errors the replay is flown with (guidance_flight.hpp): the true thrust
+  // and Isp drive the dynamics while eq. 13/17 use the nominal acceleration; the start state is
+  // moved by the initial-state error. The schedule stays the plan's (open loop in time).
+  Perturbation perturbation;
 };
 
 struct ArcReplay {

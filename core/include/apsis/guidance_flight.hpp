@@ -1,0 +1,89 @@
+#pragma once
+
+// Flying a guidance set (guidance_set.hpp): the tracked Fourier guidance of issue 12, and the
+// engine and navigation errors it is flown against.
+//
+// The flight reuses the planner's phase engine (phase_engine.hpp) and the paper's phases
+// (first burn, plane change, recircularization, trim) with their events: each burn of a phase is
+// one run of the engine with the phase's stop events and end event, its steering replaced by
+// evaluate_guidance on that burn's entry of the set. So burns end where the plan's phases end
+// them (apogee radius reached, eccentricity reached), not at the fitted end time; plane-change
+// windows stop when the plane has turned to its planned end-of-window pole (see GuidanceEvents).
+// A phase that needs more burns than the set has flies the extra ones on the reference direction
+// (counted in unfitted_burns).
+//
+// Where the law is inside a burn: the velocity gained since the burn started (see
+// evaluate_guidance), what an accelerometer integrates. The engine's steering sees the state, not
+// t, so the flight reads it off the mass ratio, Δv = c·ln(η0/η) with the flown engine's c: exact
+// for constant thrust (the rocket equation), to rounding.
+// The law's thrust acceleration is the nominal one (set.thrust_to_mass_n_per_kg over the mass
+// ratio): a thrust error is not known to the guidance, only its effect on the state. The state
+// the law sees is the flown one (navigation after the initial dispersion is perfect).
+
+#include <vector>
+
+#include "apsis/error.hpp"
+#include "apsis/guidance.hpp"
+#include "apsis/guidance_set.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis {
+
+// The guidance set of a plan and its fits (fit_transfer): per fitted arc its coefficients and law,
+// τ = kTrackingTimeFraction × the arc's planned duration; the events from the request and plan.
+// kInvalidArgument when the plan is not the paper's strategy (no such phases to fly).
+// A plane-change window may run this much past its planned half-width before its guard stops it
+// (a window is cut where normal thrust still turns the plane efficiently: past ~1.1 the lever
+// cos(u) falls and further from apogee it changes sign); the plane change then flies up to
+// kMaxExtraPlaneChangeWindows more windows until the pole is reached.
+inline constexpr double kWindowGuardFactor = 1.1;
+inline constexpr int kMaxExtraPlaneChangeWindows = 2;
+Expected<GuidanceSet> guidance_set_from_fits(const TransferRequest& request,
+                                             const TransferPlan& plan,
+                                             const std::vector<ArcFit>& fits);
+
+struct GuidedFlight {
+  std::vector<Arc> arcs;
+  Equinoctial final_elements;
+  double final_mass_ratio = 1.0;
+  double transfer_time_s = 0.0;
+  double delta_v_mps = 0.0;  // c_true·ln(η0/η1) summed over the burns
+  int fitted_burns = 0;
+  int unfitted_burns = 0;
+  // Law evaluations (every right-hand side and event evaluation on fitted burns) by status.
+  std::int64_t solved_evaluations = 0;
+  std::int64_t saturated_evaluations = 0;
+  std::int64_t singular_evaluations = 0;
+};
+
+// Flies the set from `start` (plan time `start_time_s`) with the engine perturbed by `p` (its
+// thrust and Isp errors; the initial-state error is the caller's, see perturbed_start). The stop
+// signal is polled by the engine and between burns.
+Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& start,
+                                        double start_time_s, const Perturbation& p,
+                                        const CancelCheck& cancelled = {});
+
+// Landing errors (flown − planned) of a flight.
+struct Landing {
+  double semi_major_axis_error_km = 0.0;
+  double semi_major_axis_relative_error = 0.0;
+  double eccentricity_error = 0.0;
+  double inclination_error_deg = 0.0;
+  double delta_v_error_mps = 0.0;
+  double transfer_time_error_s = 0.0;
+};
+Landing landing_of(const TransferPlan& plan, const GuidedFlight& flight);
+
+// The tracked replay in one call: fit_transfer, guidance_set_from_fits, fly from the plan's
+// start perturbed by `p`.
+struct TrackedReplay {
+  std::vector<ArcFit> fits;
+  GuidanceSet set;
+  GuidedFlight flight;
+  Landing landing;
+};
+Expected<TrackedReplay> tracked_replay(const TransferRequest& request, const TransferPlan& plan,
+                                       const TransferFitOptions& fits, const Perturbation& p,
+                                       const FitControl& control = {});
+
+}  // namespace apsis
