@@ -10,17 +10,15 @@
 
 #include "apsis/client/paper.hpp"  // kPaperTable1: the eight levels (header only)
 #include "apsis/guidance_flight.hpp"
+#include "guidance_landing.hpp"
 
 namespace apsis {
 namespace {
 
-// Landing tolerances of issue 12 (flown − planned final orbit).
-constexpr double kLandInclinationDeg = 0.01;
-constexpr double kLandEccentricity = 1e-3;
-constexpr double kLandSemiMajorAxisRelative = 1e-3;
-// Every arc is resampled at this many points (the plan's uniform history has no sample in a
-// 23 ms first burn at 1e5 N/kg); twice the paper's largest count.
-constexpr int kSamplesPerArc = 1126;
+constexpr double kLandInclinationDeg = landing::kInclinationDeg;
+constexpr double kLandEccentricity = landing::kEccentricity;
+constexpr double kLandSemiMajorAxisRelative = landing::kSemiMajorAxisRelative;
+constexpr int kSamplesPerArc = landing::kSamplesPerArc;
 // Tolerance mode of `apsis fit --max-residual 1e-4`.
 constexpr double kToleranceModeMaxResidual = 1e-4;
 // The lowest level does not fly: see LowestLevel.FirstBurnIsBeyondThePaperCount.

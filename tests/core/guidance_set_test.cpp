@@ -14,6 +14,7 @@
 #include <string>
 
 #include "apsis/guidance_flight.hpp"
+#include "guidance_landing.hpp"
 
 namespace {
 std::atomic<std::int64_t> g_allocations{0};
@@ -33,10 +34,10 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace apsis {
 namespace {
 
-constexpr double kLandInclinationDeg = 0.01;
-constexpr double kLandEccentricity = 1e-3;
-constexpr double kLandSemiMajorAxisRelative = 1e-3;
-constexpr int kSamplesPerArc = 1126;
+constexpr double kLandInclinationDeg = landing::kInclinationDeg;
+constexpr double kLandEccentricity = landing::kEccentricity;
+constexpr double kLandSemiMajorAxisRelative = landing::kSemiMajorAxisRelative;
+constexpr int kSamplesPerArc = landing::kSamplesPerArc;
 
 struct Fixture {
   TransferRequest request;
