@@ -172,8 +172,8 @@ engine::SteeringLaw burn_law(const GuidanceSet& set, const GuidanceArc* arc,
 }
 
 // True when the state is at or past the detector's crossing (the engine stops just past it).
-bool passed(const EventDetector& ev, const StateVector& x) {
-  const double g = ev.g(engine::orbit_point(x));
+bool passed(const EventDetector& ev, const StateVector& x, double t_s) {
+  const double g = ev.g(engine::orbit_point(x, t_s));
   return ev.crossing == Crossing::kRising ? g >= 0.0 : g <= 0.0;
 }
 
@@ -302,7 +302,7 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
       ctx.out.delta_v_mps += ctx.propulsion.delta_v_mps(eta0, ctx.x[6]);
       ++burns;
     }
-    bool ended = (base.end && passed(*base.end, ctx.x)) ||
+    bool ended = (base.end && passed(*base.end, ctx.x, ctx.t_s)) ||
                  (base.end_after_burns && burns >= *base.end_after_burns);
     if (base.phase == Phase::kPlaneChange) {
       // The plane change ends when the pole has reached its final planned position, after the
@@ -360,7 +360,7 @@ Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& 
   } else if (auto r = fly(engine::coast_to_apogee_phase(Phase::kRecircularization)); !r) {
     return r.error();
   }
-  const OrbitPoint after_plane = engine::orbit_point(ctx.x);
+  const OrbitPoint after_plane = engine::orbit_point(ctx.x, ctx.t_s);
   if (ev.plane_change_windows > 0 &&
       std::abs(anomaly_from_apogee_rad(after_plane.el, after_plane.eccentric_longitude_rad)) >
           ev.window_guard_half_width_rad + std::abs(ev.window_centre_offset_rad)) {
@@ -373,14 +373,14 @@ Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& 
   if (eccentricity(engine::elements_of(ctx.x)) > ev.recircularization_stop_eccentricity) {
     if (auto r =
             fly(engine::recircularization_phase(ev.recircularization_stop_eccentricity,
-                                                ev.coast_radius_ratio, engine::orbit_point(ctx.x)));
+                                                ev.coast_radius_ratio, engine::orbit_point(ctx.x, ctx.t_s)));
         !r) {
       return r.error();
     }
   }
   if (eccentricity(engine::elements_of(ctx.x)) > ev.final_eccentricity) {
     if (auto r = fly(engine::trim_phase(ev.final_eccentricity, ev.trim_half_window_rad,
-                                        engine::orbit_point(ctx.x)));
+                                        engine::orbit_point(ctx.x, ctx.t_s)));
         !r) {
       return r.error();
     }
