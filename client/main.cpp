@@ -193,15 +193,26 @@ int run_sweep(apsis::client::Client& client, const v1::SweepThrustLevelsRequest&
 struct FitSettings {
   std::string phase = "all";
   std::string basis = "fourier";
-  std::string plot_path;  // empty: no plot
+  std::string plot_path;    // empty: no plot
+  std::string export_path;  // empty: no guidance set
 };
 
 int run_fit(apsis::client::Client& client, const v1::FitControlHistoryRequest& request,
-            apsis::client::OutputFormat format, const std::string& plot_path,
+            apsis::client::OutputFormat format, const FitSettings& settings,
             const std::string& server) {
+  const std::string& plot_path = settings.plot_path;
   v1::FitControlHistoryResponse response;
   const grpc::Status status = client.fit(request, &response);
   if (!status.ok()) return fail(status, server);
+  if (!settings.export_path.empty()) {
+    std::ofstream set(settings.export_path);
+    set << response.guidance_set_json();
+    if (!set.flush()) {
+      std::cerr << "apsis: cannot write " << settings.export_path << "\n";
+      return to_int(ExitCode::kOther);
+    }
+  }
+  response.clear_guidance_set_json();  // written to the file, not printed
   if (!plot_path.empty()) {
     std::ofstream plot(plot_path);
     plot << apsis::client::fit_svg(response);
@@ -433,6 +444,22 @@ int main(int argc, char** argv) {
   fit->add_option("--plot", fit_settings.plot_path,
                   "Write an SVG: per arc the history with the fit, and |difference| (log)")
       ->type_name("FILE.svg");
+  fit->add_option("--thrust-error-percent", fit_inputs.thrust_error_percent,
+                  "Replay with the thrust this much off nominal (within +-20)")
+      ->type_name("PERCENT");
+  fit->add_option("--isp-error-percent", fit_inputs.isp_error_percent,
+                  "Replay with the specific impulse this much off nominal (within +-20)")
+      ->type_name("PERCENT");
+  fit->add_option("--position-error-km", fit_inputs.position_error_km,
+                  "Replay from a start moved this much along the radial (within +-100)")
+      ->type_name("KM");
+  fit->add_option("--velocity-error-mps", fit_inputs.velocity_error_mps,
+                  "Replay from a start velocity this much off along track (within +-100)")
+      ->type_name("MPS");
+  fit->add_option("--export", fit_settings.export_path,
+                  "Write the guidance set (coefficients, basis, period, span, phase, law, events) "
+                  "as JSON")
+      ->type_name("FILE.json");
   add_transfer_options(fit, inputs, placement);
 
   auto* export_command = app.add_subcommand(
@@ -525,8 +552,10 @@ int main(int argc, char** argv) {
       fit_inputs.phase = apsis::client::parse_fit_phase(fit_settings.phase);
       fit_inputs.basis = apsis::client::parse_fit_basis(fit_settings.basis);
       fit_inputs.include_samples = !fit_settings.plot_path.empty();
-      return run_fit(client, apsis::client::make_fit_request(fit_inputs), format,
-                     fit_settings.plot_path, global.server);
+      fit_inputs.include_guidance_set = !fit_settings.export_path.empty();
+      apsis::client::check_perturbation_flags(fit_inputs);
+      return run_fit(client, apsis::client::make_fit_request(fit_inputs), format, fit_settings,
+                     global.server);
     }
     if (*export_command) {
       export_inputs.transfer = inputs;

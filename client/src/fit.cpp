@@ -165,8 +165,49 @@ v1::FitControlHistoryRequest make_fit_request(const FitInputs& inputs) {
   request.set_clamp_coefficients_to_samples(inputs.clamp_coefficients_to_samples);
   request.set_replay(inputs.replay);
   request.set_include_samples(inputs.include_samples);
+  v1::ReplayPerturbation* p = request.mutable_perturbation();
+  p->set_thrust_error_percent(inputs.thrust_error_percent);
+  p->set_isp_error_percent(inputs.isp_error_percent);
+  p->set_position_error_km(inputs.position_error_km);
+  p->set_velocity_error_mps(inputs.velocity_error_mps);
+  if (p->ByteSizeLong() == 0) request.clear_perturbation();
+  request.set_include_guidance_set(inputs.include_guidance_set);
   return request;
 }
+
+void check_perturbation_flags(const FitInputs& inputs) {
+  struct Flag {
+    const char* name;
+    double value;
+    double bound;
+    const char* unit;
+  };
+  for (const Flag& f :
+       {Flag{"--thrust-error-percent", inputs.thrust_error_percent, kMaxThrustErrorPercent, "%"},
+        Flag{"--isp-error-percent", inputs.isp_error_percent, kMaxIspErrorPercent, "%"},
+        Flag{"--position-error-km", inputs.position_error_km, kMaxPositionErrorKm, "km"},
+        Flag{"--velocity-error-mps", inputs.velocity_error_mps, kMaxVelocityErrorMps, "m/s"}}) {
+    if (!(std::isfinite(f.value) && std::abs(f.value) <= f.bound)) {
+      throw UsageError(
+          fmt::format("{} must be within +-{:g} {} (got {:g})", f.name, f.bound, f.unit, f.value));
+    }
+    if (f.value != 0.0 && !inputs.replay) {
+      throw UsageError(fmt::format("{} applies to the replay: add --replay", f.name));
+    }
+  }
+}
+
+namespace {
+// The final-orbit lines of a replay (ReplayDeviation and TrackedReplay share the field names).
+template <typename Replay>
+std::string final_orbit_errors(const Replay& r) {
+  return fmt::format("  final semi-major axis error   {:.6g} km ({:.3e} relative)\n",
+                     r.final_semi_major_axis_error_km(), r.final_semi_major_axis_relative_error()) +
+         fmt::format("  final eccentricity error      {:.6g}\n", r.final_eccentricity_error()) +
+         fmt::format("  final inclination error       {:.6g} deg\n",
+                     r.final_inclination_error_deg());
+}
+}  // namespace
 
 std::string fit_table(const v1::FitControlHistoryResponse& response) {
   std::string out = fmt::format(
@@ -184,16 +225,20 @@ std::string fit_table(const v1::FitControlHistoryResponse& response) {
   if (response.has_replay()) {
     const v1::ReplayDeviation& r = response.replay();
     out += "replay (replayed - planned):\n";
-    out +=
-        fmt::format("  final semi-major axis error   {:.6g} km ({:.3e} relative)\n",
-                    r.final_semi_major_axis_error_km(), r.final_semi_major_axis_relative_error());
-    out += fmt::format("  final eccentricity error      {:.6g}\n", r.final_eccentricity_error());
-    out += fmt::format("  final inclination error       {:.6g} deg\n",
-                       r.final_inclination_error_deg());
+    out += final_orbit_errors(r);
     out += fmt::format("  delta-v error                 {:.6g} m/s (planned {:.3f} m/s)\n",
                        r.delta_v_error_mps(), r.planned_delta_v_mps());
     out += fmt::format("  steps {} (saturated {}, singular {})\n", r.step_count(),
                        r.saturated_step_count(), r.singular_step_count());
+  }
+  if (response.has_tracked_replay()) {
+    const v1::TrackedReplay& r = response.tracked_replay();
+    out += "tracked replay (flown - planned; burns end on the plan's events):\n";
+    out += final_orbit_errors(r);
+    out += fmt::format("  delta-v error                 {:.6g} m/s\n", r.delta_v_error_mps());
+    out += fmt::format("  transfer time error           {:.6g} s\n", r.transfer_time_error_s());
+    out += fmt::format("  burns {} fitted, {} on the reference direction\n", r.fitted_burns(),
+                       r.unfitted_burns());
   }
   return out;
 }

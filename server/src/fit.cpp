@@ -123,12 +123,40 @@ TransferFitOptions fit_options(const v1::FitControlHistoryRequest& request) {
   return options;
 }
 
+Perturbation perturbation_of(const v1::FitControlHistoryRequest& request) {
+  const v1::ReplayPerturbation& p = request.perturbation();
+  Perturbation out;
+  out.thrust_error_percent = p.thrust_error_percent();
+  out.isp_error_percent = p.isp_error_percent();
+  out.position_error_km = p.position_error_km();
+  out.velocity_error_mps = p.velocity_error_mps();
+  return out;
+}
+
+void to_proto(const GuidedFlight& flight, const Landing& landing, v1::TrackedReplay* out) {
+  out->set_final_semi_major_axis_error_km(landing.semi_major_axis_error_km);
+  out->set_final_semi_major_axis_relative_error(landing.semi_major_axis_relative_error);
+  out->set_final_eccentricity_error(landing.eccentricity_error);
+  out->set_final_inclination_error_deg(landing.inclination_error_deg);
+  out->set_delta_v_error_mps(landing.delta_v_error_mps);
+  out->set_transfer_time_error_s(landing.transfer_time_error_s);
+  to_proto(summarize(flight.final_elements), out->mutable_final_orbit());
+  out->set_fitted_burns(flight.fitted_burns);
+  out->set_unfitted_burns(flight.unfitted_burns);
+  out->set_solved_evaluations(flight.solved_evaluations);
+  out->set_saturated_evaluations(flight.saturated_evaluations);
+  out->set_singular_evaluations(flight.singular_evaluations);
+}
+
 std::vector<FieldViolation> validate_fit_request(const v1::FitControlHistoryRequest& request) {
   // `transfer` is checked by validate_plan below.
   std::vector<FieldViolation> violations = wire_type_violations(
       request, "", v1::FitControlHistoryRequest::descriptor()->FindFieldByName("transfer"));
   for (FieldViolation& v : validate_plan(request.transfer())) {
     violations.push_back({kTransferPrefix + v.field, std::move(v.description)});
+  }
+  for (FieldViolation& v : validate(perturbation_of(request), "perturbation.")) {
+    violations.push_back(std::move(v));
   }
   if (!v1::FitPhase_IsValid(request.phase()) || request.phase() == v1::FIT_PHASE_UNSPECIFIED) {
     violations.push_back({"phase", "unknown or unset phase " + std::to_string(request.phase()) +

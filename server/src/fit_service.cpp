@@ -20,6 +20,8 @@ struct FitResult {
   TransferPlan plan;
   std::vector<ArcFit> fits;
   std::optional<ReplayResult> replay;
+  std::optional<GuidedFlight> tracked;
+  std::optional<std::string> guidance_set_json;
 };
 
 enum class Replay { kNo, kYes };
@@ -49,8 +51,26 @@ FitControl fit_control(const CancelCheck& cancelled, const FitBudget& budget,
 }
 
 // Plans, fits and (optionally) replays; each stage sees the stop signal through `cancelled`.
+// The guidance set of the fits, its JSON when asked, and with a replay its tracked flight.
+std::optional<Error> add_guidance(const TransferRequest& request, FitResult& result,
+                                  const Perturbation& perturbation, bool tracked, bool json,
+                                  const CancelCheck& cancelled) {
+  if (!tracked && !json) return std::nullopt;
+  auto set = guidance_set_from_fits(request, result.plan, result.fits);
+  if (!set.ok()) return set.error();
+  if (json) result.guidance_set_json = to_json(*set);
+  if (!tracked) return std::nullopt;
+  const Arc& first = result.plan.arcs.front();
+  auto flight = fly_guidance_set(*set, perturbed_start(first.start, perturbation),
+                                 first.start_time_s, perturbation, cancelled);
+  if (!flight.ok()) return flight.error();
+  result.tracked = std::move(*flight);
+  return std::nullopt;
+}
+
 Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& request,
                                  const TransferFitOptions& options, Replay replay,
+                                 const Perturbation& perturbation, bool guidance_json,
                                  const CancelCheck& cancelled, const FitControl& control) {
   const Error stopped{ErrorCode::kCancelled, "stopped", {}};
   auto plan = planner(request, cancelled);
@@ -61,15 +81,20 @@ Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& 
   if (replay == Replay::kYes) {
     ReplayOptions replay_options;
     replay_options.fits = options;
+    replay_options.perturbation = perturbation;
     auto replayed = replay_transfer(request, result.plan, replay_options, control);
     if (!replayed.ok()) return map_fit_error(replayed.error());
     result.fits = replayed->fits;
     result.replay = std::move(*replayed);
-    return result;
+  } else {
+    auto fits = fit_transfer(result.plan, options, control);
+    if (!fits.ok()) return map_fit_error(fits.error());
+    result.fits = std::move(*fits);
   }
-  auto fits = fit_transfer(result.plan, options, control);
-  if (!fits.ok()) return map_fit_error(fits.error());
-  result.fits = std::move(*fits);
+  if (auto e = add_guidance(request, result, perturbation, replay == Replay::kYes, guidance_json,
+                            cancelled)) {
+    return map_fit_error(*e);
+  }
   return result;
 }
 
@@ -94,9 +119,10 @@ grpc::Status TransferPlannerServiceImpl::FitControlHistory(
     signal->stop_at(call::steady_deadline(context));
     std::vector<call::Job<FitResult>> jobs;
     jobs.push_back([this, &core, signal, options = fit_options(*request),
-                    replay = request->replay() ? Replay::kYes : Replay::kNo](
-                       const CancelCheck& cancelled) {
-      return plan_and_fit(options_.planner, core, options, replay, cancelled,
+                    replay = request->replay() ? Replay::kYes : Replay::kNo,
+                    perturbation = perturbation_of(*request),
+                    json = request->include_guidance_set()](const CancelCheck& cancelled) {
+      return plan_and_fit(options_.planner, core, options, replay, perturbation, json, cancelled,
                           fit_control(cancelled, options_.fit_budget, signal, *options_.work));
     });
     call::ComputationSettings settings;
@@ -108,6 +134,11 @@ grpc::Status TransferPlannerServiceImpl::FitControlHistory(
     if (!outcome.ok()) return call::failure_status(outcome, computation.cause(), "");
     const FitResult& result = outcome.result->value();
     to_proto(result.fits, result.plan, result.replay, request->include_samples(), response);
+    if (result.tracked) {
+      to_proto(*result.tracked, landing_of(result.plan, *result.tracked),
+               response->mutable_tracked_replay());
+    }
+    if (result.guidance_set_json) response->set_guidance_set_json(*result.guidance_set_json);
     response->set_history_step_s(core.history_step_s.value_or(0.0));
     response->set_served_by(options_.served_by);
     return grpc::Status::OK;

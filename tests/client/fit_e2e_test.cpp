@@ -4,6 +4,7 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -102,6 +103,61 @@ TEST_F(FitAgainstServerTest, PlotIsXmlWithOnePanelPairPerArc) {
   const auto parsed = run_process({APSIS_PYTHON3, "-c", script, svg});
   ASSERT_EQ(parsed.exit_code, 0) << describe(parsed);
   EXPECT_EQ(std::stoi(parsed.out), response.fits_size());
+}
+
+TEST_F(FitAgainstServerTest, PerturbedReplayHasBothLandingsAndExportsTheGuidanceSet) {
+  const std::string path = ::testing::TempDir() + "/apsis_fit_guidance.json";
+  const auto r = apsis({"fit",
+                        "--thrust-to-mass",
+                        "1",
+                        "--phase",
+                        "all",
+                        "--basis",
+                        "fourier",
+                        "--max-residual",
+                        "1e-4",
+                        "--replay",
+                        "--thrust-error-percent",
+                        "-2",
+                        "--isp-error-percent",
+                        "2",
+                        "--position-error-km",
+                        "1",
+                        "--velocity-error-mps",
+                        "1",
+                        "--export",
+                        path,
+                        "--format",
+                        "json"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const v1::FitControlHistoryResponse response = parse_json(r.out);
+  EXPECT_TRUE(response.has_replay());
+  ASSERT_TRUE(response.has_tracked_replay());
+  EXPECT_LT(std::abs(response.tracked_replay().final_inclination_error_deg()), 0.01);
+  EXPECT_TRUE(response.guidance_set_json().empty());  // written to the file, not printed
+  const char* script =
+      "import json, sys\n"
+      "d = json.load(open(sys.argv[1]))\n"
+      "assert d['format'] == 'apsis-guidance-set', d['format']\n"
+      "for a in d['arcs']:\n"
+      "    assert a['basis'] == 'fourier' and a['period_s'] > 0 and a['t1_s'] > a['t0_s']\n"
+      "    assert a['law'] in ('eccentricity-yaw', 'inclination-pitch')\n"
+      "print(len(d['arcs']))\n";
+  const auto parsed = run_process({APSIS_PYTHON3, "-c", script, path});
+  ASSERT_EQ(parsed.exit_code, 0) << describe(parsed);
+  EXPECT_EQ(std::stoi(parsed.out), response.fits_size());
+}
+
+TEST_F(FitAgainstServerTest, PerturbationOutOfRangeOrWithoutReplayNamesTheFlag) {
+  auto r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "all", "--basis", "fourier",
+                  "--coefficients", "81", "--replay", "--velocity-error-mps", "150"});
+  EXPECT_NE(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.err.find("--velocity-error-mps"), std::string::npos) << r.err;
+  r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "all", "--basis", "fourier",
+             "--coefficients", "81", "--thrust-error-percent", "-2"});
+  EXPECT_NE(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.err.find("--thrust-error-percent"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--replay"), std::string::npos) << r.err;
 }
 
 TEST_F(FitAgainstServerTest, BadCountIsRejectedNamingTheField) {

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "apsis/guidance.hpp"
+#include "apsis/guidance_set.hpp"
 #include "test_support.hpp"
 
 namespace apsis::server::testing {
@@ -165,6 +166,48 @@ TEST(FitControlHistory, FullReplayAtThePaperCountsIsCoresReplayOfTheSamePlan) {
   EXPECT_EQ(r.delta_v_error_mps(), replay->delta_v_error_mps);
   EXPECT_EQ(r.saturated_step_count(), replay->saturated_steps);
   EXPECT_LT(std::abs(r.final_inclination_error_deg()), kTargetInclinationDeg);
+}
+
+TEST(FitControlHistory, PerturbedReplayReportsOpenLoopAndTrackedLandingsAndTheGuidanceSet) {
+  // Issue 12: thrust -2 %, Isp +2 %, 1 km, 1 m/s. The open loop misses (core measures di 5.5 deg);
+  // the tracked replay lands within the targets; the set is core's JSON, parsed back.
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 1);
+  request.set_paper_coefficients(true);
+  request.set_replay(true);
+  request.set_include_guidance_set(true);
+  v1::ReplayPerturbation* p = request.mutable_perturbation();
+  p->set_thrust_error_percent(-2.0);
+  p->set_isp_error_percent(2.0);
+  p->set_position_error_km(1.0);
+  p->set_velocity_error_mps(1.0);
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_TRUE(response.has_replay());
+  ASSERT_TRUE(response.has_tracked_replay());
+  EXPECT_GT(std::abs(response.replay().final_inclination_error_deg()), kTargetInclinationDeg);
+  const v1::TrackedReplay& r = response.tracked_replay();
+  EXPECT_LT(std::abs(r.final_inclination_error_deg()), kTargetInclinationDeg);
+  EXPECT_LT(std::abs(r.final_eccentricity_error()), kTargetEccentricity);
+  EXPECT_LT(std::abs(r.final_semi_major_axis_relative_error()), kTargetSemiMajorAxisRelative);
+  EXPECT_EQ(r.fitted_burns(), 3);
+  const auto set = guidance_set_from_json(response.guidance_set_json());
+  ASSERT_TRUE(set.ok()) << set.error().message;
+  EXPECT_EQ(set->arcs.size(), 3u);
+}
+
+TEST(FitControlHistory, RejectsAPerturbationOutOfRangeNamingTheField) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 81);
+  request.set_replay(true);
+  request.mutable_perturbation()->set_isp_error_percent(30.0);
+  EXPECT_EQ(rejected_fields(t, request),
+            std::vector<std::string>{"perturbation.isp_error_percent"});
+  request.mutable_perturbation()->set_isp_error_percent(0.0);
+  request.mutable_perturbation()->set_position_error_km(-101.0);
+  EXPECT_EQ(rejected_fields(t, request),
+            std::vector<std::string>{"perturbation.position_error_km"});
 }
 
 TEST(FitControlHistory, ClampedCountsFitArcsShorterThanTheCount) {

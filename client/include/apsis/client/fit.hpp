@@ -23,7 +23,23 @@ struct FitInputs {
   bool clamp_coefficients_to_samples = false;
   bool replay = false;
   bool include_samples = false;
+  // --thrust-error-percent, --isp-error-percent, --position-error-km, --velocity-error-mps (only
+  // with --replay); --export FILE asks for the guidance set.
+  double thrust_error_percent = 0.0;
+  double isp_error_percent = 0.0;
+  double position_error_km = 0.0;
+  double velocity_error_mps = 0.0;
+  bool include_guidance_set = false;
 };
+
+// The ranges the server accepts (core's kMaxThrustErrorPercent ... in guidance.hpp), checked
+// here so that the error names the flag.
+inline constexpr double kMaxThrustErrorPercent = 20.0;
+inline constexpr double kMaxIspErrorPercent = 20.0;
+inline constexpr double kMaxPositionErrorKm = 100.0;
+inline constexpr double kMaxVelocityErrorMps = 100.0;
+// Throws UsageError naming the flag: a perturbation out of range, or one without --replay.
+void check_perturbation_flags(const FitInputs& inputs);
 
 // "first-burn", "plane-change", "recircularization", "all"; throws UsageError otherwise.
 apsis::v1::FitPhase parse_fit_phase(std::string_view name);
@@ -32,7 +48,7 @@ apsis::v1::FitBasis parse_fit_basis(std::string_view name);
 
 apsis::v1::FitControlHistoryRequest make_fit_request(const FitInputs& inputs);
 
-// One row per fitted arc, then the replay's deviations when present.
+// One row per fitted arc, then the replays' deviations (open loop and tracked) when present.
 std::string fit_table(const apsis::v1::FitControlHistoryResponse& response);
 // A header and one row per fitted arc (coefficients are in the json output).
 std::string fit_csv(const apsis::v1::FitControlHistoryResponse& response);

@@ -8,6 +8,7 @@
 
 #include "apsis/error.hpp"
 #include "apsis/guidance.hpp"
+#include "apsis/guidance_flight.hpp"
 #include "apsis/v1/transfer_planner.pb.h"
 
 namespace apsis::server {
@@ -40,5 +41,11 @@ Error map_fit_error(Error error);
 void to_proto(const std::vector<ArcFit>& fits, const TransferPlan& plan,
               const std::optional<ReplayResult>& replay, bool include_samples,
               v1::FitControlHistoryResponse* out);
+
+// The request's perturbation (absent: nominal). Requires a validated request.
+Perturbation perturbation_of(const v1::FitControlHistoryRequest& request);
+
+// The tracked replay's landing and counts.
+void to_proto(const GuidedFlight& flight, const Landing& landing, v1::TrackedReplay* out);
 
 }  // namespace apsis::server
