@@ -429,3 +429,88 @@ Expected<TrackedReplay> tracked_replay(const TransferRequest& request, const Tra
 }
 
 }  // namespace apsis
+
+namespace apsis {
+
+bool lands(const Landing& l, const LandingTolerance& tol) {
+  return std::abs(l.inclination_error_deg) < tol.inclination_deg &&
+         std::abs(l.eccentricity_error) < tol.eccentricity &&
+         std::abs(l.semi_major_axis_relative_error) < tol.semi_major_axis_relative;
+}
+
+Expected<Landing> guided_landing(const TransferRequest& request, const TransferPlan& plan,
+                                 const std::vector<ArcFit>& fits, const Perturbation& p,
+                                 const CancelCheck& cancelled) {
+  auto set = guidance_set_from_fits(request, plan, fits);
+  if (!set) return set.error();
+  const Arc& first = plan.arcs.front();
+  auto flight =
+      fly_guidance_set(*set, perturbed_start(first.start, p), first.start_time_s, p, cancelled);
+  if (!flight) return flight.error();
+  return landing_of(plan, *flight);
+}
+
+Expected<std::vector<UplinkArc>> smallest_uplink(const TransferRequest& request,
+                                                 const TransferPlan& plan,
+                                                 const TransferFitOptions& base,
+                                                 const LandingTolerance& tol, const Perturbation& p,
+                                                 const FitControl& control) {
+  auto fits = fit_transfer(request, plan, base, control);
+  if (!fits) return fits.error();
+  std::vector<UplinkArc> out;
+  for (std::size_t j = 0; j < fits->size(); ++j) {
+    const ArcFit& arc = (*fits)[j];
+    auto samples = base.samples_per_arc ? resampled_arc(request, plan, arc.arc_index, arc.quantity,
+                                                        *base.samples_per_arc)
+                                        : arc_samples(plan, arc.arc_index, arc.quantity);
+    if (!samples) return samples.error();
+    UplinkArc u;
+    u.arc_index = arc.arc_index;
+    u.phase = arc.phase;
+    u.samples = static_cast<int>(samples->t_s.size());
+    const bool fourier = arc.fit.basis == FitBasis::kFourier;
+    // Count index k ↔ count: Fourier 2k + 1, else k + 1.
+    auto count_of = [&](int k) { return fourier ? 2 * k + 1 : k + 1; };
+    auto flight_at = [&](int count) -> Expected<Landing> {
+      if (control.cancelled && control.cancelled()) {
+        return Error{ErrorCode::kCancelled, "uplink search cancelled", {}};
+      }
+      FitOptions o;
+      o.basis = arc.fit.basis;
+      o.coefficients = count;
+      auto refit = fit_history(samples->t_s, samples->values, o, control);
+      if (!refit) return refit.error();
+      std::vector<ArcFit> trial = *fits;
+      trial[j].fit = *std::move(refit);
+      ++u.flights;
+      return guided_landing(request, plan, trial, p, control.cancelled);
+    };
+    int lo = 0;  // index below which no count is known to land
+    int hi = fourier ? (arc.fit.count() - 1) / 2 : arc.fit.count() - 1;
+    auto top = flight_at(count_of(hi));
+    if (!top) return top.error();
+    if (lands(*top, tol)) {
+      Landing at_hi = *top;
+      while (lo < hi) {
+        const int mid = lo + (hi - lo) / 2;
+        auto l = flight_at(count_of(mid));
+        if (!l) return l.error();
+        if (lands(*l, tol)) {
+          hi = mid;
+          at_hi = *l;
+        } else {
+          lo = mid + 1;
+        }
+      }
+      u.coefficients = count_of(hi);
+      u.landing = at_hi;
+      u.compression_ratio = static_cast<double>(u.samples) / u.coefficients;
+    } else {
+      u.landing = *top;
+    }
+    out.push_back(u);
+  }
+  return out;
+}
+
+}  // namespace apsis

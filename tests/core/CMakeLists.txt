@@ -21,3 +21,4 @@ apsis_add_test(apsis_core_guidance_landing_test SOURCES guidance_landing_test.cp
 # kPaperTable1 (the eight levels) from the client header, header only.
 target_include_directories(apsis_core_guidance_landing_test PRIVATE ${PROJECT_SOURCE_DIR}/client/include)
 apsis_add_test(apsis_core_guidance_set_test SOURCES guidance_set_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_guidance_uplink_test SOURCES guidance_uplink_test.cpp LIBS apsis::core)

@@ -87,3 +87,42 @@ Expected<TrackedReplay> tracked_replay(const TransferRequest& request, const Tra
                                        const FitControl& control = {});
 
 }  // namespace apsis
+
+namespace apsis {
+
+// ---- The smallest uplink ------------------------------------------------------------------------
+
+struct LandingTolerance {
+  double inclination_deg = 0.01;
+  double eccentricity = 1e-3;
+  double semi_major_axis_relative = 1e-3;
+};
+bool lands(const Landing& l, const LandingTolerance& tol);
+
+struct UplinkArc {
+  int arc_index = 0;
+  Phase phase = Phase::kFirstBurn;
+  int coefficients = 0;  // the fewest whose guided flight lands (0: none up to the base count)
+  int samples = 0;       // the samples those coefficients replace
+  double compression_ratio = 0.0;  // samples / coefficients
+  Landing landing;                 // of the flight at that count
+  int flights = 0;                 // guided flights the search flew for this arc
+};
+
+// Per fitted arc, the fewest coefficients (same basis; Fourier counts odd) whose guided flight
+// lands within `tol`, every other arc flown at its count of `base`. The count is searched by
+// bisection over [1, base count] assuming that landing, once reached, stays reached as the count
+// grows (the brute-force scan of the test checks it on one arc); the count found is verified to
+// land. The stop signal is polled between flights.
+Expected<std::vector<UplinkArc>> smallest_uplink(const TransferRequest& request,
+                                                 const TransferPlan& plan,
+                                                 const TransferFitOptions& base,
+                                                 const LandingTolerance& tol, const Perturbation& p,
+                                                 const FitControl& control = {});
+
+// The landing of the plan flown with `fits` (a helper of the search, public for its test).
+Expected<Landing> guided_landing(const TransferRequest& request, const TransferPlan& plan,
+                                 const std::vector<ArcFit>& fits, const Perturbation& p,
+                                 const CancelCheck& cancelled = {});
+
+}  // namespace apsis

@@ -1,0 +1,92 @@
+// The smallest uplink (issue 12, point 4): per arc the fewest coefficients whose guided flight
+// lands, against a brute-force scan of every count on one arc.
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "apsis/guidance_flight.hpp"
+#include "guidance_landing.hpp"
+
+namespace apsis {
+namespace {
+
+// Tighter than the issue's landing so that the recircularization needs more than a handful of
+// terms (at the issue's 0.01° / 1e-3 / 0.1 % it needs 7, the plane change 1, the first burn 3).
+constexpr LandingTolerance kTight{1e-6, 1e-9, 1e-7};
+
+struct UplinkCase {
+  TransferRequest request;
+  TransferPlan plan;
+  TransferFitOptions base;
+};
+
+const UplinkCase& at_1_n_per_kg() {
+  static const UplinkCase s = [] {
+    UplinkCase out;
+    out.request.thrust_to_mass_n_per_kg = 1.0;
+    out.plan = *plan_transfer(out.request);
+    out.base = paper_fit_options();
+    out.base.samples_per_arc = landing::kSamplesPerArc;
+    return out;
+  }();
+  return s;
+}
+
+TEST(SmallestUplink, SearchAgreesWithABruteForceScanOnTheRecircularization) {
+  const UplinkCase& s = at_1_n_per_kg();
+  const auto uplink = smallest_uplink(s.request, s.plan, s.base, kTight, {});
+  ASSERT_TRUE(uplink.ok()) << uplink.error().message;
+  ASSERT_EQ(uplink->size(), 3u);
+  for (const UplinkArc& u : *uplink) {
+    std::printf("arc %d %-18s %4d coefficients for %d samples (ratio %.1f), %d flights\n",
+                u.arc_index, to_string(u.phase), u.coefficients, u.samples, u.compression_ratio,
+                u.flights);
+    ASSERT_GT(u.coefficients, 0) << u.arc_index;
+    EXPECT_TRUE(lands(u.landing, kTight)) << u.arc_index;
+  }
+  const UplinkArc& recirc = uplink->back();
+  ASSERT_EQ(recirc.phase, Phase::kRecircularization);
+
+  // Brute force: every odd count from 1 up, the other arcs at the paper's counts.
+  auto fits = fit_transfer(s.request, s.plan, s.base);
+  ASSERT_TRUE(fits.ok()) << fits.error().message;
+  const auto samples = resampled_arc(s.request, s.plan, recirc.arc_index,
+                                     FitQuantity::kEccentricity, landing::kSamplesPerArc);
+  ASSERT_TRUE(samples.ok());
+  int smallest = 0;
+  for (int n = 1; n <= kPaperRecircularizationCoefficients && smallest == 0; n += 2) {
+    FitOptions o;
+    o.coefficients = n;
+    auto refit = fit_history(samples->t_s, samples->values, o);
+    ASSERT_TRUE(refit.ok()) << refit.error().message;
+    std::vector<ArcFit> trial = *fits;
+    trial.back().fit = *refit;
+    const auto l = guided_landing(s.request, s.plan, trial, {});
+    ASSERT_TRUE(l.ok()) << l.error().message;
+    if (lands(*l, kTight)) smallest = n;
+  }
+  EXPECT_EQ(recirc.coefficients, smallest);
+  EXPECT_GT(smallest, 1);  // the tight tolerance does need terms
+  EXPECT_DOUBLE_EQ(recirc.compression_ratio,
+                   static_cast<double>(recirc.samples) / recirc.coefficients);
+}
+
+TEST(SmallestUplink, IssueToleranceNeedsFarFewerThanThePapersCounts) {
+  const UplinkCase& s = at_1_n_per_kg();
+  const auto uplink = smallest_uplink(s.request, s.plan, s.base, LandingTolerance{}, {});
+  ASSERT_TRUE(uplink.ok()) << uplink.error().message;
+  const int paper[] = {kPaperFirstBurnCoefficients, kPaperPlaneChangeCoefficients,
+                       kPaperRecircularizationCoefficients};
+  ASSERT_EQ(uplink->size(), 3u);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const UplinkArc& u = (*uplink)[j];
+    std::printf("issue tolerance: arc %d %-18s %d coefficients (ratio %.1f)\n", u.arc_index,
+                to_string(u.phase), u.coefficients, u.compression_ratio);
+    EXPECT_GT(u.coefficients, 0);
+    EXPECT_LT(u.coefficients, paper[j]);
+  }
+}
+
+}  // namespace
+}  // namespace apsis
