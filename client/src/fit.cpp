@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "apsis/client/channel.hpp"
@@ -92,8 +94,18 @@ struct Axes {
   double py(double v) const { return y0 + (y.hi - v) / (y.hi - y.lo) * kPanelHeight; }
 };
 
+// How a curve is drawn: the history wide and dark, the fit thin and dashed over it, so the
+// history stays visible where the two coincide (everywhere, at the paper's counts).
+struct Stroke {
+  const char* colour;
+  double width = 1.0;
+  const char* dash = "";  // SVG stroke-dasharray, empty: solid
+};
+constexpr Stroke kHistoryStroke{"#555", 3.0, ""};
+constexpr Stroke kFitStroke{"red", 1.2, "6 4"};
+
 std::string polyline(const Axes& axes, const std::vector<double>& t, const std::vector<double>& v,
-                     const char* css_class, const char* colour) {
+                     const char* css_class, const Stroke& stroke) {
   std::string points;
   const std::size_t stride =
       std::max<std::size_t>(1, (t.size() + kMaxPlotPoints - 1) / kMaxPlotPoints);
@@ -101,10 +113,32 @@ std::string polyline(const Axes& axes, const std::vector<double>& t, const std::
     points += fmt::format("{:.2f},{:.2f} ", axes.px(t[i]), axes.py(v[i]));
   }
   if (!points.empty()) points.pop_back();
+  const std::string dash =
+      *stroke.dash ? fmt::format(" stroke-dasharray=\"{}\"", stroke.dash) : std::string();
   return fmt::format(
-      "<polyline class=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1\" points=\"{}\"/>\n",
-      css_class, colour, points);
+      "<polyline class=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{:g}\"{} "
+      "points=\"{}\"/>\n",
+      css_class, stroke.colour, stroke.width, dash, points);
 }
+
+// A legend at the panel's top right: one line sample and its label per entry.
+std::string legend(const Axes& axes, std::initializer_list<std::pair<const char*, Stroke>> items) {
+  std::string out = "<g class=\"legend\">\n";
+  double y = axes.y0 + 14.0;
+  const double x = axes.x0 + kPanelWidth - 120.0;
+  for (const auto& [label, stroke] : items) {
+    const std::string dash =
+        *stroke.dash ? fmt::format(" stroke-dasharray=\"{}\"", stroke.dash) : std::string();
+    out += fmt::format(
+        "<line x1=\"{:.1f}\" x2=\"{:.1f}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" "
+        "stroke-width=\"{:g}\"{}/>\n<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{}</text>\n",
+        x, x + 28.0, y, y, stroke.colour, stroke.width, dash, x + 34.0, y + 4.0, xml_escape(label));
+    y += 16.0;
+  }
+  return out + "</g>\n";
+}
+
+constexpr double kSecondsPerHour = 3600.0;
 
 std::string frame(const Axes& axes, const std::string& title, const std::string& y_label,
                   const std::string& y_lo, const std::string& y_hi) {
@@ -125,14 +159,14 @@ std::string frame(const Axes& axes, const std::string& title, const std::string&
       "transform=\"rotate(-90 {:.1f} {:.1f})\">{}</text>\n",
       axes.x0 - 40.0, axes.y0 + kPanelHeight / 2.0, axes.x0 - 40.0, axes.y0 + kPanelHeight / 2.0,
       xml_escape(y_label));
-  out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{:.0f} s</text>\n", axes.x0,
-                     axes.y0 + kPanelHeight + 15.0, axes.t.lo);
+  out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{:.5g} h</text>\n", axes.x0,
+                     axes.y0 + kPanelHeight + 15.0, axes.t.lo / kSecondsPerHour);
   out += fmt::format(
-      "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"end\">{:.0f} s</text>\n",
-      axes.x0 + kPanelWidth, axes.y0 + kPanelHeight + 15.0, axes.t.hi);
+      "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"end\">{:.5g} h</text>\n",
+      axes.x0 + kPanelWidth, axes.y0 + kPanelHeight + 15.0, axes.t.hi / kSecondsPerHour);
   out += fmt::format(
       "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"middle\">time since "
-      "start of transfer</text>\n",
+      "start of transfer (h)</text>\n",
       axes.x0 + kPanelWidth / 2.0, axes.y0 + kPanelHeight + 30.0);
   return out;
 }
@@ -257,10 +291,77 @@ std::string fit_csv(const v1::FitControlHistoryResponse& response) {
   return out;
 }
 
+namespace {
+// The whole transfer in one panel (document-wide, hours): every fitted arc's history, e arcs on
+// the left scale and i arcs (degrees) on the right one, each arc's span shaded.
+std::string overview(const v1::FitControlHistoryResponse& response) {
+  Range t_range, e_range, i_range;
+  t_range.add(0.0);
+  t_range.add(response.transfer_time_s());
+  e_range.add(0.0);
+  i_range.add(0.0);
+  for (const v1::ArcFit& f : response.fits()) {
+    const bool incl = f.quantity() == v1::FIT_QUANTITY_INCLINATION_DEG;
+    for (const v1::FitSample& sample : f.samples()) {
+      t_range.add(sample.time_s());
+      (incl ? i_range : e_range).add(sample.value());
+    }
+  }
+  t_range.settle();
+  e_range.settle();
+  i_range.settle();
+  const double width = kDocumentWidth - 2.0 * kMarginLeft;
+  Axes e_axes{kMarginLeft, kMarginTop, t_range, e_range};
+  Axes i_axes{kMarginLeft, kMarginTop, t_range, i_range};
+  auto px = [&](double t_s) {
+    return kMarginLeft + (t_s - t_range.lo) / (t_range.hi - t_range.lo) * width;
+  };
+  std::string out = "<g class=\"overview\">\n";
+  out += fmt::format(
+      "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"none\" "
+      "stroke=\"black\"/>\n<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"13\">whole transfer: "
+      "fitted arcs, e (black, left) and i in deg (blue, right)</text>\n",
+      kMarginLeft, kMarginTop, width, kPanelHeight, kMarginLeft, kMarginTop - 10.0);
+  for (const v1::ArcFit& f : response.fits()) {
+    if (f.samples_size() == 0) continue;
+    const bool incl = f.quantity() == v1::FIT_QUANTITY_INCLINATION_DEG;
+    const Axes& axes = incl ? i_axes : e_axes;
+    const double x0 = px(f.samples(0).time_s());
+    const double x1 = px(f.samples(f.samples_size() - 1).time_s());
+    out += fmt::format(
+        "<rect class=\"overview-arc\" x=\"{:.2f}\" y=\"{:.1f}\" width=\"{:.2f}\" "
+        "height=\"{:.1f}\" fill=\"#eef\"/>\n",
+        x0, kMarginTop, std::max(x1 - x0, 0.5), kPanelHeight);
+    std::string points;
+    const int stride = std::max(1, f.samples_size() / 400);
+    for (int j = 0; j < f.samples_size(); j += stride) {
+      points +=
+          fmt::format("{:.2f},{:.2f} ", px(f.samples(j).time_s()), axes.py(f.samples(j).value()));
+    }
+    out += fmt::format(
+        "<polyline class=\"overview-{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" "
+        "points=\"{}\"/>\n",
+        incl ? "i" : "e", incl ? "blue" : "black", points);
+  }
+  const double y_bottom = kMarginTop + kPanelHeight;
+  out += fmt::format(
+      "<text x=\"{0:.1f}\" y=\"{1:.1f}\" font-size=\"11\" text-anchor=\"end\">{2:.4g}</text>\n"
+      "<text x=\"{0:.1f}\" y=\"{3:.1f}\" font-size=\"11\" text-anchor=\"end\">{4:.4g}</text>\n"
+      "<text x=\"{5:.1f}\" y=\"{1:.1f}\" font-size=\"11\" fill=\"blue\">{6:.4g} deg</text>\n"
+      "<text x=\"{5:.1f}\" y=\"{3:.1f}\" font-size=\"11\" fill=\"blue\">{7:.4g} deg</text>\n"
+      "<text x=\"{0:.1f}\" y=\"{8:.1f}\" font-size=\"11\" text-anchor=\"start\">{9:.4g} h</text>\n"
+      "<text x=\"{5:.1f}\" y=\"{8:.1f}\" font-size=\"11\" text-anchor=\"end\">{10:.4g} h</text>\n",
+      kMarginLeft - 4.0, kMarginTop + 10.0, e_range.hi, y_bottom, e_range.lo,
+      kMarginLeft + width + 4.0, i_range.hi, i_range.lo, y_bottom + 15.0,
+      t_range.lo / kSecondsPerHour, t_range.hi / kSecondsPerHour);
+  return out + "</g>\n";
+}
+}  // namespace
+
 std::string fit_svg(const v1::FitControlHistoryResponse& response) {
   int pairs = 0;
   for (const v1::ArcFit& f : response.fits()) pairs += f.samples_size() > 0 ? 1 : 0;
-  const double height = std::max(1, pairs) * kPairHeight;
+  const double height = (std::max(1, pairs) + (pairs > 0 ? 1 : 0)) * kPairHeight;
   std::string out = fmt::format(
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0:.0f}\" height=\"{1:.0f}\" "
@@ -268,6 +369,10 @@ std::string fit_svg(const v1::FitControlHistoryResponse& response) {
       "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
       kDocumentWidth, height);
   int row = 0;
+  if (pairs > 0) {
+    out += overview(response);
+    row = 1;
+  }
   for (const v1::ArcFit& f : response.fits()) {
     if (f.samples_size() == 0) continue;
     std::vector<double> t, value, fit, diff;
@@ -298,8 +403,9 @@ std::string fit_svg(const v1::FitControlHistoryResponse& response) {
     out += "<g class=\"panel history\">\n";
     out += frame(history, what + ": history and fit", quantity_label(f.quantity()),
                  fmt::format("{:.6g}", y_range.lo), fmt::format("{:.6g}", y_range.hi));
-    out += polyline(history, t, value, "history", "black");
-    out += polyline(history, t, fit, "fit", "red");
+    out += polyline(history, t, value, "history", kHistoryStroke);
+    out += polyline(history, t, fit, "fit", kFitStroke);
+    out += legend(history, {{"history", kHistoryStroke}, {"fit", kFitStroke}});
     out += "</g>\n<g class=\"panel residual\">\n";
     out += frame(residual, fmt::format("|difference|, max {:.3e}", f.max_residual()),
                  "|history - fit| (log)", fmt::format("1e{:.0f}", log_range.lo),
@@ -310,7 +416,7 @@ std::string fit_svg(const v1::FitControlHistoryResponse& response) {
           "stroke=\"#ddd\"/>\n",
           residual.x0, residual.x0 + kPanelWidth, residual.py(decade));
     }
-    out += polyline(residual, t, diff, "difference", "blue");
+    out += polyline(residual, t, diff, "difference", Stroke{"blue"});
     out += "</g>\n</g>\n";
     ++row;
   }

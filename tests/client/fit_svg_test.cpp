@@ -59,6 +59,26 @@ TEST(FitSvg, IsWellFormedWithOnePanelPairPerArc) {
   }
 }
 
+TEST(FitSvg, HasALegendPerHistoryPanelAnOverviewAndHoursOnTheTimeAxis) {
+  v1::FitControlHistoryResponse response = response_with(3, 50);
+  response.set_transfer_time_s(7200.0);
+  const std::string svg = fit_svg(response);
+  const XmlSummary xml = parse_xml(svg);
+  ASSERT_TRUE(xml.well_formed) << xml.error;
+  EXPECT_EQ(count(xml.classes, "legend"), 3);
+  EXPECT_EQ(count(xml.classes, "overview"), 1);
+  EXPECT_EQ(count(xml.classes, "overview-arc"), 3);
+  EXPECT_EQ(count(xml.classes, "overview-e") + count(xml.classes, "overview-i"), 3);
+  EXPECT_NE(svg.find("time since start of transfer (h)"), std::string::npos);
+  EXPECT_NE(svg.find(">2 h<"), std::string::npos) << "the overview ends at the transfer time";
+  // The fit is dashed and thinner than the history, so the history shows under it.
+  EXPECT_NE(svg.find("class=\"fit\" fill=\"none\" stroke=\"red\" stroke-width=\"1.2\" "
+                     "stroke-dasharray"),
+            std::string::npos);
+  EXPECT_NE(svg.find("class=\"history\" fill=\"none\" stroke=\"#555\" stroke-width=\"3\""),
+            std::string::npos);
+}
+
 TEST(FitSvg, ResidualPanelHasDecadeLinesOfItsLogAxis) {
   const XmlSummary xml = parse_xml(fit_svg(response_with(1, 50)));
   ASSERT_TRUE(xml.well_formed) << xml.error;
