@@ -125,6 +125,15 @@ Expected<GuidanceSet> guidance_set_from_fits(const TransferRequest& request,
     a.t1_s = f.fit.t1_s;
     a.period_s = f.fit.period_s;
     a.time_constant_s = kTrackingTimeFraction * (f.fit.t1_s - f.fit.t0_s);
+    // An arc longer than a revolution carries e's once-per-revolution oscillation; flown with
+    // another thrust (or from another start) the spacecraft meets a given Δv at another point of
+    // its orbit, and a correction toward the fitted value chases that oscillation instead of the
+    // trajectory (at 0.1 N/kg with thrust −2 % even σ = 0.01 stretches the first burn from
+    // 32300 s to 45900 s). There the fitted rate is flown without the correction.
+    const ArcState& start = plan.arcs[static_cast<std::size_t>(f.arc_index)].start;
+    if (f.fit.t1_s - f.fit.t0_s > orbital_period_s(start.elements.a_km)) {
+      a.correction_fraction = 0.0;
+    }
     set.arcs.push_back(std::move(a));
   }
   if (auto v = validate(set); !v.empty()) return invalid_arguments(std::move(v));
@@ -192,6 +201,8 @@ double apogee_offset(const OrbitPoint& pt, double centre_rad) {
 // aim at the final pole with the last window's geometry.
 struct WindowAim {
   double centre_rad = 0.0;  // eccentric anomaly from apogee
+  double half_rad = 0.0;    // half-width (eccentric anomaly)
+  double guard_rad = 0.0;   // where the burn stops at the latest
   double p_target = 0.0;
   double q_target = 0.0;
   double dir_p = 0.0;  // unit Δ at the window's start
@@ -202,7 +213,8 @@ struct WindowAim {
   }
 };
 
-WindowAim aim_window(const GuidanceEvents& ev, int window_index, const Equinoctial& el) {
+WindowAim aim_window(const GuidanceEvents& ev, int window_index, const Equinoctial& el,
+                     double accel_kmps2) {
   const std::size_t k =
       std::min<std::size_t>(static_cast<std::size_t>(window_index), ev.window_end_q.size() - 1);
   WindowAim aim;
@@ -215,11 +227,29 @@ WindowAim aim_window(const GuidanceEvents& ev, int window_index, const Equinocti
   const double theta = std::atan2(sigma * dp, sigma * dq);
   aim.dir_p = norm > 0.0 ? dp / norm : sigma * std::sin(theta);
   aim.dir_q = norm > 0.0 ? dq / norm : sigma * std::cos(theta);
-  const double l_c = ev.window_centre_longitude_rad[k] + wrap_pi(theta - ev.window_aim_rad[k]);
+  // An extra window (past the planned ones) is short: it is centred where the pole moves along
+  // Δ, L = θ, without the planned window's offset (which belongs to that window's width).
+  const bool extra = window_index >= static_cast<int>(ev.window_end_q.size());
+  const double l_c =
+      extra ? theta : ev.window_centre_longitude_rad[k] + wrap_pi(theta - ev.window_aim_rad[k]);
   const double e = eccentricity(el);
   const double nu = l_c - longitude_of_perigee_rad(el);
   const double big_e = std::atan2(std::sqrt(1.0 - e * e) * std::sin(nu), e + std::cos(nu));
   aim.centre_rad = wrap_pi(big_e - kPi);
+  aim.half_rad = ev.window_half_width_rad;
+  aim.guard_rad = ev.window_guard_half_width_rad;
+  if (extra) {
+    // Just long enough, at the centre's radius, to move the pole by |Δ| (|d(p, q)/dt| =
+    // a_T (r/h)(1 + s²)/2, dE/dt = n a / r), so that the burn is centred where it was aimed.
+    const double r = el.a_km * (1.0 - e * std::cos(big_e));
+    const double h = std::sqrt(kMuEarthKm3PerS2 * el.a_km * (1.0 - e * e));
+    const double s2 = el.p * el.p + el.q * el.q;
+    const double pole_rate = accel_kmps2 * r / h * (1.0 + s2) / 2.0;
+    const double span = norm / pole_rate * mean_motion_rad_per_s(el.a_km) * el.a_km / r;
+    aim.half_rad = std::min(0.5 * span, ev.window_half_width_rad);
+    aim.guard_rad =
+        std::min(kWindowGuardFactor * aim.half_rad + 1e-6, ev.window_guard_half_width_rad);
+  }
   return aim;
 }
 
@@ -267,7 +297,7 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
         // the window was centred for, rises through zero; guard: the window edge at the guard
         // half-width about the same centre.
         const WindowAim aim = window;
-        const double guard = ev.window_guard_half_width_rad;
+        const double guard = aim.guard_rad;
         spec.stop_firing = {
             EventDetector{
                 [aim](const OrbitPoint& pt) { return aim.progress(pt.el); }, Crossing::kRising, {}},
@@ -280,9 +310,10 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
     } else {
       spec.end_after_burns = 0;
       if (base.phase == Phase::kPlaneChange) {
-        window = aim_window(ev, burns, engine::elements_of(ctx.x));
+        window = aim_window(ev, burns, engine::elements_of(ctx.x),
+                            ctx.set.thrust_to_mass_n_per_kg / 1000.0 / ctx.x[6]);
         const WindowAim aim = window;
-        const double half = ev.window_half_width_rad;
+        const double half = aim.half_rad;
         spec.start_firing = {EventDetector{[aim, half](const OrbitPoint& pt) {
                                              return std::sin(apogee_offset(pt, aim.centre_rad) +
                                                              half);
@@ -308,7 +339,12 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
       // The plane change ends when the pole has reached its final planned position, after the
       // planned windows or up to kMaxExtraPlaneChangeWindows more (a thrust deficit, or an
       // apogee moved off the node by the flown first burn, leaves the plane short).
-      const bool reached = window.progress(engine::elements_of(ctx.x)) >= 0.0;
+      // Reached: within kPoleReachedDeg of the final pole (the window's own stop only says the
+      // pole got there along the direction it was aimed; a turned apsides line leaves an error
+      // across it, which an extra window aimed at it removes).
+      const Equinoctial el = engine::elements_of(ctx.x);
+      const double miss = std::hypot(el.p - ev.window_end_p.back(), el.q - ev.window_end_q.back());
+      const bool reached = 2.0 * std::atan(miss) < kPoleReachedDeg * kRadPerDeg;
       ended = firing && ((burns >= ev.plane_change_windows && reached) ||
                          burns >= ev.plane_change_windows + kMaxExtraPlaneChangeWindows);
     }

@@ -2,6 +2,8 @@
 // the paper's coefficient counts and in tolerance mode, nominal and with engine and navigation
 // errors.
 
+#include "guidance_landing.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,7 +12,6 @@
 
 #include "apsis/client/paper.hpp"  // kPaperTable1: the eight levels (header only)
 #include "apsis/guidance_flight.hpp"
-#include "guidance_landing.hpp"
 
 namespace apsis {
 namespace {
@@ -94,13 +95,11 @@ TEST_P(TrackedLanding, ToleranceModeLands) {
   expect_lands(GetParam(), tolerance_mode(), {}, "max-residual 1e-4");
 }
 
-// With the errors of issue 12 the levels from 1e5 to 1 N/kg land; 0.1 N/kg does not (measured:
-// Δi = +10.1°, Δa = −290 km, Δv +3071 m/s): its first burn is ~10 revolutions, and tracking the
-// planned e(Δv) with a 2 % thrust deficit turns the yaw off the flight direction for the whole
-// burn (47449 s instead of the planned 31397 s, e 0.490 instead of 0.369), so the plane-change
-// windows of that orbit (plus two extra) cannot remove the inclination. Flown on the reference
-// first burn it ends at e 0.364 but still misses Δi = 0.34° (the windows re-aimed at one pole per
-// window do not replace the plan's solve). Not landed: left out of this test, stated in the
+// With the errors of issue 12 the levels from 1e5 to 1 N/kg land; 0.1 N/kg lands in i and e
+// but not in a (measured: Δi = 1.6e-4°, Δe = −3e-16, Δa = −212 km = −0.50 %): its first burn
+// (~10 revolutions, flown on the fitted rate without the correction, see guidance_set_from_fits)
+// ends at e 0.381 instead of 0.369, and the one recircularization burn flown from there (the
+// plan has five) does not hold the apogee. Not landed: left out of this test, stated in the
 // README.
 class PerturbedLanding : public ::testing::TestWithParam<double> {};
 

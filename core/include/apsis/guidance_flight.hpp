@@ -38,6 +38,9 @@ namespace apsis {
 // kMaxExtraPlaneChangeWindows more windows until the pole is reached.
 inline constexpr double kWindowGuardFactor = 1.1;
 inline constexpr int kMaxExtraPlaneChangeWindows = 2;
+// The plane change is done when the pole is within this of its final planned position (a tenth of
+// the landing tolerance on i).
+inline constexpr double kPoleReachedDeg = 1e-3;
 Expected<GuidanceSet> guidance_set_from_fits(const TransferRequest& request,
                                              const TransferPlan& plan,
                                              const std::vector<ArcFit>& fits);
