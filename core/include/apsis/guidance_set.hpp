@@ -6,9 +6,9 @@
 // arc's control quantity (e(t), or i(t) in degrees) with their basis, period and time span, the
 // steering law to apply, and per phase the events that end its burns (apogee radius reached,
 // window stops, inclination reached, eccentricity reached). evaluate_guidance() turns one arc's
-// entry, the time since that burn started and the (navigated) state into a thrust direction. It
-// depends on the Gauss matrix (dynamics.hpp), the closed-form reference directions (steering.hpp)
-// and the basis evaluation (fit.hpp), never on the planner; it does not allocate.
+// entry, the Δv gained since that burn started and the (navigated) state into a thrust direction.
+// It depends on the Gauss matrix (dynamics.hpp), the closed-form reference directions
+// (steering.hpp) and the basis evaluation (fit.hpp), never on the planner; it does not allocate.
 //
 // The tracked law (issue 12). With q the arc's quantity (e, or i in degrees), q_f(t) its fit:
 //   q̇_cmd = q̇_f(t) + sat((q_f(t) − q)/τ),   |sat(x)| ≤ σ·q̇_max(state),
@@ -20,7 +20,8 @@
 // of the burn so the gain is the same at 1e5 N/kg (a 23 ms first burn) and at 0.01 N/kg (days).
 // σ = 5 % keeps the correction a perturbation of the fitted rate: the loop never asks for more
 // than a twentieth of what the thrust can give, so a large error (a 2 % thrust deficit integrated
-// over a burn) is removed at a bounded rate instead of swinging the thrust off the plan.
+// over a burn) is removed at a bounded rate instead of swinging the thrust off the plan. An arc
+// longer than one revolution gets σ = 0 (guidance_set_from_fits says why).
 //
 // The angle, well conditioned at the double root. Eq. 13 is A cos α + B sin α = C, i.e.
 // R cos(α − φ) = C; when the commanded rate is near the extremum (|C| → R, the recircularization
