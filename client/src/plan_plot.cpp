@@ -20,8 +20,6 @@ namespace {
 
 namespace v1 = apsis::v1;
 
-constexpr double kSecondsPerHour = 3600.0;
-constexpr double kSecondsPerDay = 86400.0;
 constexpr double kDegPerRad = 57.29577951308232;
 
 // Geometry (SVG user units).
@@ -86,10 +84,9 @@ std::vector<Panel> panels() {
 
 std::string plan_svg(const v1::PlanTransferResponse& plan) {
   const double t_end_s = std::max(plan.transfer_time_s(), 1e-9);
-  const bool in_days = t_end_s > 2.0 * kSecondsPerDay;
-  const double unit_s = in_days ? kSecondsPerDay : kSecondsPerHour;
-  const double t_hi = t_end_s / unit_s;
-  const auto px = [&](double t_s) { return kLeft + (t_s / unit_s) / t_hi * kPlotWidth; };
+  const svg::TimeUnit unit = svg::time_unit_for(t_end_s);
+  const double t_hi = unit.of(t_end_s);
+  const auto px = [&](double t_s) { return kLeft + unit.of(t_s) / t_hi * kPlotWidth; };
   const std::vector<Panel> all = panels();
   const double doc_height = kTop + static_cast<double>(all.size()) * (kPanelHeight + kPanelGap) + 40.0;
 
@@ -167,7 +164,7 @@ std::string plan_svg(const v1::PlanTransferResponse& plan) {
                        kLeft + t / t_hi * kPlotWidth, axis_y + 14.0, t);
   }
   out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\" font-size=\"12\">Time ({})</text>\n",
-                     kLeft + kPlotWidth / 2.0, axis_y + 30.0, in_days ? "days" : "hours");
+                     kLeft + kPlotWidth / 2.0, axis_y + 30.0, unit.axis_name);
   out += "</g>\n";
   // Arc kinds, once.
   // Below the last panel's own legend (two series).

@@ -27,6 +27,13 @@ std::string xml_escape(std::string_view text) {
   return out;
 }
 
+TimeUnit time_unit_for(double longest_s) {
+  constexpr double kSecondsPerHour = 3600.0;
+  constexpr double kSecondsPerDay = 86400.0;
+  return longest_s < 2.0 * kSecondsPerDay ? TimeUnit{kSecondsPerHour, "h", "hours"}
+                                          : TimeUnit{kSecondsPerDay, "days", "days"};
+}
+
 std::vector<double> nice_ticks(double lo, double hi, int count) {
   std::vector<double> ticks;
   if (!(hi > lo) || count < 1 || !std::isfinite(lo) || !std::isfinite(hi)) return ticks;

@@ -18,19 +18,8 @@ namespace {
 namespace v1 = apsis::v1;
 using svg::xml_escape;
 
-constexpr double kSecondsPerHour = 3600.0;
-constexpr double kSecondsPerDay = 86400.0;
-
-// Hours for transfers under two days, else days: one unit for a whole table or plot.
-struct TimeUnit {
-  double seconds;
-  const char* name;
-  double of(double s) const { return s / seconds; }
-};
-TimeUnit time_unit_for(double longest_s) {
-  return longest_s < 2.0 * kSecondsPerDay ? TimeUnit{kSecondsPerHour, "h"}
-                                          : TimeUnit{kSecondsPerDay, "days"};
-}
+using svg::TimeUnit;
+using svg::time_unit_for;
 
 const v1::PlanTransferResponse* plan_of(const v1::TradePropellantAgainstTimeResponse& point) {
   return point.has_plan() ? &point.plan() : nullptr;
