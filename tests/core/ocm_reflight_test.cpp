@@ -2,7 +2,7 @@
 // reader) — its first trajectory state, GM from the PERT block and the maneuver blocks'
 // acceleration rows, linear in time between rows as ACC_INTERP = ON says, zero outside the
 // blocks — must reach the plan's final orbit within 0.05 % in a, 1e-3 in e and 0.01° in i
-// (issue 11) at 1 and 0.1 N/kg.
+// (issue 11) at 1 and 0.1 N/kg, and a minimum-time plan at 0.01 N/kg.
 //
 // The history step. The rows sample a direction that turns at about the orbit rate ω (up to
 // 1.1e-3 rad/s in LEO, faster at perigee of the transfer orbit); a chord between two samples Δt
@@ -146,9 +146,7 @@ struct Miss {
   double i_deg;
 };
 
-Miss reflight_miss(double thrust_to_mass, double history_step_s) {
-  TransferRequest request;
-  request.thrust_to_mass_n_per_kg = thrust_to_mass;
+Miss reflight_miss(TransferRequest request, double history_step_s) {
   request.history_step_s = history_step_s;
   const auto plan = plan_transfer(request);
   if (!plan) throw std::runtime_error(plan.error().message);
@@ -164,14 +162,22 @@ Miss reflight_miss(double thrust_to_mass, double history_step_s) {
           std::abs(flown.e - target.eccentricity), std::abs(flown.i_deg - target.inclination_deg)};
 }
 
-void expect_reflight(double thrust_to_mass) {
-  const Miss chosen = reflight_miss(thrust_to_mass, 10.0);
-  const Miss halved = reflight_miss(thrust_to_mass, 5.0);
+TransferRequest request_of(Strategy strategy, double thrust_to_mass) {
+  TransferRequest request;  // the paper's orbits and Isp
+  request.strategy = strategy;
+  request.thrust_to_mass_n_per_kg = thrust_to_mass;
+  return request;
+}
+
+// Flies the OCM of `request` sampled at `step_s` and at half of it.
+void expect_reflight(const TransferRequest& request, double step_s) {
+  const Miss chosen = reflight_miss(request, step_s);
+  const Miss halved = reflight_miss(request, step_s / 2.0);
   std::printf(
-      "OCM reflight at %g N/kg: step 10 s: |da|/a %.3g, |de| %.3g, |di| %.3g deg; "
-      "step 5 s: %.3g, %.3g, %.3g deg\n",
-      thrust_to_mass, chosen.a_relative, chosen.e, chosen.i_deg, halved.a_relative, halved.e,
-      halved.i_deg);
+      "OCM reflight of %s at %g N/kg: step %g s: |da|/a %.3g, |de| %.3g, |di| %.3g deg; "
+      "step %g s: %.3g, %.3g, %.3g deg\n",
+      to_string(request.strategy), request.thrust_to_mass_n_per_kg, step_s, chosen.a_relative,
+      chosen.e, chosen.i_deg, step_s / 2.0, halved.a_relative, halved.e, halved.i_deg);
   EXPECT_LT(chosen.a_relative, kSemiMajorAxisTolerance);
   EXPECT_LT(chosen.e, kEccentricityTolerance);
   EXPECT_LT(chosen.i_deg, kInclinationToleranceDeg);
@@ -182,9 +188,22 @@ void expect_reflight(double thrust_to_mass) {
   EXPECT_LT(halved.i_deg, 0.5 * chosen.i_deg);
 }
 
-TEST(OcmReflight, OneNewtonPerKilogramReachesThePlansFinalOrbit) { expect_reflight(1.0); }
+TEST(OcmReflight, OneNewtonPerKilogramReachesThePlansFinalOrbit) {
+  expect_reflight(request_of(Strategy::kSpencerCulp, 1.0), 10.0);
+}
 
-TEST(OcmReflight, TenthNewtonPerKilogramReachesThePlansFinalOrbit) { expect_reflight(0.1); }
+TEST(OcmReflight, TenthNewtonPerKilogramReachesThePlansFinalOrbit) {
+  expect_reflight(request_of(Strategy::kSpencerCulp, 0.1), 10.0);
+}
+
+// Minimum time thrusts all the way, which cannot end on GEO at 1 N/kg (the thrust is 4.5 times
+// gravity there: INFEASIBLE) and does not yet at 0.1 N/kg (issue 8): its OCM is flown again at
+// 0.01 N/kg, with the eccentricity tolerance its spiral needs (as in minimum_time_test).
+TEST(OcmReflight, MinimumTimeAtHundredthNewtonPerKilogramReachesThePlansFinalOrbit) {
+  TransferRequest request = request_of(Strategy::kMinimumTime, 1e-2);
+  request.final_eccentricity_tolerance = 0.1;
+  expect_reflight(request, 10.0);
+}
 
 }  // namespace
 }  // namespace apsis
