@@ -101,7 +101,7 @@ void add_strategy_options(CLI::App* app, apsis::client::TransferInputs& in, std:
              "delta-v against it)");
 }
 
-// --epoch, --time-system and --initial-raan-deg (export).
+// --epoch, --time-system, --initial-raan-deg and --initial-argument-of-latitude-deg.
 void add_epoch_options(CLI::App* app, apsis::client::TransferInputs& in, std::string& time_system) {
   app->add_option_function<std::string>(
          "--epoch", [&in](const std::string& epoch) { in.epoch = epoch; },
@@ -113,6 +113,10 @@ void add_epoch_options(CLI::App* app, apsis::client::TransferInputs& in, std::st
       ->check(CLI::IsMember({"utc", "tai", "tt", "UTC", "TAI", "TT"}));
   add_double(app, "--initial-raan-deg", in.initial_raan_deg,
              "RAAN of the initial orbit, degrees (default 0: the ascending node on EME2000 +x)");
+  add_double(app, "--initial-argument-of-latitude-deg", in.initial_argument_of_latitude_deg,
+             "Where on the circular initial orbit the transfer starts, degrees from the "
+             "ascending node (default: where the strategy starts best; elsewhere the plan "
+             "first coasts there)");
 }
 
 // The elliptical start, the spacecraft in kg and N, shadow, J2 and the fidelity (plan, sweep,

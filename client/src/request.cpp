@@ -65,6 +65,9 @@ void fill_common(const TransferInputs& in, Request* request) {
   request->set_earth_shadow(in.earth_shadow);
   request->set_j2(in.j2);
   if (in.fidelity) request->set_fidelity(*in.fidelity);
+  if (in.initial_argument_of_latitude_deg) {
+    request->set_initial_argument_of_latitude_deg(*in.initial_argument_of_latitude_deg);
+  }
   if (fill_elliptical_start(in, request)) {
     request->clear_initial_orbit();
     return;
@@ -200,6 +203,9 @@ apsis::v1::PlanTransferRequest plan_request_for_level(
   request.set_epoch(sweep.epoch());
   request.set_time_system(sweep.time_system());
   request.set_initial_raan_deg(sweep.initial_raan_deg());
+  if (sweep.has_initial_argument_of_latitude_deg()) {
+    request.set_initial_argument_of_latitude_deg(sweep.initial_argument_of_latitude_deg());
+  }
   if (sweep.has_initial_elliptical_orbit()) {
     *request.mutable_initial_elliptical_orbit() = sweep.initial_elliptical_orbit();
   }

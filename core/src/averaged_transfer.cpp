@@ -2,7 +2,10 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <deque>
+#include <functional>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <memory>
@@ -13,7 +16,6 @@
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
-#include "format_number.hpp"
 
 namespace apsis {
 
@@ -38,7 +40,10 @@ double mean_anomaly_rad(double eccentricity, double true_anomaly_rad) {
 EllipticalStartOrbit start_orbit_of(const TransferRequest& request) {
   if (request.initial_elliptical_orbit) return *request.initial_elliptical_orbit;
   const CircularOrbit& c = request.initial_orbit;
-  return {c.radius_km, c.radius_km, c.inclination_deg, 0.0, 0.0, 0.0};
+  // Node on the f axis, perigee (undefined) there too: the true anomaly is the argument of
+  // latitude.
+  return {c.radius_km, c.radius_km, c.inclination_deg, 0.0, 0.0,
+          request.initial_argument_of_latitude_deg.value_or(0.0)};
 }
 
 engine::StateVector start_state_of(const TransferRequest& request) {
@@ -148,34 +153,52 @@ Expected<TransferPlan> averaged_plan(const TransferRequest& request, const Avera
     plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit, solution.delta_v_mps);
   }
   if (request.history_step_s) {
-    const double step = *request.history_step_s;
-    const double samples = std::floor(solution.time_s / step) + 2.0;
-    if (samples > static_cast<double>(kMaxHistorySamples)) {
-      return Error{ErrorCode::kBudgetExceeded,
-                   "history_step_s: the history would exceed " + std::to_string(kMaxHistorySamples) +
-                       " samples (" + format_number(samples) + "); use a larger step",
-                   {}};
-    }
-    auto push = [&](double t_s) {
-      const AveragedPoint pt = solution.trajectory.at(t_s);
-      HistorySample s;
-      s.t_s = t_s;
-      s.elements = pt.elements;
-      s.eccentricity = eccentricity(pt.elements);
-      s.inclination_deg = inclination_rad(pt.elements) * kDegPerRad;
-      s.radius_km = pt.elements.a_km;
-      s.apogee_radius_km = apogee_radius_km(pt.elements);
-      s.perigee_radius_km = perigee_radius_km(pt.elements);
-      s.mass_ratio = pt.mass_ratio;
-      s.thrusting = true;
+    const std::int64_t samples = averaged_history_sample_count(solution, *request.history_step_s);
+    if (samples > kMaxHistorySamples) return history_too_long(samples, kMaxHistorySamples);
+    plan.history.reserve(static_cast<std::size_t>(samples));
+    for_each_averaged_sample(solution, *request.history_step_s, [&](const HistorySample& s) {
       plan.history.push_back(s);
-    };
-    for (std::int64_t n = 0; static_cast<double>(n) * step < solution.time_s; ++n) {
-      push(static_cast<double>(n) * step);
-    }
-    push(solution.time_s);
+      return true;
+    });
   }
   return plan;
+}
+
+std::int64_t averaged_history_sample_count(const AveragedTransfer& solution, double step_s) {
+  // The grid times n·step_s < duration (those below the last one that reaches it), then the end.
+  const std::int64_t reaching = engine::history_sample_count(solution.time_s, step_s);
+  if (reaching == std::numeric_limits<std::int64_t>::max()) return reaching;
+  const bool end_on_grid = static_cast<double>(reaching - 1) * step_s == solution.time_s;
+  return end_on_grid ? reaching : reaching + 1;
+}
+
+Error history_too_long(std::int64_t samples, std::int64_t max_samples) {
+  return Error{ErrorCode::kBudgetExceeded,
+               "history_step_s: the history would exceed " + std::to_string(max_samples) +
+                   " samples (" + std::to_string(samples) + "); use a larger step",
+               {}};
+}
+
+bool for_each_averaged_sample(const AveragedTransfer& solution, double step_s,
+                              const std::function<bool(const HistorySample&)>& sink) {
+  const auto sample_at = [&](double t_s) {
+    const AveragedPoint pt = solution.trajectory.at(t_s);
+    HistorySample s;
+    s.t_s = t_s;
+    s.elements = pt.elements;
+    s.eccentricity = eccentricity(pt.elements);
+    s.inclination_deg = inclination_rad(pt.elements) * kDegPerRad;
+    s.radius_km = pt.elements.a_km;
+    s.apogee_radius_km = apogee_radius_km(pt.elements);
+    s.perigee_radius_km = perigee_radius_km(pt.elements);
+    s.mass_ratio = pt.mass_ratio;
+    s.thrusting = true;
+    return s;
+  };
+  for (std::int64_t n = 0; static_cast<double>(n) * step_s < solution.time_s; ++n) {
+    if (!sink(sample_at(static_cast<double>(n) * step_s))) return false;
+  }
+  return sink(sample_at(solution.time_s));
 }
 
 engine::Schedule averaged_steering_schedule(const TransferRequest& request,

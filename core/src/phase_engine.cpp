@@ -10,6 +10,7 @@
 #include <exception>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
@@ -89,7 +90,17 @@ Arc make_arc(const PhaseSpec& spec, bool firing, double t0, const StateVector& x
 
 }  // namespace
 
-void HistoryRecorder::push(double t, const StateVector& x, const SteeringLaw* law, int arc_index) {
+HistoryRecorder::HistoryRecorder(double step_s, std::vector<HistorySample>& out)
+    : HistoryRecorder(step_s, kMaxHistorySamples, [&out](const HistorySample& sample) {
+        out.push_back(sample);
+        return true;
+      }) {}
+
+HistoryRecorder::HistoryRecorder(double step_s, std::int64_t max_samples, Sink sink)
+    : step_s_(step_s), max_samples_(max_samples), sink_(std::move(sink)) {}
+
+HistorySample HistoryRecorder::sample_at(double t, const StateVector& x, const SteeringLaw* law,
+                                         int arc_index) const {
   const OrbitPoint pt = orbit_point(x, t);
   HistorySample s;
   s.t_s = t;
@@ -107,23 +118,43 @@ void HistoryRecorder::push(double t, const StateVector& x, const SteeringLaw* la
     s.pitch_rad = std::asin(std::clamp(u.z(), -1.0, 1.0));
   }
   s.arc_index = arc_offset_ + arc_index;
-  out_.push_back(s);
+  return s;
 }
 
-bool HistoryRecorder::record(double t0_s, double t1_s, bool last,
-                             const std::function<StateVector(double)>& state_at,
-                             const SteeringLaw* law, int arc_index) {
+std::optional<Error> HistoryRecorder::record(double t0_s, double t1_s, bool last,
+                                             const std::function<StateVector(double)>& state_at,
+                                             const SteeringLaw* law, int arc_index) {
   for (;;) {
     const double t = static_cast<double>(next_index_) * step_s_;
     if (t < t0_s) {  // a grid time that fell exactly on an earlier boundary
       ++next_index_;
       continue;
     }
-    if (t > t1_s || (t == t1_s && !last)) return true;
-    if (static_cast<std::int64_t>(out_.size()) >= kMaxHistorySamples) return false;
-    push(t, state_at(t), law, arc_index);
+    if (t > t1_s || (t == t1_s && !last)) return std::nullopt;
+    if (recorded_ >= max_samples_) {
+      return Error{ErrorCode::kBudgetExceeded,
+                   "history_step_s: the history would exceed " + std::to_string(max_samples_) +
+                       " samples; use a larger step",
+                   {}};
+    }
+    if (!sink_(sample_at(t, state_at(t), law, arc_index))) {
+      return Error{ErrorCode::kCancelled, "the history's receiver stopped the plan", {}};
+    }
+    ++recorded_;
     ++next_index_;
   }
+}
+
+std::int64_t history_sample_count(double duration_s, double step_s) {
+  if (!(duration_s >= 0.0) || !(step_s > 0.0)) return 0;
+  const double quotient = std::floor(duration_s / step_s);
+  // Beyond any cap (and beyond exact integers in a double): saturate.
+  if (!(quotient < 1e15)) return std::numeric_limits<std::int64_t>::max();
+  // The recorder's own test, n·step_s ≤ duration_s in doubles, about the quotient's floor.
+  auto n = static_cast<std::int64_t>(quotient);
+  while (n > 0 && static_cast<double>(n) * step_s > duration_s) --n;
+  while (static_cast<double>(n + 1) * step_s <= duration_s) ++n;
+  return n + 1;
 }
 
 namespace {
@@ -246,12 +277,11 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
         t_prev = t_j;
       }
       const double t_stop = hit ? hit->t : tb;
-      if (recorder != nullptr &&
-          !recorder->record(ta, t_stop, false, state_at, law, static_cast<int>(run.arcs.size()))) {
-        return Error{ErrorCode::kBudgetExceeded,
-                     "history_step_s: the history would exceed " +
-                         std::to_string(kMaxHistorySamples) + " samples; use a larger step",
-                     {}};
+      if (recorder != nullptr) {
+        if (auto stopped = recorder->record(ta, t_stop, false, state_at, law,
+                                            static_cast<int>(run.arcs.size()))) {
+          return *std::move(stopped);
+        }
       }
       if (hit && hit->detector == propellant_index) {
         return Error{ErrorCode::kBudgetExceeded,
@@ -288,9 +318,11 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
     if (done) {
       if (recorder != nullptr) {
         const StateVector x_end = run.x;
-        recorder->record(
-            run.t_s, run.t_s, true, [&](double) { return x_end; }, law,
-            static_cast<int>(run.arcs.size()) - 1);
+        if (auto stopped = recorder->record(
+                run.t_s, run.t_s, true, [&](double) { return x_end; }, law,
+                static_cast<int>(run.arcs.size()) - 1)) {
+          return *std::move(stopped);
+        }
       }
       return run;
     }

@@ -183,21 +183,103 @@ Expected<TransferPlan> checked(const TransferRequest& request, TransferPlan plan
 
 }  // namespace
 
-Expected<TransferPlan> plan_transfer(const TransferRequest& original, const CancelCheck& cancelled) {
+namespace {
+
+// The plan of an averaged solution; with a sink, its history goes there after begin().
+Expected<TransferPlan> plan_averaged(const TransferRequest& request, const CancelCheck& cancelled,
+                                     HistorySink* sink) {
+  auto solution = solve_averaged(request, cancelled);
+  if (!solution) return solution.error();
+  if (sink == nullptr) {
+    auto plan = averaged_plan(request, *solution);
+    if (!plan) return plan.error();
+    return checked(request, std::move(plan).value());
+  }
+  TransferRequest summary_request = request;
+  summary_request.history_step_s.reset();
+  auto plan = averaged_plan(summary_request, *solution);
+  if (!plan) return plan.error();
+  auto answer = checked(request, std::move(plan).value());
+  if (!answer) return answer;
+  const double step_s = *request.history_step_s;
+  const std::int64_t samples = averaged_history_sample_count(*solution, step_s);
+  if (samples > kMaxStreamedHistorySamples) {
+    return history_too_long(samples, kMaxStreamedHistorySamples);
+  }
+  if (!sink->begin(*answer, samples) ||
+      !for_each_averaged_sample(*solution, step_s,
+                                [&](const HistorySample& s) { return sink->add(s); })) {
+    return Error{ErrorCode::kCancelled, "the history's receiver stopped the plan", {}};
+  }
+  return answer;
+}
+
+// The plan of a flown schedule (its history, if any, already recorded).
+TransferPlan plan_of_flight(const TransferRequest& request, const SolvedStrategy& solved,
+                            engine::PhaseRun flown, const PlanningWork& work) {
+  TransferPlan plan;
+  plan.strategy = request.strategy;
+  plan.plane_change = solved.plane_change;
+  plan.arcs = std::move(flown.arcs);
+  plan.effective_delta_v = phase_totals(plan.arcs);
+  plan.transfer_time_s = flown.t_s;
+  plan.final_elements = engine::elements_of(flown.x);
+  plan.final_mass_ratio = flown.x[6];
+  plan.final_orbit = summarize(plan.final_elements);
+  if (!request.initial_elliptical_orbit) {
+    plan.impulsive_delta_v = impulsive_reference(request.initial_orbit, request.target_orbit);
+    plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit,
+                                  plan.effective_delta_v.total_mps);
+  }
+  plan.work = work;
+  plan.fidelity = Fidelity::kOsculating;
+  return plan;
+}
+
+// Within this of the start its strategy chose, a requested start is that start (no coast).
+constexpr double kSameStartRad = 1e-9;
+
+// `schedule` begun from the request's argument of latitude on the circular initial orbit: a
+// coast to where the schedule starts (its phase: the first one's), then the schedule. Two-body
+// motion on a circle brings the spacecraft to the schedule's start state exactly (to the
+// event's location, ~1e-12 rad), so the phases that follow fly as solved.
+engine::Schedule starting_at_requested_latitude(const TransferRequest& request,
+                                                engine::Schedule schedule) {
+  const double start_rad = *request.initial_argument_of_latitude_deg * kRadPerDeg;
+  const double target_rad = schedule.start[5];  // on a circle with Ω = 0: the argument of latitude
+  const double ahead_rad = std::remainder(target_rad - start_rad, 2.0 * kPi);
+  if (std::abs(ahead_rad) <= kSameStartRad || schedule.phases.empty()) return schedule;
+  const std::optional<engine::PhaseSpec> first = schedule.phases.front()(
+      engine::orbit_point(schedule.start, schedule.start_time_s));
+  engine::PhaseSpec coast;
+  coast.phase = first ? first->phase : Phase::kFirstBurn;
+  coast.fire_at_start = false;
+  // sin(λ − λ_start) rises through zero as the spacecraft passes the schedule's start.
+  coast.end = engine::EventDetector{
+      [target_rad](const engine::OrbitPoint& pt) { return std::sin(pt.el.lambda_rad - target_rad); },
+      engine::Crossing::kRising,
+      {}};
+  schedule.start[5] = wrap_pi(start_rad);
+  schedule.phases.insert(schedule.phases.begin(),
+                         [coast](const engine::OrbitPoint&) { return coast; });
+  return schedule;
+}
+
+Expected<TransferPlan> plan(const TransferRequest& original, const CancelCheck& cancelled,
+                            HistorySink* sink) {
   if (auto violations = validate(original); !violations.empty()) {
     std::string message = "invalid transfer request:";
     for (const auto& v : violations) message += " " + v.field + " (" + v.description + ")";
     return Error{ErrorCode::kInvalidArgument, message, std::move(violations)};
   }
+  if (sink != nullptr && !original.history_step_s) {
+    return invalid_argument("history_step_s", "required: the history is what is streamed");
+  }
   // The strategies see T/m0, however the request gave the thrust.
   TransferRequest request = original;
   request.thrust_to_mass_n_per_kg = initial_thrust_to_mass_n_per_kg(original);
   if (resolved_fidelity(request) == Fidelity::kAveraged) {
-    auto solution = solve_averaged(request, cancelled);
-    if (!solution) return solution.error();
-    auto plan = averaged_plan(request, *solution);
-    if (!plan) return plan.error();
-    return checked(request, std::move(plan).value());
+    return plan_averaged(request, cancelled, sink);
   }
   const PlannerOptions& opt = request.options;
   // The initial circular orbit with its ascending node on the f axis (Ω = 0), at λ = 0.
@@ -219,34 +301,65 @@ Expected<TransferPlan> plan_transfer(const TransferRequest& original, const Canc
   if (definition == strategies().end()) return invalid_argument("strategy", "unknown strategy");
   auto solved = definition->solve(ctx);
   if (!solved) return solved.error();
+  if (request.initial_argument_of_latitude_deg) {
+    solved->schedule = starting_at_requested_latitude(request, std::move(solved->schedule));
+    solved->flown.reset();  // the solver flew it from its own start
+  }
 
-  TransferPlan plan;
-  plan.strategy = request.strategy;
-  plan.plane_change = solved->plane_change;
   std::optional<engine::PhaseRun> flown = std::move(solved->flown);
+  if (sink != nullptr) {
+    // The plan before its history: the schedule flown once without a recorder, as the history
+    // flight below will fly it (the recorder only reads the dense output). The solver's own
+    // flight of the answer may differ in the last bits (it can fly the tail from a mid-state).
+    auto once = engine::fly(solved->schedule, ctx.propulsion, ctx.integrator, cancelled, nullptr);
+    if (!once) return once.error();
+    auto answer = checked(request, plan_of_flight(request, *solved, *std::move(once), work));
+    if (!answer) return answer;
+    const double step_s = *request.history_step_s;
+    const std::int64_t samples = engine::history_sample_count(answer->transfer_time_s, step_s);
+    if (samples > kMaxStreamedHistorySamples) {
+      return history_too_long(samples, kMaxStreamedHistorySamples);
+    }
+    if (!sink->begin(*answer, samples)) {
+      return Error{ErrorCode::kCancelled, "the history's receiver stopped the plan", {}};
+    }
+    engine::HistoryRecorder recorder(step_s, kMaxStreamedHistorySamples,
+                                     [sink](const HistorySample& s) { return sink->add(s); });
+    auto again = engine::fly(solved->schedule, ctx.propulsion, ctx.integrator, cancelled, &recorder);
+    if (!again) return again.error();
+    if (recorder.recorded() != samples || again->t_s != answer->transfer_time_s) {
+      return Error{ErrorCode::kInternal,
+                   "the history's flight gave " + std::to_string(recorder.recorded()) +
+                       " samples over " + format_number(again->t_s) + " s, not the " +
+                       std::to_string(samples) + " announced over " +
+                       format_number(answer->transfer_time_s) + " s",
+                   {}};
+    }
+    return answer;
+  }
+  std::vector<HistorySample> history;
   if (request.history_step_s || !flown) {
     std::optional<engine::HistoryRecorder> recorder;
-    if (request.history_step_s) recorder.emplace(*request.history_step_s, plan.history);
+    if (request.history_step_s) recorder.emplace(*request.history_step_s, history);
     auto again = engine::fly(solved->schedule, ctx.propulsion, ctx.integrator, cancelled,
                              recorder ? &*recorder : nullptr);
     if (!again) return again.error();
     flown = std::move(again).value();
   }
+  TransferPlan answer = plan_of_flight(request, *solved, *std::move(flown), work);
+  answer.history = std::move(history);
+  return checked(request, std::move(answer));
+}
 
-  plan.arcs = std::move(flown->arcs);
-  plan.effective_delta_v = phase_totals(plan.arcs);
-  plan.transfer_time_s = flown->t_s;
-  plan.final_elements = engine::elements_of(flown->x);
-  plan.final_mass_ratio = flown->x[6];
-  plan.final_orbit = summarize(plan.final_elements);
-  if (!request.initial_elliptical_orbit) {
-    plan.impulsive_delta_v = impulsive_reference(request.initial_orbit, request.target_orbit);
-    plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit,
-                                  plan.effective_delta_v.total_mps);
-  }
-  plan.work = work;
-  plan.fidelity = Fidelity::kOsculating;
-  return checked(request, std::move(plan));
+}  // namespace
+
+Expected<TransferPlan> plan_transfer(const TransferRequest& request, const CancelCheck& cancelled) {
+  return plan(request, cancelled, nullptr);
+}
+
+Expected<TransferPlan> plan_transfer(const TransferRequest& request, const CancelCheck& cancelled,
+                                     HistorySink& sink) {
+  return plan(request, cancelled, &sink);
 }
 
 }  // namespace apsis

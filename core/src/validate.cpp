@@ -152,6 +152,15 @@ std::vector<FieldViolation> validate(const TransferRequest& request) {
   check.inclination("target_orbit.inclination_deg", request.target_orbit.inclination_deg);
   validate_spacecraft(request, check);
   if (request.initial_elliptical_orbit) validate_elliptical_start(request, check);
+  if (request.initial_argument_of_latitude_deg) {
+    if (request.initial_elliptical_orbit) {
+      check.fail("initial_argument_of_latitude_deg",
+                 "not with initial_elliptical_orbit: its true_anomaly_deg places the start");
+    } else {
+      check.in_range("initial_argument_of_latitude_deg", *request.initial_argument_of_latitude_deg,
+                     -360.0, 360.0, "deg");
+    }
+  }
   validate_force_model(request, check);
   check.in_range("specific_impulse_s", request.specific_impulse_s, kMinSpecificImpulseS,
                  kMaxSpecificImpulseS, "s");

@@ -89,6 +89,9 @@ TransferRequest common_inputs(const Message& message) {
   TransferRequest request = transfer_inputs(message);
   electric_inputs(message, request);
   if (message.history_step_s() != 0.0) request.history_step_s = message.history_step_s();
+  if (message.has_initial_argument_of_latitude_deg()) {
+    request.initial_argument_of_latitude_deg = message.initial_argument_of_latitude_deg();
+  }
   request.options.first_burn_placement = to_core(message.first_burn_placement());
   request.strategy = to_core(message.strategy());
   // 0 = no limit; anything else (negative and non-finite included) is passed on for validation.
@@ -419,11 +422,10 @@ TrajectorySampler::TrajectorySampler(const TransferRequest& request, const Trans
     : plan_(plan),
       placement_(placement),
       raan_rad_(placement.initial_raan_deg * kRadPerDeg),
-      thrust_to_mass_kmps2_(request.thrust_to_mass_n_per_kg * kKmPerM),
+      thrust_to_mass_kmps2_(initial_thrust_to_mass_n_per_kg(request) * kKmPerM),
       include_epochs_(include_epochs) {}
 
-void TrajectorySampler::sample(std::size_t index, v1::TrajectorySample* out) const {
-  const HistorySample& sample = plan_.history[index];
+void TrajectorySampler::sample(const HistorySample& sample, v1::TrajectorySample* out) const {
   const CartesianState planner_frame = to_cartesian(sample.elements);
   const CartesianState state = rotated_about_z(planner_frame, raan_rad_);
   out->set_time_s(sample.t_s);

@@ -54,6 +54,14 @@ TransferPlannerServiceImpl::TransferPlannerServiceImpl(ServiceOptions options)
     if (plan) work->add_plan(plan->work);
     return plan;
   };
+  options_.streaming_planner = [planner = std::move(options_.streaming_planner),
+                                work = options_.work](const TransferRequest& request,
+                                                      const CancelCheck& cancelled,
+                                                      HistorySink& sink) {
+    Expected<TransferPlan> plan = planner(request, cancelled, sink);
+    if (plan) work->add_plan(plan->work);
+    return plan;
+  };
 }
 
 grpc::Status TransferPlannerServiceImpl::PlanTransfer(grpc::ServerContext* context,

@@ -167,6 +167,7 @@ std::optional<PreconditionReport> precondition_report(const Error& error) {
     case ErrorCode::kInvalidArgument:
     case ErrorCode::kBudgetExceeded:
     case ErrorCode::kCancelled:
+    case ErrorCode::kInternal:
       break;
   }
   return std::nullopt;
@@ -214,6 +215,8 @@ grpc::Status to_grpc_status(const Error& error, StopCause cause) {
           break;
       }
       return grpc::Status(grpc::StatusCode::CANCELLED, "cancelled; computation stopped");
+    case ErrorCode::kInternal:
+      return grpc::Status(grpc::StatusCode::INTERNAL, "planner defect: " + error.message);
   }
   return grpc::Status(grpc::StatusCode::INTERNAL, "unknown planner error: " + error.message);
 }

@@ -18,12 +18,15 @@
 #include "apsis/server/status.hpp"
 #include "apsis/server/validation.hpp"
 #include "apsis/time_scales.hpp"
+#include "bounded_queue.hpp"
 #include "call.hpp"
 
 namespace apsis::server {
 namespace {
 
 using call::Computation;
+using call::ComputationSettings;
+using call::Job;
 using call::Outcome;
 
 // The transfer's inputs for the log line, as PlanTransfer logs them.
@@ -87,6 +90,75 @@ std::variant<grpc::Status, PlannedTrajectory> plan_trajectory(
                            std::get<TransferPlan>(std::move(planned))};
 }
 
+// The stream's side of the planner: the head response once the plan is known, then the
+// history converted into chunks of `per_chunk` samples, each queued for the handler thread as
+// soon as it is full. Runs on the planner's worker.
+class ChunkingSink final : public HistorySink {
+ public:
+  ChunkingSink(const TransferRequest& request, const PlanPlacement& placement,
+               const v1::StreamTrajectoryRequest& call, const std::string& served_by,
+               BoundedQueue<v1::StreamTrajectoryResponse>& queue)
+      : request_(request),
+        placement_(placement),
+        include_epochs_(call.include_epochs()),
+        per_chunk_(call.max_samples_per_chunk() > 0 ? call.max_samples_per_chunk()
+                                                    : kDefaultSamplesPerChunk),
+        served_by_(served_by),
+        queue_(queue) {}
+
+  bool begin(const TransferPlan& plan, std::int64_t sample_count) override {
+    plan_ = plan;
+    total_ = sample_count;
+    sampler_.emplace(request_, plan_, placement_, include_epochs_);
+    v1::StreamTrajectoryResponse head;
+    head.set_chunk_index(0);
+    head.set_total_sample_count(total_);
+    to_proto(plan_, served_by_, head.mutable_plan(), /*with_history=*/false);
+    return queue_.push(std::move(head));
+  }
+
+  bool add(const HistorySample& sample) override {
+    if (chunk_.samples_size() == 0) {
+      chunk_.set_chunk_index(++chunk_index_);
+      chunk_.set_first_sample_index(next_sample_);
+      chunk_.set_total_sample_count(total_);
+      chunk_.mutable_samples()->Reserve(per_chunk_);
+    }
+    sampler_->sample(sample, chunk_.add_samples());
+    ++next_sample_;
+    return chunk_.samples_size() < per_chunk_ || flush();
+  }
+
+  // Queues the chunk being filled, if any.
+  bool flush() {
+    if (chunk_.samples_size() == 0) return true;
+    const bool queued = queue_.push(std::move(chunk_));
+    chunk_ = v1::StreamTrajectoryResponse();
+    return queued;
+  }
+
+ private:
+  const TransferRequest& request_;
+  const PlanPlacement placement_;
+  const bool include_epochs_;
+  const int per_chunk_;
+  const std::string& served_by_;
+  BoundedQueue<v1::StreamTrajectoryResponse>& queue_;
+  TransferPlan plan_;
+  std::optional<TrajectorySampler> sampler_;
+  std::int64_t total_ = 0;
+  std::int64_t next_sample_ = 0;
+  int chunk_index_ = 0;
+  v1::StreamTrajectoryResponse chunk_;
+};
+
+// Closes the queue when the handler leaves, before the computation's destructor joins its
+// worker (which may be waiting for room in the queue).
+struct CloseOnExit {
+  BoundedQueue<v1::StreamTrajectoryResponse>& queue;
+  ~CloseOnExit() { queue.close(); }
+};
+
 }  // namespace
 
 grpc::Status TransferPlannerServiceImpl::StreamTrajectory(
@@ -100,44 +172,50 @@ grpc::Status TransferPlannerServiceImpl::StreamTrajectory(
     if (auto violations = validate_stream(*request); !violations.empty()) {
       return invalid_argument_status(std::move(violations));
     }
-    auto planned = plan_trajectory(context, options_, limiter_, request->transfer());
-    if (auto* failed = std::get_if<grpc::Status>(&planned)) return *failed;
-    const PlannedTrajectory& trajectory = std::get<PlannedTrajectory>(planned);
-    const TransferPlan& plan = trajectory.plan();
+    Expected<PlanPlacement> placement = to_core_placement(request->transfer());
+    if (!placement) return to_grpc_status(placement.error());  // validated: never
+    const std::optional<ConcurrencyLimiter::Permit> permit = limiter_.try_acquire();
+    if (!permit) return call::busy_status(limiter_.limit());
+    const TransferRequest core = to_core(request->transfer());
 
-    const std::size_t total = plan.history.size();
-    v1::StreamTrajectoryResponse head;
-    head.set_chunk_index(0);
-    head.set_total_sample_count(static_cast<std::int64_t>(total));
-    to_proto(plan, options_.served_by, head.mutable_plan(), /*with_history=*/false);
-    if (!writer->Write(head)) {
-      return grpc::Status(grpc::StatusCode::CANCELLED, "client went away during the stream");
-    }
-    const std::size_t per_chunk = static_cast<std::size_t>(request->max_samples_per_chunk() > 0
-                                                               ? request->max_samples_per_chunk()
-                                                               : kDefaultSamplesPerChunk);
-    const TrajectorySampler sampler(trajectory.request, plan, trajectory.placement,
-                                    request->include_epochs());
-    // One chunk is converted, written and dropped at a time: the server holds the plan and
-    // one chunk, however long the history.
-    int chunk_index = 1;
-    for (std::size_t first = 0; first < total; first += per_chunk, ++chunk_index) {
-      // Converting a long history takes a while: the deadline and a cancel end it too.
-      if (const StopCause stop = call::poll_context(context); stop != StopCause::kNone) {
-        const Error stopped{ErrorCode::kCancelled, "stopped while streaming the trajectory", {}};
-        return call::failure_status("", &stopped, stop, "");
+    // The plan is computed on a worker that converts its history into chunks as it flies; this
+    // thread writes them and watches the call. Held at once: the queued chunks, the one being
+    // filled and the one being written, however long the history.
+    BoundedQueue<v1::StreamTrajectoryResponse> queue(
+        static_cast<std::size_t>(std::max(1, options_.stream_queued_chunks)));
+    ChunkingSink sink(core, *placement, *request, options_.served_by, queue);
+    std::vector<Job<TransferPlan>> jobs;
+    jobs.push_back([&](const CancelCheck& cancelled) {
+      Expected<TransferPlan> plan = options_.streaming_planner(core, cancelled, sink);
+      if (plan && !sink.flush()) {
+        plan = Error{ErrorCode::kCancelled, "the stream ended before its last chunk", {}};
       }
-      v1::StreamTrajectoryResponse chunk;
-      chunk.set_chunk_index(chunk_index);
-      chunk.set_first_sample_index(static_cast<std::int64_t>(first));
-      chunk.set_total_sample_count(static_cast<std::int64_t>(total));
-      const std::size_t end = std::min(total, first + per_chunk);
-      chunk.mutable_samples()->Reserve(static_cast<int>(end - first));
-      for (std::size_t i = first; i < end; ++i) sampler.sample(i, chunk.add_samples());
-      if (!writer->Write(chunk)) {
+      queue.finish();
+      return plan;
+    });
+    ComputationSettings settings;
+    settings.work = options_.work.get();
+    settings.deadline = call::steady_deadline(context);
+    Computation<TransferPlan> computation(std::move(jobs), std::move(settings));
+    const CloseOnExit close_on_exit{queue};
+
+    for (;;) {
+      std::optional<v1::StreamTrajectoryResponse> chunk;
+      const auto popped = queue.pop_for(options_.cancel_poll_interval, chunk);
+      if (popped == BoundedQueue<v1::StreamTrajectoryResponse>::Pop::kEnd) break;
+      if (popped == BoundedQueue<v1::StreamTrajectoryResponse>::Pop::kItem &&
+          !writer->Write(*chunk)) {
+        computation.stop(StopCause::kClientCancelled);
         return grpc::Status(grpc::StatusCode::CANCELLED, "client went away during the stream");
       }
+      if (const StopCause stop = call::poll_context(context); stop != StopCause::kNone) {
+        computation.stop(stop);
+        queue.close();  // the worker stops at its next chunk, or at its next poll
+      }
     }
+    Outcome<TransferPlan> outcome =
+        call::await_job(context, computation, 0, options_.cancel_poll_interval);
+    if (!outcome.ok()) return call::failure_status(outcome, computation.cause(), "");
     return grpc::Status::OK;
   });
 }

@@ -10,6 +10,11 @@
 #include "apsis/server/conversion.hpp"
 
 namespace apsis::server {
+
+// validate_plan() with a history of at most `max_history_samples`.
+std::vector<FieldViolation> plan_violations(const v1::PlanTransferRequest& request,
+                                            std::int64_t max_history_samples);
+
 namespace {
 
 constexpr const char* kThrustField = "thrust_to_mass_n_per_kg";
@@ -45,7 +50,8 @@ void check_strategy(const Message& message, std::vector<FieldViolation>* out) {
 
 bool names(const std::vector<FieldViolation>& violations, const std::string& field);
 
-// Epoch, time system, initial RAAN and argument of latitude (PlanTransfer and sweep requests).
+// Epoch, time system and initial RAAN (PlanTransfer and sweep requests; the argument of
+// latitude is a planning input, checked by core's validate()).
 template <typename Message>
 void check_placement_inputs(const Message& message, std::vector<FieldViolation>* out) {
   if (Expected<PlanPlacement> placement = to_core_placement(message); !placement) {
@@ -55,14 +61,6 @@ void check_placement_inputs(const Message& message, std::vector<FieldViolation>*
       std::abs(message.initial_raan_deg()) > kMaxRaanDeg) {
     out->push_back({"initial_raan_deg", "must be finite and within [-360, 360] degrees, not " +
                                             format_number(message.initial_raan_deg())});
-  }
-  if (message.has_initial_argument_of_latitude_deg()) {
-    // Core places the first burn itself (the plane change centred on the line of nodes); a
-    // start elsewhere would be another plan, which core cannot make yet.
-    out->push_back({"initial_argument_of_latitude_deg",
-                    "not supported yet: the planner chooses where to start on the initial orbit "
-                    "and reports it in PlanTransferResponse.initial_argument_of_latitude_deg; "
-                    "leave it unset"});
   }
 }
 
@@ -111,11 +109,12 @@ void check_text(const std::string& text, const std::string& field, std::size_t m
   }
 }
 
-// A nested PlanTransferRequest whose history is required (stream and export).
+// A nested PlanTransferRequest whose history is required (stream and export), at most
+// `max_history_samples` of it.
 std::vector<FieldViolation> transfer_with_history_violations(
-    const v1::PlanTransferRequest& transfer) {
+    const v1::PlanTransferRequest& transfer, std::int64_t max_history_samples) {
   std::vector<FieldViolation> violations;
-  for (FieldViolation& v : validate_plan(transfer)) {
+  for (FieldViolation& v : plan_violations(transfer, max_history_samples)) {
     violations.push_back({kTransferPrefix + v.field, std::move(v.description)});
   }
   if (transfer.history_step_s() == 0.0 &&
@@ -144,9 +143,9 @@ void check_time_limit(double limit_s, const std::string& field, std::vector<Fiel
 // Samples a history at `step_s` would hold for a transfer of at least `time_s`.
 double min_history_samples(double time_s, double step_s) { return std::floor(time_s / step_s) + 1; }
 
-std::string too_many_samples(double samples, double step_s) {
+std::string too_many_samples(double samples, double step_s, std::int64_t max_samples) {
   return "a step of " + format_number(step_s) + " s gives at least " + format_number(samples) +
-         " samples; at most " + std::to_string(kMaxHistorySamplesPerPlan) + " are allowed";
+         " samples; at most " + std::to_string(max_samples) + " are allowed";
 }
 
 const char* wire_type_name(google::protobuf::UnknownField::Type type) {
@@ -224,7 +223,8 @@ double min_transfer_time_s(const TransferRequest& request) {
          -std::expm1(-min_delta_v_mps / exhaust_speed_mps);
 }
 
-std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request) {
+std::vector<FieldViolation> plan_violations(const v1::PlanTransferRequest& request,
+                                            std::int64_t max_history_samples) {
   std::vector<FieldViolation> violations = wire_type_violations(request);
   check_placement(request, &violations);
   check_strategy(request, &violations);
@@ -236,11 +236,16 @@ std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request
   keep_first_per_field(violations);
   if (violations.empty() && core.history_step_s.has_value()) {
     const double samples = min_history_samples(min_transfer_time_s(core), *core.history_step_s);
-    if (samples > static_cast<double>(kMaxHistorySamplesPerPlan)) {
-      violations.push_back({kHistoryStepField, too_many_samples(samples, *core.history_step_s)});
+    if (samples > static_cast<double>(max_history_samples)) {
+      violations.push_back({kHistoryStepField, too_many_samples(samples, *core.history_step_s,
+                                                                max_history_samples)});
     }
   }
   return violations;
+}
+
+std::vector<FieldViolation> validate_plan(const v1::PlanTransferRequest& request) {
+  return plan_violations(request, kMaxHistorySamplesPerPlan);
 }
 
 std::vector<FieldViolation> validate_plan_transfer(const v1::PlanTransferRequest& request) {
@@ -273,7 +278,8 @@ FieldViolation inline_history_too_large(std::size_t samples, std::size_t bytes) 
 std::vector<FieldViolation> validate_stream(const v1::StreamTrajectoryRequest& request) {
   std::vector<FieldViolation> violations = wire_type_violations(
       request, "", v1::StreamTrajectoryRequest::descriptor()->FindFieldByName("transfer"));
-  for (FieldViolation& v : transfer_with_history_violations(request.transfer())) {
+  for (FieldViolation& v :
+       transfer_with_history_violations(request.transfer(), kMaxStreamedHistorySamplesPerCall)) {
     violations.push_back(std::move(v));
   }
   const int per_chunk = request.max_samples_per_chunk();
@@ -289,7 +295,8 @@ std::vector<FieldViolation> validate_stream(const v1::StreamTrajectoryRequest& r
 std::vector<FieldViolation> validate_export(const v1::ExportTrajectoryRequest& request) {
   std::vector<FieldViolation> violations = wire_type_violations(
       request, "", v1::ExportTrajectoryRequest::descriptor()->FindFieldByName("transfer"));
-  for (FieldViolation& v : transfer_with_history_violations(request.transfer())) {
+  for (FieldViolation& v :
+       transfer_with_history_violations(request.transfer(), kMaxHistorySamplesPerPlan)) {
     violations.push_back(std::move(v));
   }
   if (!v1::ExportFormat_IsValid(request.format()) ||
@@ -345,7 +352,8 @@ std::vector<FieldViolation> validate_sweep(const v1::SweepThrustLevelsRequest& r
     const double samples = min_history_samples(min_transfer_time_s(base), *base.history_step_s);
     if (samples > static_cast<double>(kMaxHistorySamplesPerPlan)) {
       violations.push_back(
-          {kHistoryStepField, too_many_samples(samples, *base.history_step_s) + " (at level " +
+          {kHistoryStepField, too_many_samples(samples, *base.history_step_s,
+                                               kMaxHistorySamplesPerPlan) + " (at level " +
                                   format_number(base.thrust_to_mass_n_per_kg) + " N/kg)"});
     }
   }

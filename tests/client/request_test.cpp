@@ -18,6 +18,19 @@ TEST(RequestTest, InputsLeftOutAreLeftToTheServer) {
   EXPECT_EQ(request.specific_impulse_s(), 0.0);  // 0 = the server's default
   EXPECT_EQ(request.history_step_s(), 0.0);
   EXPECT_EQ(request.first_burn_placement(), apsis::v1::FIRST_BURN_PLACEMENT_UNSPECIFIED);
+  EXPECT_FALSE(request.has_initial_argument_of_latitude_deg());  // the planner chooses
+}
+
+TEST(RequestTest, TheStartOnTheInitialOrbitReachesPlanSweepAndEachLevel) {
+  TransferInputs in;
+  in.initial_argument_of_latitude_deg = 0.0;  // set, even to zero: the node itself
+  const auto request = make_plan_request(in, 1.0);
+  ASSERT_TRUE(request.has_initial_argument_of_latitude_deg());
+  EXPECT_EQ(request.initial_argument_of_latitude_deg(), 0.0);
+  in.initial_argument_of_latitude_deg = 250.0;
+  const auto sweep = make_sweep_request(in, {1.0});
+  ASSERT_TRUE(sweep.has_initial_argument_of_latitude_deg());
+  EXPECT_EQ(plan_request_for_level(sweep, 1.0).initial_argument_of_latitude_deg(), 250.0);
 }
 
 TEST(RequestTest, AnOrbitGivenByHalfGetsThePapersValueForTheOtherHalf) {

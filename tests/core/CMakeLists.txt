@@ -23,3 +23,5 @@ apsis_add_test(apsis_core_guidance_landing_test SOURCES guidance_landing_test.cp
 target_include_directories(apsis_core_guidance_landing_test PRIVATE ${PROJECT_SOURCE_DIR}/client/include)
 apsis_add_test(apsis_core_guidance_set_test SOURCES guidance_set_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_guidance_uplink_test SOURCES guidance_uplink_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_history_sink_test SOURCES history_sink_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_start_latitude_test SOURCES start_latitude_test.cpp LIBS apsis::core)

@@ -6,6 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -145,6 +149,133 @@ TEST(TrajectoryService, StreamCarriesTheLargestHistoryThroughTheDefaultLimit) {
               kDefaultSamplesPerChunk, streamed.max_chunk_bytes);
 }
 
+// Reads a stream without keeping it: the sample count, the chunks' continuity, the largest
+// chunk (through TestServer's channel: gRPC's default 4 MB receive limit).
+struct Counted {
+  grpc::Status status;
+  std::int64_t announced = 0;
+  std::int64_t samples = 0;
+  std::size_t chunks = 0;
+  std::size_t max_chunk_bytes = 0;
+  bool contiguous = true;
+  bool in_time_order = true;
+};
+
+Counted count_stream(TestServer& t, const v1::StreamTrajectoryRequest& request) {
+  grpc::ClientContext context;
+  auto reader = t.stub->StreamTrajectory(&context, request);
+  Counted out;
+  v1::StreamTrajectoryResponse response;
+  double last_t_s = -1.0;
+  while (reader->Read(&response)) {
+    out.max_chunk_bytes = std::max(out.max_chunk_bytes, response.ByteSizeLong());
+    if (response.chunk_index() == 0) {
+      out.announced = response.total_sample_count();
+      continue;
+    }
+    ++out.chunks;
+    out.contiguous = out.contiguous && response.first_sample_index() == out.samples;
+    for (const v1::TrajectorySample& s : response.samples()) {
+      out.in_time_order = out.in_time_order && s.time_s() > last_t_s;
+      last_t_s = s.time_s();
+    }
+    out.samples += response.samples_size();
+  }
+  out.status = reader->Finish();
+  return out;
+}
+
+// Issue 11: a history of a million samples reaches a client with the default 4 MB limit. The
+// Ariane GTO to GEO at 1e-4 N/kg (averaged, ~237 days) sampled every 20 s: ~1,020,000 samples,
+// five times what one plan may hold (kMaxHistorySamples), ~150 MB on the wire. The server never
+// holds the history: it converts it into chunks as the planner computes it (its memory while
+// streaming: bench/stream_memory_bench.cpp).
+TEST(TrajectoryService, StreamsAMillionSamplesThroughTheDefaultLimit) {
+  TestServer t(ServiceOptions{});
+  v1::StreamTrajectoryRequest request;
+  v1::PlanTransferRequest& transfer = *request.mutable_transfer();
+  v1::EllipticalOrbit& gto = *transfer.mutable_initial_elliptical_orbit();
+  gto.set_perigee_radius_km(6628.137);
+  gto.set_apogee_radius_km(42164.137);
+  gto.set_inclination_deg(6.0);
+  gto.set_argument_of_perigee_deg(180.0);
+  transfer.mutable_target_orbit()->set_radius_km(42164.0);
+  transfer.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  transfer.set_thrust_to_mass_n_per_kg(1e-4);
+  transfer.set_specific_impulse_s(1500.0);
+  transfer.set_final_eccentricity_tolerance(1e-3);
+  transfer.set_history_step_s(20.0);
+  request.set_max_samples_per_chunk(kMaxSamplesPerChunk);
+  const Counted counted = count_stream(t, request);
+  ASSERT_TRUE(counted.status.ok()) << counted.status.error_message();
+  EXPECT_GT(counted.samples, 1000000);
+  EXPECT_EQ(counted.samples, counted.announced);
+  EXPECT_TRUE(counted.contiguous);
+  EXPECT_TRUE(counted.in_time_order);
+  EXPECT_LT(counted.max_chunk_bytes, std::size_t{4} << 20);
+  std::printf("[ figures ] %lld samples in %zu chunks of %d; largest chunk %zu bytes\n",
+              static_cast<long long>(counted.samples), counted.chunks, kMaxSamplesPerChunk,
+              counted.max_chunk_bytes);
+}
+
+// A streaming planner of `total` samples that makes each only when the stream takes it (its
+// sink), counting what it made and stopping when the sink or the call says so.
+struct EndlessHistory {
+  static constexpr std::int64_t kTotal = 20000000;
+  std::atomic<std::int64_t> made{0};
+  StreamingPlanner planner() {
+    return [this](const TransferRequest& request, const CancelCheck& cancelled,
+                  HistorySink& sink) -> Expected<TransferPlan> {
+      TransferPlan plan = fake_plan(request);
+      if (!sink.begin(plan, kTotal)) return Error{ErrorCode::kCancelled, "stopped", {}};
+      HistorySample sample;
+      sample.elements.a_km = 7000.0;
+      for (std::int64_t i = 0; i < kTotal; ++i) {
+        if (i % 1024 == 0 && cancelled && cancelled()) {
+          return Error{ErrorCode::kCancelled, "stopped", {}};
+        }
+        sample.t_s = static_cast<double>(i);
+        if (!sink.add(sample)) return Error{ErrorCode::kCancelled, "stopped", {}};
+        made.fetch_add(1, std::memory_order_relaxed);
+      }
+      return plan;
+    };
+  }
+};
+
+// The server makes the history only as fast as the client takes it: a client that reads two
+// chunks and cancels leaves the planner stopped a bounded number of chunks later (the queue's,
+// the one being filled, and what gRPC's flow-control window lets the writer send ahead), far
+// short of the 20 million samples announced. Work done is counted, not time.
+TEST(TrajectoryService, AStreamMakesItsHistoryOnlyAsFastAsTheClientReads) {
+  EndlessHistory history;
+  ServiceOptions options;
+  options.streaming_planner = history.planner();
+  auto t = std::make_unique<TestServer>(std::move(options));
+  v1::StreamTrajectoryRequest request;
+  *request.mutable_transfer() = transfer_request(60.0);
+  {
+    grpc::ClientContext context;
+    auto reader = t->stub->StreamTrajectory(&context, request);
+    v1::StreamTrajectoryResponse response;
+    int read = 0;
+    while (read < 3 && reader->Read(&response)) ++read;  // the head and two chunks
+    ASSERT_EQ(read, 3);
+    EXPECT_EQ(response.samples_size(), kDefaultSamplesPerChunk);
+    context.TryCancel();
+    while (reader->Read(&response)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  }
+  t.reset();  // the server's shutdown waits for the handler, which joins the planner
+  // Measured: 4 chunks of 1024 samples made (two read, the queue's two); the bound, 1 % of the
+  // history, leaves room for any flow-control window gRPC grows before the cancel.
+  EXPECT_LT(history.made.load(), EndlessHistory::kTotal / 100);
+  std::printf("[ figures ] made %lld samples (%lld chunks) for a client that read 2 chunks\n",
+              static_cast<long long>(history.made.load()),
+              static_cast<long long>(history.made.load() / kDefaultSamplesPerChunk));
+}
+
 v1::ExportTrajectoryResponse export_text(TestServer& t, v1::ExportFormat format,
                                          grpc::Status* status) {
   v1::ExportTrajectoryRequest request;
@@ -203,6 +334,31 @@ TEST(TrajectoryService, PlanReportsWhereItStartsAndRejectsAnInlineHistoryTooLarg
     ASSERT_TRUE(status.ok()) << status.error_message();
     EXPECT_GE(response.initial_argument_of_latitude_deg(), 0.0);
     EXPECT_LT(response.initial_argument_of_latitude_deg(), 360.0);
+  }
+  {
+    // Starting elsewhere: reported as asked, and the stream's first state is there (the angle
+    // from the ascending node, the node turned by initial_raan_deg).
+    constexpr double kStartDeg = 200.0;
+    v1::PlanTransferRequest request = transfer_request(60.0);
+    request.set_initial_argument_of_latitude_deg(kStartDeg);
+    grpc::ClientContext context;
+    v1::PlanTransferResponse response;
+    const grpc::Status status = t.stub->PlanTransfer(&context, request, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_NEAR(response.initial_argument_of_latitude_deg(), kStartDeg, 1e-9);
+    EXPECT_EQ(response.arcs(0).kind(), v1::ARC_KIND_COAST);
+    v1::StreamTrajectoryRequest stream_request;
+    *stream_request.mutable_transfer() = request;
+    const Streamed streamed = stream(t, stream_request);
+    ASSERT_TRUE(streamed.status.ok()) << streamed.status.error_message();
+    ASSERT_GE(streamed.responses.size(), 2u);
+    const Vector3 r = to_eigen(streamed.responses[1].samples(0).position_km());
+    const Vector3 v = to_eigen(streamed.responses[1].samples(0).velocity_kmps());
+    const Vector3 node(std::cos(kRaanDeg * kRadPerDeg), std::sin(kRaanDeg * kRadPerDeg), 0.0);
+    const Vector3 normal = r.cross(v).normalized();
+    const double latitude_deg =
+        std::atan2(normal.cross(node).dot(r), node.dot(r)) * kDegPerRad + 360.0;
+    EXPECT_NEAR(latitude_deg, kStartDeg, 1e-9);
   }
   // 0.5 s over 6.1 h: ~44000 samples, over the inline cap but within core's.
   grpc::ClientContext context;
@@ -270,7 +426,10 @@ TEST(TrajectoryService, BadInputIsNamed) {
   plan.set_initial_raan_deg(std::nan(""));
   expect_rejected(t, plan, "initial_raan_deg");
   plan = transfer_request(60.0);
-  plan.set_initial_argument_of_latitude_deg(10.0);
+  plan.set_initial_argument_of_latitude_deg(400.0);
+  expect_rejected(t, plan, "initial_argument_of_latitude_deg");
+  plan = transfer_request(60.0);
+  plan.set_initial_argument_of_latitude_deg(std::nan(""));
   expect_rejected(t, plan, "initial_argument_of_latitude_deg");
 
   v1::ExportTrajectoryRequest exported;

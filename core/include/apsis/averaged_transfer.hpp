@@ -22,6 +22,15 @@ Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const 
 // The plan of an averaged solution: one spiral arc, the slow elements as its history.
 Expected<TransferPlan> averaged_plan(const TransferRequest& request, const AveragedTransfer& solution);
 
+// The history of an averaged solution sampled every `step_s`: t = n·step_s < duration, then the
+// end itself. for_each_averaged_sample hands each sample to `sink` in time order and returns
+// false as soon as the sink does.
+std::int64_t averaged_history_sample_count(const AveragedTransfer& solution, double step_s);
+bool for_each_averaged_sample(const AveragedTransfer& solution, double step_s,
+                              const std::function<bool(const HistorySample&)>& sink);
+// kBudgetExceeded on history_step_s: `samples` is above `max_samples`.
+Error history_too_long(std::int64_t samples, std::int64_t max_samples);
+
 // The osculating flight of the averaged optimum's steering: u* = Bᵀλ/|Bᵀλ| at the osculating
 // state, λ the averaged costates at the same time; the spiral ends where the semi-major axis
 // reaches the target's on the averaged path's last approach to it.

@@ -16,6 +16,7 @@ enum class ErrorCode {
   kInfeasible,       // valid inputs no plan of the chosen strategy can meet (e.g. a time limit
                      // below the minimum transfer time); `violations` names the field at fault
   kTargetMissed,     // the plan ended off its target orbit beyond the stated tolerance
+  kInternal,         // a check of core's own consistency failed (a defect, never the input's)
 };
 
 // One offending input. `field` is the dotted path of the request field (matching apsis.v1 names).

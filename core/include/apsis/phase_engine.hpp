@@ -86,24 +86,37 @@ struct IntegratorSettings {
   PlanningWork* work = nullptr;
 };
 
-// Receives the state on a uniform time grid (for the element history).
+// Receives the state on a uniform time grid (for the element history): t = n·step_s, n ≥ 0,
+// each grid time once, up to the end of the flight.
 class HistoryRecorder {
  public:
-  HistoryRecorder(double step_s, std::vector<HistorySample>& out) : step_s_(step_s), out_(out) {}
-  // Records every grid time in [t0, t1) (and t1 itself when `last`).
-  // Returns false when the sample cap (kMaxHistorySamples) would be exceeded.
-  bool record(double t0_s, double t1_s, bool last,
-              const std::function<StateVector(double)>& state_at, const SteeringLaw* law,
-              int arc_index);
+  using Sink = std::function<bool(const HistorySample&)>;  // false: stop the flight
+  // Appends to `out`, at most kMaxHistorySamples.
+  HistoryRecorder(double step_s, std::vector<HistorySample>& out);
+  // Hands every sample to `sink`, at most `max_samples`.
+  HistoryRecorder(double step_s, std::int64_t max_samples, Sink sink);
+  // Records every grid time in [t0, t1) (and t1 itself when `last`). An error when the sample
+  // cap would be exceeded (kBudgetExceeded) or the sink refused a sample (kCancelled).
+  std::optional<Error> record(double t0_s, double t1_s, bool last,
+                              const std::function<StateVector(double)>& state_at,
+                              const SteeringLaw* law, int arc_index);
   void set_arc_offset(int offset) { arc_offset_ = offset; }
+  [[nodiscard]] std::int64_t recorded() const { return recorded_; }
 
  private:
-  void push(double t, const StateVector& x, const SteeringLaw* law, int arc_index);
+  HistorySample sample_at(double t, const StateVector& x, const SteeringLaw* law,
+                          int arc_index) const;
   double step_s_;
-  std::vector<HistorySample>& out_;
+  std::int64_t max_samples_;
+  Sink sink_;
   std::int64_t next_index_ = 0;
+  std::int64_t recorded_ = 0;
   int arc_offset_ = 0;
 };
+
+// How many samples a recorder with `step_s` records over a flight of [0, duration_s]: the grid
+// times n·step_s ≤ duration_s.
+std::int64_t history_sample_count(double duration_s, double step_s);
 
 struct PhaseRun {
   StateVector x;

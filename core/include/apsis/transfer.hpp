@@ -47,6 +47,9 @@ inline constexpr double kMaxSpecificImpulseS = 1.0e5;
 inline constexpr double kMinFinalEccentricity = 1e-4;
 inline constexpr double kMaxFinalEccentricity = 0.5;
 inline constexpr std::int64_t kMaxHistorySamples = 200000;
+// A history handed to a HistorySink is never held whole, so its cap bounds only the work: 20
+// million samples is ~4 GB on the wire and minutes of streaming.
+inline constexpr std::int64_t kMaxStreamedHistorySamples = 20000000;
 
 // How close a plan must end to its target orbit to be an answer (plan_transfer's final check;
 // the eccentricity tolerance is the request's own).
@@ -130,6 +133,14 @@ struct TransferRequest {
   std::optional<double> max_transfer_time_s;
   // Start on this elliptical orbit instead of initial_orbit (minimum time only).
   std::optional<EllipticalStartOrbit> initial_elliptical_orbit;
+  // Where on the circular initial_orbit the spacecraft is at t = 0: the angle from the
+  // ascending node along the motion, degrees, within [-360, 360]. Unset: the planner starts
+  // where its strategy starts best (the plane change centred on the line of nodes, for the
+  // paper's strategy). Set: a plan whose start is elsewhere begins by coasting there (an arc
+  // of kind kCoast in the first phase, under a revolution), except the averaged model and its
+  // steering, whose start is anywhere. Not with initial_elliptical_orbit (its true_anomaly_deg
+  // places the start).
+  std::optional<double> initial_argument_of_latitude_deg;
   // The spacecraft in kilograms and newtons: with initial_mass_kg, thrust_n replaces
   // thrust_to_mass_n_per_kg (which must then be 0) and the plan reports propellant in kg.
   std::optional<double> initial_mass_kg;
@@ -292,6 +303,24 @@ std::vector<FieldViolation> validate(const TransferRequest& request);
 
 Expected<TransferPlan> plan_transfer(const TransferRequest& request,
                                      const CancelCheck& cancelled = {});
+
+// Receives a plan's history one sample at a time instead of TransferPlan::history, so a history
+// of any length (up to kMaxStreamedHistorySamples) is never held whole.
+class HistorySink {
+ public:
+  virtual ~HistorySink() = default;
+  // Once, before the first sample: the plan (its history empty, everything else final) and the
+  // number of samples that follow. Returning false stops the plan with ErrorCode::kCancelled.
+  virtual bool begin(const TransferPlan& plan, std::int64_t sample_count) = 0;
+  // Every sample in time order; returning false stops the plan with ErrorCode::kCancelled.
+  virtual bool add(const HistorySample& sample) = 0;
+};
+
+// plan_transfer with the history (request.history_step_s, required) handed to `sink` as it is
+// computed. The returned plan is the one begin() saw. The samples are those plan_transfer
+// would put in TransferPlan::history, bit for bit.
+Expected<TransferPlan> plan_transfer(const TransferRequest& request, const CancelCheck& cancelled,
+                                     HistorySink& sink);
 
 // The "3 Impulse Approx." of eqs. 31, 34, 32: Hohmann burns between the two circles with the
 // whole plane change at the transfer orbit's apogee.

@@ -29,6 +29,8 @@ struct TransferInputs {
   std::optional<std::string> epoch;
   std::optional<apsis::v1::TimeSystem> time_system;
   std::optional<double> initial_raan_deg;
+  // Where on the circular initial orbit the transfer starts (from the ascending node).
+  std::optional<double> initial_argument_of_latitude_deg;
   // An elliptical start (--initial-perigee-radius-km with --initial-apogee-radius-km): its
   // inclination is --initial-inclination-deg and its node --initial-raan-deg.
   std::optional<double> initial_perigee_radius_km;

@@ -84,15 +84,13 @@ std::vector<std::string> reproducibility_stamp(const TransferRequest& core, cons
 // The GMAT thrust history file name of a request (empty = "apsis_transfer.thf").
 std::string thrust_history_file_name(const v1::ExportTrajectoryRequest& request);
 
-// A plan's history as EME2000 trajectory samples (the planner's frame rotated by the initial
-// RAAN). Holds references: `plan` and `request` must outlive it.
+// A plan's history samples as EME2000 trajectory samples (the planner's frame rotated by the
+// initial RAAN). Holds references: `plan` (for its arcs) and `request` must outlive it.
 class TrajectorySampler {
  public:
   TrajectorySampler(const TransferRequest& request, const TransferPlan& plan,
                     const PlanPlacement& placement, bool include_epochs);
-  [[nodiscard]] std::size_t size() const { return plan_.history.size(); }
-  // Fills `out` from history sample `index` (< size()).
-  void sample(std::size_t index, v1::TrajectorySample* out) const;
+  void sample(const HistorySample& sample, v1::TrajectorySample* out) const;
 
  private:
   const TransferPlan& plan_;

@@ -27,6 +27,9 @@ namespace apsis::server {
 
 // The computation behind every method; core's plan_transfer, or a fake in tests.
 using Planner = std::function<Expected<TransferPlan>(const TransferRequest&, const CancelCheck&)>;
+// A planner that hands the history to a sink as it computes it (StreamTrajectory).
+using StreamingPlanner =
+    std::function<Expected<TransferPlan>(const TransferRequest&, const CancelCheck&, HistorySink&)>;
 
 // Work the service's computations did, counted as it is done, service-wide (for diagnostics,
 // metrics and tests). "after_stop": counted once the call's stop signal was set (its deadline
@@ -119,6 +122,13 @@ struct ServiceOptions {
   Planner planner = [](const TransferRequest& request, const CancelCheck& cancelled) {
     return plan_transfer(request, cancelled);
   };
+  StreamingPlanner streaming_planner = [](const TransferRequest& request,
+                                          const CancelCheck& cancelled, HistorySink& sink) {
+    return plan_transfer(request, cancelled, sink);
+  };
+  // Chunks of a StreamTrajectory call converted and waiting for the writer: with the chunk
+  // being filled and the one being written, what a stream holds however long its history.
+  int stream_queued_chunks = 2;
 };
 
 // "host/pid", or $POD_NAME when set.

@@ -24,6 +24,9 @@ inline constexpr int kMaxThrustLevelsPerSweep = 64;
 inline constexpr int kMaxTradePoints = 64;
 // Most history samples one plan may carry (core's limit).
 inline constexpr std::int64_t kMaxHistorySamplesPerPlan = kMaxHistorySamples;
+// Most samples one StreamTrajectory call may stream (core's limit for a history never held
+// whole).
+inline constexpr std::int64_t kMaxStreamedHistorySamplesPerCall = kMaxStreamedHistorySamples;
 
 // Most history samples a unary PlanTransfer response may carry inline, so the response stays
 // under gRPC's default 4 MB receive limit: a HistorySample encodes to at most 150 bytes
