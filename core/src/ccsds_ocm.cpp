@@ -118,9 +118,11 @@ std::string write_ocm(const EphemerisExport& e) {
   }
 
   // One MAN block per burn arc: the acceleration vector at each row, linear between rows
-  // (ACC_INTERP = ON), zero outside the blocks. DELTA_MASS is the mass change from the row to the
+  // (ACC_INTERP = ON), zero outside the blocks; its components along EME2000 or along RTN of
+  // the current state (ManeuverFrame, ccsds.hpp). DELTA_MASS is the mass change from the row to the
   // next (≤ 0; 0 on the last row, where the burn ends).
   const bool with_mass = e.initial_mass_kg.has_value();
+  const bool rtn = e.maneuver_frame == ManeuverFrame::kRtn;
   std::vector<const EphemerisSegment*> burns;
   for (const EphemerisSegment* s : segments) {
     if (s->thrusting) burns.push_back(s);
@@ -130,13 +132,18 @@ std::string write_ocm(const EphemerisExport& e) {
     out.append("\nMAN_START\n");
     note(out, join({"arc ", std::to_string(s.arc_index), ": ", to_string(s.kind),
                     ", continuous thrust; acceleration linear between rows, zero after the last"}));
+    if (rtn) {
+      note(out,
+           "ACC_X, ACC_Y, ACC_Z along R, T, N of the current state: R = r/|r|, "
+           "N = (r x v)/|r x v|, T = N x R");
+    }
     put(out, "MAN_ID", arc_id(s.arc_index));
     if (i > 0) put(out, "MAN_PREV_ID", arc_id(burns[i - 1]->arc_index));
     if (i + 1 < burns.size()) put(out, "MAN_NEXT_ID", arc_id(burns[i + 1]->arc_index));
     put(out, "MAN_BASIS", "PLANNED");
     put(out, "MAN_DEVICE_ID", "ENGINE_1");
     put(out, "MAN_PURPOSE", "ORBIT");
-    put(out, "MAN_REF_FRAME", "EME2000");
+    put(out, "MAN_REF_FRAME", to_string(e.maneuver_frame));
     put(out, "DC_TYPE", "CONTINUOUS");
     put(out, "MAN_COMPOSITION",
         with_mass ? "TIME_RELATIVE,ACC_X,ACC_Y,ACC_Z,ACC_INTERP,DELTA_MASS"
@@ -145,8 +152,9 @@ std::string write_ocm(const EphemerisExport& e) {
         with_mass ? "[km/s**2,km/s**2,km/s**2,n/a,kg]" : "[km/s**2,km/s**2,km/s**2,n/a]");
     for (std::size_t k = 0; k < s.samples.size(); ++k) {
       const EphemerisSample& p = s.samples[k];
+      const Vector3& acc = rtn ? p.thrust_accel_rtn_kmps2 : p.thrust_accel_kmps2;
       out.append(relative_time(p.t_s));
-      for (int c = 0; c < 3; ++c) out.append(fixed(" %.15e", p.thrust_accel_kmps2(c)));
+      for (int c = 0; c < 3; ++c) out.append(fixed(" %.15e", acc(c)));
       out.append(" ON");
       if (with_mass) {
         const double next = k + 1 < s.samples.size() ? s.samples[k + 1].mass_ratio : p.mass_ratio;

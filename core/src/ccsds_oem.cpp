@@ -59,7 +59,23 @@ void comment(std::string& out, const std::string& text) {
   out.push_back('\n');
 }
 
+// The thrust acceleration's RTN components at the sample's own state (zero while coasting).
+void set_rtn_acceleration(EphemerisSample& s) {
+  s.thrust_accel_rtn_kmps2 =
+      inertial_to_rtn(rtn_basis({s.position_km, s.velocity_kmps}), s.thrust_accel_kmps2);
+}
+
 }  // namespace
+
+const char* to_string(ManeuverFrame frame) {
+  switch (frame) {
+    case ManeuverFrame::kEme2000:
+      return "EME2000";
+    case ManeuverFrame::kRtn:
+      return "RTN";
+  }
+  return "UNKNOWN";
+}
 
 Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const TransferPlan& plan,
                                            const ExportOptions& options) {
@@ -86,6 +102,7 @@ Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const
   out.thrust_to_mass_n_per_kg = request.thrust_to_mass_n_per_kg;
   out.specific_impulse_s = request.specific_impulse_s;
   out.comments = options.comments;
+  out.maneuver_frame = options.maneuver_frame;
 
   const Matrix3 raan = rotation_about_z(options.initial_raan_deg * kRadPerDeg);
   const double thrust_to_mass_kmps2 = request.thrust_to_mass_n_per_kg / 1000.0;
@@ -116,6 +133,7 @@ Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const
       if (segment.thrusting) {
         s.thrust_accel_kmps2 = (thrust_to_mass_kmps2 / h.mass_ratio) * raan *
                                thrust_direction_inertial(h.elements, h.yaw_rad, h.pitch_rad);
+        set_rtn_acceleration(s);
       }
       inside.push_back(s);
     }
@@ -138,6 +156,8 @@ Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const
           (thrust_to_mass_kmps2 / first.mass_ratio) * extrapolated_direction(head, t0);
       last.thrust_accel_kmps2 =
           (thrust_to_mass_kmps2 / last.mass_ratio) * extrapolated_direction(tail, t1);
+      set_rtn_acceleration(first);
+      set_rtn_acceleration(last);
     }
     segment.samples.reserve(inside.size() + 2);
     segment.samples.push_back(first);
@@ -201,8 +221,7 @@ std::string write_csv(const EphemerisExport& e) {
            "mass_kg\n"});
   for (const EphemerisSegment& s : e.segments) {
     for (const EphemerisSample& p : s.samples) {
-      const Vector3 rtn =
-          inertial_to_rtn(rtn_basis({p.position_km, p.velocity_kmps}), p.thrust_accel_kmps2);
+      const Vector3& rtn = p.thrust_accel_rtn_kmps2;
       char t[64];
       std::snprintf(t, sizeof t, "%.*f", kExportRelativeTimeDigits, p.t_s);
       out.append(t);

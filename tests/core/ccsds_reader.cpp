@@ -246,4 +246,13 @@ std::vector<std::string> split_list(const std::string& value) {
   return out;
 }
 
+ManeuverAxes maneuver_axes(const KvnBlock& maneuver_block) {
+  const KvnEntry& frame = entry(maneuver_block, "MAN_REF_FRAME");
+  if (frame.value == "EME2000") return ManeuverAxes::kEme2000;
+  if (frame.value == "RTN" || frame.value == "RSW" || frame.value == "RIC") {
+    return ManeuverAxes::kRtn;
+  }
+  fail(frame.line, "MAN_REF_FRAME '" + frame.value + "' is neither EME2000 nor RTN (RSW, RIC)");
+}
+
 }  // namespace apsis::testing

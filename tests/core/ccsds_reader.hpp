@@ -6,6 +6,8 @@
 // whitespace-separated fields. Keywords are upper-case letters, digits and underscores. Malformed
 // input throws std::runtime_error naming the line.
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,5 +56,20 @@ std::vector<std::string> keys_of(const KvnBlock& block);
 double to_number(const std::string& field);
 // "[a,b,c]" or "a, b, c" split on commas, trimmed.
 std::vector<std::string> split_list(const std::string& value);
+
+// The axes of a maneuver block's vectors from its MAN_REF_FRAME (502.0-B-3 §6.2.6: a celestial
+// frame or one of SANA's orbit-relative frames): "EME2000" is inertial; "RTN" and its registry
+// aliases "RSW" and "RIC" are R = r/|r|, N = (r × v)/|r × v|, T = N × R of the current state.
+// Any other value throws (these tests fly no other frame).
+enum class ManeuverAxes { kEme2000, kRtn };
+ManeuverAxes maneuver_axes(const KvnBlock& maneuver_block);
+// The inertial vector of components `rtn` along R, T, N of the state (r, v), the frame built
+// here from its definition and not from Apsis's frames.hpp.
+inline Eigen::Vector3d inertial_of_rtn(const Eigen::Vector3d& rtn, const Eigen::Vector3d& r,
+                                       const Eigen::Vector3d& v) {
+  const Eigen::Vector3d radial = r.normalized();
+  const Eigen::Vector3d normal = r.cross(v).normalized();
+  return rtn(0) * radial + rtn(1) * normal.cross(radial) + rtn(2) * normal;
+}
 
 }  // namespace apsis::testing

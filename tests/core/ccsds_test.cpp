@@ -400,6 +400,106 @@ TEST(CcsdsOcm, KeywordsBlocksUnitsAndRowsFollowTheStandard) {
   EXPECT_NEAR(delta_mass_kg, kMassKg * (f.plan.final_mass_ratio - 1.0), 1e-6);
 }
 
+// Rotating an RTN acceleration back is a product of unit vectors and the acceleration; a few
+// roundings of 1.1e-16 each, so 1e-12 relative leaves room and still catches a wrong axis or
+// sign. Through the text: the rows keep 16 significant digits of the acceleration, positions to
+// 1e-9 km of 7000 km and velocities to 1e-12 km/s of 7 km/s, so the axes rebuilt from the TRAJ
+// rows are off by 2e-13 rad at most: 1e-12 holds there too.
+constexpr double kRtnRoundTripRelative = 1e-12;
+
+TEST(CcsdsOcm, RtnAccelerationsTurnedBackWithTheExportsOwnStatesAreTheInertialOnes) {
+  const auto& f = fixture();
+  double worst = 0.0;
+  int checked = 0;
+  for (const EphemerisSegment& s : f.ephemeris.segments) {
+    for (const EphemerisSample& p : s.samples) {
+      if (!s.thrusting) {
+        EXPECT_EQ(p.thrust_accel_rtn_kmps2, Vector3::Zero());
+        continue;
+      }
+      const Vector3 back =
+          testing::inertial_of_rtn(p.thrust_accel_rtn_kmps2, p.position_km, p.velocity_kmps);
+      worst = std::max(worst, (back - p.thrust_accel_kmps2).norm() / p.thrust_accel_kmps2.norm());
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 50);  // 69 burn samples at the fixture's 60 s step
+  EXPECT_LT(worst, kRtnRoundTripRelative);
+
+  // The same through the two OCM texts: the RTN message's rows turned with its own TRAJ states at
+  // the same instants are the EME2000 message's rows; everything else is the same but the frame.
+  EphemerisExport rtn_export = f.ephemeris;
+  rtn_export.maneuver_frame = ManeuverFrame::kRtn;
+  const testing::OcmMessage inertial = testing::read_ocm(write_ocm(f.ephemeris));
+  const testing::OcmMessage rtn = testing::read_ocm(write_ocm(rtn_export));
+  ASSERT_EQ(rtn.blocks.size(), inertial.blocks.size());
+  std::map<std::string, const KvnBlock*> trajectory_of;
+  for (const KvnBlock& b : rtn.blocks) {
+    if (b.name == "TRAJ") trajectory_of[entry(b, "TRAJ_ID").value] = &b;
+  }
+  double worst_text = 0.0;
+  int man_blocks = 0;
+  for (std::size_t b = 0; b < rtn.blocks.size(); ++b) {
+    const KvnBlock& r = rtn.blocks[b];
+    const KvnBlock& e = inertial.blocks[b];
+    ASSERT_EQ(r.name, e.name);
+    if (r.name != "MAN") {
+      EXPECT_EQ(r.rows, e.rows) << r.name;
+      EXPECT_EQ(keys_of(r), keys_of(e)) << r.name;
+      continue;
+    }
+    ++man_blocks;
+    EXPECT_EQ(keys_of(r), keys_of(e));
+    EXPECT_EQ(entry(r, "MAN_REF_FRAME").value, "RTN");
+    EXPECT_EQ(testing::maneuver_axes(r), testing::ManeuverAxes::kRtn);
+    EXPECT_EQ(testing::maneuver_axes(e), testing::ManeuverAxes::kEme2000);
+    EXPECT_EQ(entry(r, "MAN_COMPOSITION").value, entry(e, "MAN_COMPOSITION").value);
+    EXPECT_EQ(entry(r, "MAN_UNITS").value, entry(e, "MAN_UNITS").value);
+    const KvnBlock& trajectory = *trajectory_of.at(entry(r, "MAN_ID").value);
+    ASSERT_EQ(r.rows.size(), trajectory.rows.size());
+    ASSERT_EQ(r.rows.size(), e.rows.size());
+    for (std::size_t k = 0; k < r.rows.size(); ++k) {
+      const auto& row = r.rows[k];
+      const auto& state = trajectory.rows[k];
+      ASSERT_EQ(row[0], state[0]);  // the same instant
+      ASSERT_EQ(row[0], e.rows[k][0]);
+      EXPECT_EQ(row.back(), e.rows[k].back());  // DELTA_MASS
+      const auto vector = [](const std::vector<std::string>& fields, std::size_t first) {
+        return Vector3(to_number(fields[first]), to_number(fields[first + 1]),
+                       to_number(fields[first + 2]));
+      };
+      const Vector3 back =
+          testing::inertial_of_rtn(vector(row, 1), vector(state, 1), vector(state, 4));
+      const Vector3 expected = vector(e.rows[k], 1);
+      worst_text = std::max(worst_text, (back - expected).norm() / expected.norm());
+    }
+  }
+  EXPECT_GT(man_blocks, 0);
+  EXPECT_LT(worst_text, kRtnRoundTripRelative);
+  std::printf(
+      "RTN accelerations turned back to EME2000: worst %.3g relative over %d samples, "
+      "%.3g through the OCM texts\n",
+      worst, checked, worst_text);
+}
+
+TEST(CcsdsReader, ManeuverAxesAcceptEme2000AndRtnWithItsAliasesOnly) {
+  const auto block_with = [](const std::string& frame) {
+    KvnBlock b;
+    b.name = "MAN";
+    b.entries.push_back({"MAN_REF_FRAME", frame, std::nullopt, 1});
+    return b;
+  };
+  EXPECT_EQ(testing::maneuver_axes(block_with("EME2000")), testing::ManeuverAxes::kEme2000);
+  for (const char* rtn : {"RTN", "RSW", "RIC"}) {
+    EXPECT_EQ(testing::maneuver_axes(block_with(rtn)), testing::ManeuverAxes::kRtn) << rtn;
+  }
+  // Other orbit-relative frames have other axes (TNW: x along the velocity); refused.
+  for (const char* other : {"TNW", "ICRF", "rtn", "RSW_INERTIAL"}) {
+    EXPECT_THROW(testing::maneuver_axes(block_with(other)), std::runtime_error) << other;
+  }
+  EXPECT_THROW(testing::maneuver_axes(KvnBlock{}), std::runtime_error);  // no MAN_REF_FRAME
+}
+
 TEST(GmatScript, EveryObjectIsCreatedBeforeUseAndEachBurnArcHasItsThrustSegment) {
   const auto& f = fixture();
   const GmatExport gmat = write_gmat_script(f.ephemeris, "transfer.thf");
