@@ -59,7 +59,8 @@ void comment(std::string& out, const std::string& text) {
   out.push_back('\n');
 }
 
-// The thrust acceleration's RTN components at the sample's own state (zero while coasting).
+// The thrust acceleration's RTN components at the sample's own state; set while coasting too
+// (a rotated zero, with the signed zeros the CSV has always written).
 void set_rtn_acceleration(EphemerisSample& s) {
   s.thrust_accel_rtn_kmps2 =
       inertial_to_rtn(rtn_basis({s.position_km, s.velocity_kmps}), s.thrust_accel_kmps2);
@@ -133,8 +134,8 @@ Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const
       if (segment.thrusting) {
         s.thrust_accel_kmps2 = (thrust_to_mass_kmps2 / h.mass_ratio) * raan *
                                thrust_direction_inertial(h.elements, h.yaw_rad, h.pitch_rad);
-        set_rtn_acceleration(s);
       }
+      set_rtn_acceleration(s);
       inside.push_back(s);
     }
     EphemerisSample first = state_sample(t0, arc.start.elements, arc.start.mass_ratio);
@@ -156,9 +157,9 @@ Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const
           (thrust_to_mass_kmps2 / first.mass_ratio) * extrapolated_direction(head, t0);
       last.thrust_accel_kmps2 =
           (thrust_to_mass_kmps2 / last.mass_ratio) * extrapolated_direction(tail, t1);
-      set_rtn_acceleration(first);
-      set_rtn_acceleration(last);
     }
+    set_rtn_acceleration(first);
+    set_rtn_acceleration(last);
     segment.samples.reserve(inside.size() + 2);
     segment.samples.push_back(first);
     segment.samples.insert(segment.samples.end(), inside.begin(), inside.end());
