@@ -406,6 +406,10 @@ ExportOptions to_core_export_options(const v1::ExportTrajectoryRequest& request,
   if (!request.object_name().empty()) options.object_name = request.object_name();
   if (!request.object_id().empty()) options.object_id = request.object_id();
   options.creation_date = creation_date;
+  // UNSPECIFIED is EME2000 (validate_export refuses unknown values).
+  options.maneuver_frame = request.maneuver_frame() == v1::MANEUVER_FRAME_RTN
+                               ? ManeuverFrame::kRtn
+                               : ManeuverFrame::kEme2000;
   return options;
 }
 

@@ -297,6 +297,20 @@ std::vector<FieldViolation> validate_export(const v1::ExportTrajectoryRequest& r
     violations.push_back({"format", "unknown or unset format " + std::to_string(request.format()) +
                                         " (oem, ocm, gmat or csv)"});
   }
+  if (!v1::ManeuverFrame_IsValid(request.maneuver_frame())) {
+    violations.push_back({"maneuver_frame", "unknown maneuver frame " +
+                                                std::to_string(request.maneuver_frame()) +
+                                                " (eme2000 or rtn)"});
+  } else if (request.maneuver_frame() != v1::MANEUVER_FRAME_UNSPECIFIED &&
+             v1::ExportFormat_IsValid(request.format()) &&
+             request.format() != v1::EXPORT_FORMAT_UNSPECIFIED &&
+             request.format() != v1::EXPORT_FORMAT_OCM) {
+    // Refused rather than ignored: a caller asking for RTN accelerations from a format that
+    // carries inertial ones (GMAT, CSV) or none (OEM) would otherwise get what it did not ask.
+    const std::string format = v1::ExportFormat_Name(request.format());
+    violations.push_back(
+        {"maneuver_frame", "only the OCM has maneuver blocks; leave it unset for " + format});
+  }
   check_text(request.object_name(), "object_name", kMaxObjectNameLength, "", &violations);
   check_text(request.object_id(), "object_id", kMaxObjectNameLength, "", &violations);
   check_text(request.thrust_history_file_name(), "thrust_history_file_name", kMaxFileNameLength,

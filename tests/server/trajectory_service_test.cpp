@@ -145,11 +145,13 @@ TEST(TrajectoryService, StreamCarriesTheLargestHistoryThroughTheDefaultLimit) {
               kDefaultSamplesPerChunk, streamed.max_chunk_bytes);
 }
 
-v1::ExportTrajectoryResponse export_text(TestServer& t, v1::ExportFormat format,
-                                         grpc::Status* status) {
+v1::ExportTrajectoryResponse export_text(
+    TestServer& t, v1::ExportFormat format, grpc::Status* status,
+    v1::ManeuverFrame maneuver_frame = v1::MANEUVER_FRAME_UNSPECIFIED) {
   v1::ExportTrajectoryRequest request;
   *request.mutable_transfer() = transfer_request(60.0);
   request.set_format(format);
+  request.set_maneuver_frame(maneuver_frame);
   request.set_object_name("TEST SAT");
   grpc::ClientContext context;
   v1::ExportTrajectoryResponse response;
@@ -177,6 +179,12 @@ TEST(TrajectoryService, ExportsAreCoreWritersTexts) {
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_EQ(ocm.text().rfind("CCSDS_OCM_VERS", 0), 0u);
   EXPECT_NE(ocm.text().find("ACC_X"), std::string::npos);
+  EXPECT_NE(ocm.text().find("MAN_REF_FRAME = EME2000"), std::string::npos);
+  const v1::ExportTrajectoryResponse ocm_rtn =
+      export_text(t, v1::EXPORT_FORMAT_OCM, &status, v1::MANEUVER_FRAME_RTN);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_NE(ocm_rtn.text().find("MAN_REF_FRAME = RTN"), std::string::npos);
+  EXPECT_EQ(ocm_rtn.text().find("MAN_REF_FRAME = EME2000"), std::string::npos);
 
   const v1::ExportTrajectoryResponse gmat = export_text(t, v1::EXPORT_FORMAT_GMAT, &status);
   ASSERT_TRUE(status.ok()) << status.error_message();
@@ -291,6 +299,12 @@ TEST(TrajectoryService, BadInputIsNamed) {
   exported.set_object_name("");
   exported.set_thrust_history_file_name("../escape.thf");
   expect_rejected(t, exported, "thrust_history_file_name");
+  exported.set_thrust_history_file_name("");
+  exported.set_maneuver_frame(v1::MANEUVER_FRAME_RTN);  // the OEM has no maneuver blocks
+  expect_rejected(t, exported, "maneuver_frame");
+  exported.set_format(v1::EXPORT_FORMAT_OCM);
+  exported.set_maneuver_frame(static_cast<v1::ManeuverFrame>(9));
+  expect_rejected(t, exported, "maneuver_frame");
 
   v1::StreamTrajectoryRequest streamed;
   *streamed.mutable_transfer() = transfer_request(0.0);

@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "apsis/constants.hpp"
 #include "test_support.hpp"
@@ -310,6 +311,35 @@ TEST_F(SweepValidation, HistoryStepIsCheckedAgainstTheSlowestLevel) {
   const grpc::Status status = sweep(request);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(bad_request_fields(status), std::vector<std::string>{"history_step_s"});
+}
+
+TEST(ExportValidation, ManeuverFrameIsAnOcmOptionAndMustBeKnown) {
+  v1::ExportTrajectoryRequest request;
+  *request.mutable_transfer() = paper_plan_request(1.0);
+  request.mutable_transfer()->set_history_step_s(60.0);
+  request.set_format(v1::EXPORT_FORMAT_OCM);
+  for (const v1::ManeuverFrame frame :
+       {v1::MANEUVER_FRAME_UNSPECIFIED, v1::MANEUVER_FRAME_EME2000, v1::MANEUVER_FRAME_RTN}) {
+    request.set_maneuver_frame(frame);
+    EXPECT_TRUE(validate_export(request).empty()) << v1::ManeuverFrame_Name(frame);
+  }
+  const auto fields = [](const std::vector<FieldViolation>& violations) {
+    std::vector<std::string> out;
+    for (const FieldViolation& v : violations) out.push_back(v.field);
+    return out;
+  };
+  request.set_maneuver_frame(static_cast<v1::ManeuverFrame>(7));
+  EXPECT_EQ(fields(validate_export(request)), std::vector<std::string>{"maneuver_frame"});
+  // Only the OCM has maneuver blocks: a frame asked of another format is refused, not ignored.
+  for (const v1::ExportFormat format :
+       {v1::EXPORT_FORMAT_OEM, v1::EXPORT_FORMAT_GMAT, v1::EXPORT_FORMAT_CSV}) {
+    request.set_format(format);
+    request.set_maneuver_frame(v1::MANEUVER_FRAME_RTN);
+    EXPECT_EQ(fields(validate_export(request)), std::vector<std::string>{"maneuver_frame"})
+        << v1::ExportFormat_Name(format);
+    request.set_maneuver_frame(v1::MANEUVER_FRAME_UNSPECIFIED);
+    EXPECT_TRUE(validate_export(request).empty()) << v1::ExportFormat_Name(format);
+  }
 }
 
 }  // namespace
