@@ -544,6 +544,13 @@ int main(int argc, char** argv) {
                              "OBJECT_NAME (default: APSIS TRANSFER)");
   export_command->add_option("--object-id", export_inputs.object_id,
                              "OBJECT_ID (default: APSIS-0001)");
+  std::string maneuver_frame;
+  export_command
+      ->add_option("--maneuver-frame", maneuver_frame,
+                   "ocm only: axes of the maneuver accelerations, eme2000 (inertial, the default) "
+                   "or rtn (radial, transverse, normal of the current state: the one to fly a "
+                   "many-revolution transfer with)")
+      ->check(CLI::IsMember({"eme2000", "rtn"}, CLI::ignore_case));
   add_transfer_options(export_command, inputs, placement);
   add_strategy_options(export_command, inputs, strategy);
   add_epoch_options(export_command, inputs, time_system);
@@ -627,6 +634,9 @@ int main(int argc, char** argv) {
         export_inputs.transfer.time_system = apsis::client::parse_time_system(time_system);
       }
       export_inputs.format = apsis::client::parse_export_format(export_format);
+      if (!maneuver_frame.empty()) {
+        export_inputs.maneuver_frame = apsis::client::parse_maneuver_frame(maneuver_frame);
+      }
       if (export_inputs.format == v1::EXPORT_FORMAT_GMAT) {
         // The script and its thrust history are two files the script links by name.
         if (export_output.empty()) {

@@ -125,6 +125,13 @@ apsis::v1::ExportFormat parse_export_format(std::string_view name) {
   throw UsageError("unknown export format '" + std::string(name) + "' (oem, ocm, gmat or csv)");
 }
 
+apsis::v1::ManeuverFrame parse_maneuver_frame(std::string_view name) {
+  const std::string key = lower(name);
+  if (key == "eme2000") return apsis::v1::MANEUVER_FRAME_EME2000;
+  if (key == "rtn") return apsis::v1::MANEUVER_FRAME_RTN;
+  throw UsageError("unknown maneuver frame '" + std::string(name) + "' (eme2000 or rtn)");
+}
+
 apsis::v1::ExportTrajectoryRequest make_export_request(const ExportInputs& inputs) {
   apsis::v1::ExportTrajectoryRequest request;
   TransferInputs transfer = inputs.transfer;
@@ -134,6 +141,7 @@ apsis::v1::ExportTrajectoryRequest make_export_request(const ExportInputs& input
   request.set_object_name(inputs.object_name);
   request.set_object_id(inputs.object_id);
   request.set_thrust_history_file_name(inputs.thrust_history_file_name);
+  request.set_maneuver_frame(inputs.maneuver_frame);
   return request;
 }
 

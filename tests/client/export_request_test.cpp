@@ -1,5 +1,6 @@
 // `apsis export`'s request building: the plan's inputs, the default history step, the epoch
-// fields (also carried by a fanned-out sweep), and the names of formats and time systems.
+// fields (also carried by a fanned-out sweep), the maneuver frame, and the names of formats and
+// time systems.
 
 #include <gtest/gtest.h>
 
@@ -32,6 +33,21 @@ TEST(ExportRequest, CarriesThePlanInputsTheEpochAndADefaultStep) {
 
   in.transfer.history_step_s = 5.0;
   EXPECT_EQ(make_export_request(in).transfer().history_step_s(), 5.0);
+}
+
+TEST(ExportRequest, CarriesTheManeuverFrameOnlyWhenGiven) {
+  ExportInputs in;
+  in.thrust_to_mass_n_per_kg = 1e-3;
+  in.format = v1::EXPORT_FORMAT_OCM;
+  // Not given: unset, the server's default (EME2000), so other formats stay valid.
+  EXPECT_EQ(make_export_request(in).maneuver_frame(), v1::MANEUVER_FRAME_UNSPECIFIED);
+  in.maneuver_frame = parse_maneuver_frame("rtn");
+  EXPECT_EQ(make_export_request(in).maneuver_frame(), v1::MANEUVER_FRAME_RTN);
+  in.maneuver_frame = parse_maneuver_frame("eme2000");
+  EXPECT_EQ(make_export_request(in).maneuver_frame(), v1::MANEUVER_FRAME_EME2000);
+  EXPECT_EQ(parse_maneuver_frame("RTN"), v1::MANEUVER_FRAME_RTN);
+  EXPECT_THROW(parse_maneuver_frame("rsw"), UsageError);
+  EXPECT_THROW(parse_maneuver_frame(""), UsageError);
 }
 
 TEST(ExportRequest, SweepLevelsKeepTheEpochFields) {

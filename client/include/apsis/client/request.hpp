@@ -53,6 +53,10 @@ apsis::v1::TimeSystem parse_time_system(std::string_view name);
 // "oem", "ocm", "gmat", "csv" (the export --format values); throws UsageError otherwise.
 apsis::v1::ExportFormat parse_export_format(std::string_view name);
 
+// "eme2000", "rtn" (the export --maneuver-frame values, upper case accepted too); throws
+// UsageError otherwise.
+apsis::v1::ManeuverFrame parse_maneuver_frame(std::string_view name);
+
 // The inputs of `apsis export`.
 struct ExportInputs {
   TransferInputs transfer;
@@ -61,6 +65,9 @@ struct ExportInputs {
   std::string object_name;               // empty: the server's default
   std::string object_id;                 // empty: the server's default
   std::string thrust_history_file_name;  // GMAT; empty: the server's default
+  // OCM; UNSPECIFIED (the flag not given): the server's default, EME2000. The server refuses a
+  // frame set for another format.
+  apsis::v1::ManeuverFrame maneuver_frame = apsis::v1::MANEUVER_FRAME_UNSPECIFIED;
 };
 // The history step `apsis export` asks for when --history-step-s is not given.
 inline constexpr double kDefaultExportHistoryStepS = 60.0;
