@@ -71,6 +71,14 @@ TEST_F(ExportAgainstServerTest, OcmAndCsvGoToTheOutputFile) {
   const std::string text = read_file(ocm);
   EXPECT_EQ(text.rfind("CCSDS_OCM_VERS", 0), 0u);
   EXPECT_NE(text.find("ACC_X"), std::string::npos);
+  EXPECT_NE(text.find("MAN_REF_FRAME = EME2000\n"), std::string::npos);
+
+  r = apsis({"export", "--format", "ocm", "--thrust-to-mass", "1", "--history-step-s", "120",
+             "--maneuver-frame", "rtn", "--output", ocm.string()});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const std::string rtn = read_file(ocm);
+  EXPECT_NE(rtn.find("MAN_REF_FRAME = RTN\n"), std::string::npos);
+  EXPECT_EQ(rtn.find("MAN_REF_FRAME = EME2000"), std::string::npos);
 
   const auto csv = dir.path() / "transfer.csv";
   r = apsis({"export", "--format", "csv", "--thrust-to-mass", "1", "--output", csv.string()});
@@ -102,6 +110,14 @@ TEST_F(ExportAgainstServerTest, BadInputIsReportedWithItsField) {
       {"export", "--format", "oem", "--thrust-to-mass", "1", "--epoch", "2026-02-30T00:00:00"});
   EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
   EXPECT_NE(r.err.find("transfer.epoch"), std::string::npos) << r.err;
+
+  r = apsis({"export", "--format", "ocm", "--thrust-to-mass", "1", "--maneuver-frame", "tnw"});
+  EXPECT_EQ(r.exit_code, kExitUsage) << describe(r);
+
+  // Only the OCM has maneuver blocks: the server refuses the frame for another format.
+  r = apsis({"export", "--format", "oem", "--thrust-to-mass", "1", "--maneuver-frame", "rtn"});
+  EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
+  EXPECT_NE(r.err.find("maneuver_frame"), std::string::npos) << r.err;
 }
 
 TEST(Version, BothProgramsPrintTheVersionAndRevision) {
