@@ -100,13 +100,13 @@ Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const
   out.message_id = options.message_id;
   out.creation_date = options.creation_date;
   out.initial_mass_kg = options.initial_mass_kg;
-  out.thrust_to_mass_n_per_kg = request.thrust_to_mass_n_per_kg;
+  out.thrust_to_mass_n_per_kg = initial_thrust_to_mass_n_per_kg(request);
   out.specific_impulse_s = request.specific_impulse_s;
   out.comments = options.comments;
   out.maneuver_frame = options.maneuver_frame;
 
   const Matrix3 raan = rotation_about_z(options.initial_raan_deg * kRadPerDeg);
-  const double thrust_to_mass_kmps2 = request.thrust_to_mass_n_per_kg / 1000.0;
+  const double thrust_to_mass_kmps2 = initial_thrust_to_mass_n_per_kg(request) / 1000.0;
   const auto state_sample = [&](double t, const Equinoctial& el, double mass_ratio) {
     const CartesianState s = to_cartesian(el);
     EphemerisSample sample;

@@ -678,6 +678,31 @@ TEST(ExportFromPlan, RtnAccelerationIsTheInertialOneRotatedAndCoastsCarryNone) {
   }
 }
 
+// A request that gives the spacecraft in kilograms and newtons (thrust_to_mass_n_per_kg 0)
+// exports the same accelerations as the same T/m0 given directly.
+TEST(ExportFromPlan, ThrustInNewtonsExportsTheSameAccelerations) {
+  const auto& f = fixture();
+  TransferRequest in_newtons = f.request;
+  in_newtons.thrust_to_mass_n_per_kg = 0.0;
+  in_newtons.initial_mass_kg = kMassKg;
+  in_newtons.thrust_n = f.request.thrust_to_mass_n_per_kg * kMassKg;
+  ExportOptions options;
+  options.initial_mass_kg = kMassKg;
+  const auto exported = export_from_plan(in_newtons, f.plan, options);
+  ASSERT_TRUE(exported.ok()) << exported.error().message;
+  EXPECT_EQ(exported->thrust_to_mass_n_per_kg, f.request.thrust_to_mass_n_per_kg);
+  ASSERT_EQ(exported->segments.size(), f.ephemeris.segments.size());
+  for (std::size_t s = 0; s < exported->segments.size(); ++s) {
+    const auto& got = exported->segments[s].samples;
+    const auto& want = f.ephemeris.segments[s].samples;
+    ASSERT_EQ(got.size(), want.size());
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      // The fixture's vectors are turned by its RAAN: the norms agree to rounding.
+      EXPECT_DOUBLE_EQ(got[i].thrust_accel_kmps2.norm(), want[i].thrust_accel_kmps2.norm());
+    }
+  }
+}
+
 TEST(ExportFromPlan, RefusesAPlanWithoutHistoryOrABurnArcWithoutSamples) {
   const auto& f = fixture();
   TransferPlan bare = f.plan;
