@@ -527,10 +527,10 @@ int main(int argc, char** argv) {
       "Plan one transfer and write it as a CCSDS OEM or OCM, a GMAT script or CSV (EME2000, "
       "km, km/s, km/s^2)");
   apsis::client::ExportInputs export_inputs;
-  export_command
-      ->add_option("--thrust-to-mass", export_inputs.thrust_to_mass_n_per_kg,
-                   "Initial thrust-to-mass ratio T/m0 in N/kg")
-      ->required();
+  auto* export_thrust =
+      export_command->add_option("--thrust-to-mass", export_inputs.thrust_to_mass_n_per_kg,
+                                 "Initial thrust-to-mass ratio T/m0 in N/kg (or --thrust-n with "
+                                 "--mass-kg)");
   std::string export_format;
   export_command
       ->add_option("--format", export_format,
@@ -585,8 +585,12 @@ int main(int argc, char** argv) {
     if (*sweep && inputs.thrust_n) {
       throw apsis::client::UsageError("sweep takes --thrust-levels in N/kg, not --thrust-n");
     }
-    if (*plan && plan_thrust->count() == 0 && !inputs.thrust_n) {
-      throw apsis::client::UsageError("plan needs --thrust-to-mass, or --thrust-n with --mass-kg");
+    for (const auto& [command, thrust] : {std::pair{plan, plan_thrust},
+                                          std::pair{export_command, export_thrust}}) {
+      if (*command && thrust->count() == 0 && !inputs.thrust_n) {
+        throw apsis::client::UsageError(command->get_name() +
+                                        " needs --thrust-to-mass, or --thrust-n with --mass-kg");
+      }
     }
     const auto format = apsis::client::parse_output_format(global.format);
     const auto target = apsis::client::parse_server(global.server);

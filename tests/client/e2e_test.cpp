@@ -351,6 +351,8 @@ TEST(ClientUsageTest, MalformedCommandLinesExitWithUsageCode) {
       {"sweep", "--strategy", "minimum_time"},                     // CLI spelling is dashed
       {"plan", "--thrust-to-mass", "1", "--max-transfer-time-s", "soon"},
       {"trade"},  // --thrust-to-mass is required
+      {"export", "--format", "oem"},                      // no thrust at all
+      {"export", "--format", "oem", "--mass-kg", "1000"},  // a mass is not a thrust
       {},         // no subcommand
   };
   for (const auto& args : cases) {

@@ -86,6 +86,16 @@ TEST_F(ExportAgainstServerTest, OcmAndCsvGoToTheOutputFile) {
   EXPECT_GT(read_file(csv).size(), 1000u);
 }
 
+// The spacecraft in kilograms and newtons, starting a quarter revolution past the node: the
+// OEM is the same transfer (1 N/kg), begun by a coast.
+TEST_F(ExportAgainstServerTest, ThrustInNewtonsAndAStartOnTheOrbitAreExported) {
+  const auto r = apsis({"export", "--format", "oem", "--mass-kg", "1500", "--thrust-n", "1500",
+                        "--initial-argument-of-latitude-deg", "90"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(r.out.rfind("CCSDS_OEM_VERS = 3.0\n", 0), 0u) << r.out.substr(0, 200);
+  EXPECT_NE(r.out.find("arc 0: coast"), std::string::npos) << r.out.substr(0, 2000);
+}
+
 TEST_F(ExportAgainstServerTest, GmatWritesTheScriptAndItsThrustHistoryBesideIt) {
   const TempDir dir;
   const auto script = dir.path() / "leo_geo.script";
