@@ -427,6 +427,7 @@ TrajectorySampler::TrajectorySampler(const TransferRequest& request, const Trans
       placement_(placement),
       raan_rad_(placement.initial_raan_deg * kRadPerDeg),
       thrust_to_mass_kmps2_(initial_thrust_to_mass_n_per_kg(request) * kKmPerM),
+      initial_mass_kg_(request.initial_mass_kg),
       include_epochs_(include_epochs) {}
 
 void TrajectorySampler::sample(const HistorySample& sample, v1::TrajectorySample* out) const {
@@ -450,6 +451,7 @@ void TrajectorySampler::sample(const HistorySample& sample, v1::TrajectorySample
     out->set_thrust_acceleration_kmps2(thrust_to_mass_kmps2_ / sample.mass_ratio);
   }  // coasting: the directions stay unset, which reads as zero
   out->set_mass_ratio(sample.mass_ratio);
+  if (initial_mass_kg_) out->set_mass_kg(*initial_mass_kg_ * sample.mass_ratio);
   out->set_arc_index(sample.arc_index);
   if (sample.arc_index >= 0 && static_cast<std::size_t>(sample.arc_index) < plan_.arcs.size()) {
     out->set_arc_kind(to_proto(plan_.arcs[static_cast<std::size_t>(sample.arc_index)].kind));

@@ -347,8 +347,10 @@ TEST(TrajectoryService, PlanReportsWhereItStartsAndRejectsAnInlineHistoryTooLarg
     // Starting elsewhere: reported as asked, and the stream's first state is there (the angle
     // from the ascending node, the node turned by initial_raan_deg).
     constexpr double kStartDeg = 200.0;
+    constexpr double kMassKg = 1200.0;
     v1::PlanTransferRequest request = transfer_request(60.0);
     request.set_initial_argument_of_latitude_deg(kStartDeg);
+    request.set_initial_mass_kg(kMassKg);
     grpc::ClientContext context;
     v1::PlanTransferResponse response;
     const grpc::Status status = t.stub->PlanTransfer(&context, request, &response);
@@ -367,6 +369,13 @@ TEST(TrajectoryService, PlanReportsWhereItStartsAndRejectsAnInlineHistoryTooLarg
     const double latitude_deg =
         std::atan2(normal.cross(node).dot(r), node.dot(r)) * kDegPerRad + 360.0;
     EXPECT_NEAR(latitude_deg, kStartDeg, 1e-9);
+    // With the mass known, every sample carries it in kg.
+    for (std::size_t c = 1; c < streamed.responses.size(); ++c) {
+      for (const v1::TrajectorySample& sample : streamed.responses[c].samples()) {
+        ASSERT_TRUE(sample.has_mass_kg());
+        EXPECT_EQ(sample.mass_kg(), kMassKg * sample.mass_ratio());
+      }
+    }
   }
   // 0.5 s over 6.1 h: ~44000 samples, over the inline cap but within core's.
   grpc::ClientContext context;

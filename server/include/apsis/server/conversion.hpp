@@ -4,6 +4,7 @@
 // a conversion needs (unknown enum values); see validation.hpp.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -97,6 +98,7 @@ class TrajectorySampler {
   PlanPlacement placement_;
   double raan_rad_ = 0.0;
   double thrust_to_mass_kmps2_ = 0.0;
+  std::optional<double> initial_mass_kg_;
   bool include_epochs_ = false;
 };
 
