@@ -16,6 +16,7 @@ using server::to_proto;
 constexpr const char* kTransferPrefix = "transfer.";
 constexpr const char* kCoefficientsField = "coefficients";
 constexpr const char* kMaxResidualField = "max_residual";
+constexpr const char* kSmallestUplinkField = "find_smallest_uplink";
 
 apsis::FitBasis to_core(v1::FitBasis basis) {
   switch (basis) {
@@ -133,19 +134,42 @@ Perturbation perturbation_of(const v1::FitControlHistoryRequest& request) {
   return out;
 }
 
-void to_proto(const GuidedFlight& flight, const Landing& landing, v1::TrackedReplay* out) {
+namespace {
+// A landing's errors: TrackedReplay and UplinkArc share the field names.
+template <typename Message>
+void set_landing(const Landing& landing, Message* out) {
   out->set_final_semi_major_axis_error_km(landing.semi_major_axis_error_km);
   out->set_final_semi_major_axis_relative_error(landing.semi_major_axis_relative_error);
   out->set_final_eccentricity_error(landing.eccentricity_error);
   out->set_final_inclination_error_deg(landing.inclination_error_deg);
   out->set_delta_v_error_mps(landing.delta_v_error_mps);
   out->set_transfer_time_error_s(landing.transfer_time_error_s);
+}
+}  // namespace
+
+void to_proto(const GuidedFlight& flight, const Landing& landing, v1::TrackedReplay* out) {
+  set_landing(landing, out);
   to_proto(summarize(flight.final_elements), out->mutable_final_orbit());
   out->set_fitted_burns(flight.fitted_burns);
   out->set_unfitted_burns(flight.unfitted_burns);
   out->set_solved_evaluations(flight.solved_evaluations);
   out->set_saturated_evaluations(flight.saturated_evaluations);
   out->set_singular_evaluations(flight.singular_evaluations);
+}
+
+void to_proto(const std::vector<UplinkArc>& uplink, v1::FitControlHistoryResponse* out) {
+  for (const UplinkArc& u : uplink) {
+    v1::UplinkArc* arc = out->add_smallest_uplink();
+    arc->set_arc_index(u.arc_index);
+    arc->set_phase(to_proto(u.phase));
+    arc->set_coefficients(u.coefficients);
+    arc->set_samples(u.samples);
+    arc->set_compression_ratio(u.compression_ratio);
+    set_landing(u.landing, arc);
+    arc->set_guided_flights(u.flights);
+    // Core flies the count it found once more to check it lands; 0 is its "none did".
+    arc->set_lands(u.coefficients > 0);
+  }
 }
 
 std::vector<FieldViolation> validate_fit_request(const v1::FitControlHistoryRequest& request) {
@@ -196,6 +220,19 @@ std::vector<FieldViolation> validate_fit_request(const v1::FitControlHistoryRequ
     case v1::FitControlHistoryRequest::SIZE_NOT_SET:
       violations.push_back({kCoefficientsField, "set coefficients or max_residual"});
       break;
+  }
+  if (request.find_smallest_uplink()) {
+    // The search shrinks each arc's count down to 1; a line has the one count 2.
+    if (request.basis() == v1::FIT_BASIS_LINE) {
+      violations.push_back({kSmallestUplinkField,
+                            "the search shrinks the count: needs basis fourier or polynomial"});
+    }
+    // Its guided flights fly the paper's phases (guidance_set_from_fits); say so before planning.
+    if (to_core(request.transfer().strategy()) != Strategy::kSpencerCulp) {
+      violations.push_back({kSmallestUplinkField,
+                            "the guided flights fly the paper's phases: needs strategy "
+                            "spencer-culp (or unset)"});
+    }
   }
   return violations;
 }

@@ -1,4 +1,5 @@
-// TransferPlannerServiceImpl::FitControlHistory: plan, fit the selected phases, replay.
+// TransferPlannerServiceImpl::FitControlHistory: plan, fit the selected phases, replay, search for
+// the smallest uplink.
 
 #include <atomic>
 #include <memory>
@@ -22,9 +23,11 @@ struct FitResult {
   std::optional<ReplayResult> replay;
   std::optional<GuidedFlight> tracked;
   std::optional<std::string> guidance_set_json;
+  std::vector<UplinkArc> smallest_uplink;
 };
 
 enum class Replay { kNo, kYes };
+enum class Uplink { kNo, kYes };
 
 // The fit's control: the call's stop signal, the service's budget, and the work counted into
 // `work` (after the stop signal too: how promptly the fit stopped).
@@ -50,7 +53,6 @@ FitControl fit_control(const CancelCheck& cancelled, const FitBudget& budget,
   return control;
 }
 
-// Plans, fits and (optionally) replays; each stage sees the stop signal through `cancelled`.
 // The guidance set of the fits, its JSON when asked, and with a replay its tracked flight.
 std::optional<Error> add_guidance(const TransferRequest& request, FitResult& result,
                                   const Perturbation& perturbation, bool tracked, bool json,
@@ -68,10 +70,14 @@ std::optional<Error> add_guidance(const TransferRequest& request, FitResult& res
   return std::nullopt;
 }
 
+// Plans, fits, (optionally) replays and searches for the smallest uplink; each stage sees the
+// stop signal through `cancelled` (the search through control.cancelled, the same signal, polled
+// between its flights and inside them), and every solve is counted and budgeted by `control`.
 Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& request,
                                  const TransferFitOptions& options, Replay replay,
                                  const Perturbation& perturbation, bool guidance_json,
-                                 const CancelCheck& cancelled, const FitControl& control) {
+                                 Uplink uplink, const CancelCheck& cancelled,
+                                 const FitControl& control) {
   const Error stopped{ErrorCode::kCancelled, "stopped", {}};
   auto plan = planner(request, cancelled);
   if (!plan.ok()) return plan.error();
@@ -95,6 +101,14 @@ Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& 
                             cancelled)) {
     return map_fit_error(*e);
   }
+  if (uplink == Uplink::kYes) {
+    // Core refits the arcs at `options` itself (the upper end of each arc's search): its
+    // smallest_uplink takes the fit options, not fits.
+    auto arcs = smallest_uplink(request, result.plan, options, kSmallestUplinkLanding,
+                                perturbation, control);
+    if (!arcs.ok()) return map_fit_error(arcs.error());
+    result.smallest_uplink = std::move(*arcs);
+  }
   return result;
 }
 
@@ -107,7 +121,8 @@ grpc::Status TransferPlannerServiceImpl::FitControlHistory(
   line.add("method", "FitControlHistory")
       .add("thrust_to_mass_n_per_kg", request->transfer().thrust_to_mass_n_per_kg())
       .add("phase", v1::FitPhase_Name(request->phase()))
-      .add("replay", request->replay() ? "true" : "false");
+      .add("replay", request->replay() ? "true" : "false")
+      .add("smallest_uplink", request->find_smallest_uplink() ? "true" : "false");
   return call::run_logged(options_, context, std::move(line), [&]() -> grpc::Status {
     if (auto violations = validate_fit_request(*request); !violations.empty()) {
       return invalid_argument_status(std::move(violations));
@@ -121,8 +136,11 @@ grpc::Status TransferPlannerServiceImpl::FitControlHistory(
     jobs.push_back([this, &core, signal, options = fit_options(*request),
                     replay = request->replay() ? Replay::kYes : Replay::kNo,
                     perturbation = perturbation_of(*request),
-                    json = request->include_guidance_set()](const CancelCheck& cancelled) {
-      return plan_and_fit(options_.planner, core, options, replay, perturbation, json, cancelled,
+                    json = request->include_guidance_set(),
+                    uplink = request->find_smallest_uplink() ? Uplink::kYes : Uplink::kNo](
+                       const CancelCheck& cancelled) {
+      return plan_and_fit(options_.planner, core, options, replay, perturbation, json, uplink,
+                          cancelled,
                           fit_control(cancelled, options_.fit_budget, signal, *options_.work));
     });
     call::ComputationSettings settings;
@@ -139,6 +157,7 @@ grpc::Status TransferPlannerServiceImpl::FitControlHistory(
                response->mutable_tracked_replay());
     }
     if (result.guidance_set_json) response->set_guidance_set_json(*result.guidance_set_json);
+    to_proto(result.smallest_uplink, response);
     response->set_history_step_s(core.history_step_s.value_or(0.0));
     response->set_served_by(options_.served_by);
     return grpc::Status::OK;

@@ -197,6 +197,85 @@ TEST(FitControlHistory, PerturbedReplayReportsOpenLoopAndTrackedLandingsAndTheGu
   EXPECT_EQ(set->arcs.size(), 3u);
 }
 
+// The smallest-uplink search's upper count on every phase: the paper's plane-change count, small
+// enough that the search's refits and flights at 1 N/kg take seconds (core's uplink test finds 7
+// on the recircularization and 1 on the other phases at the tolerance).
+constexpr int kUplinkBaseCount = kPaperPlaneChangeCoefficients;
+
+v1::FitControlHistoryRequest uplink_request() {
+  v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, kUplinkBaseCount);
+  request.set_find_smallest_uplink(true);
+  return request;
+}
+
+TEST(FitControlHistory, SmallestUplinkReportsEveryArcWithACountThatLands) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = call(t, uplink_request(), &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  // One entry per fitted arc (every burn arc: the request fits all phases), in the fits' order.
+  ASSERT_GT(response.fits_size(), 0);
+  ASSERT_EQ(response.smallest_uplink_size(), response.fits_size());
+  for (int j = 0; j < response.fits_size(); ++j) {
+    const v1::ArcFit& f = response.fits(j);
+    const v1::UplinkArc& u = response.smallest_uplink(j);
+    SCOPED_TRACE("arc " + std::to_string(u.arc_index()));
+    EXPECT_EQ(u.arc_index(), f.arc_index());
+    EXPECT_EQ(u.phase(), f.phase());
+    EXPECT_EQ(u.samples(), f.sample_count());
+    ASSERT_TRUE(u.lands());
+    EXPECT_GE(u.coefficients(), 1);
+    EXPECT_LE(u.coefficients(), kUplinkBaseCount);
+    EXPECT_EQ(u.coefficients() % 2, 1);  // a Fourier count
+    EXPECT_DOUBLE_EQ(u.compression_ratio(), static_cast<double>(u.samples()) / u.coefficients());
+    EXPECT_LT(std::abs(u.final_inclination_error_deg()), kTargetInclinationDeg);
+    EXPECT_LT(std::abs(u.final_eccentricity_error()), kTargetEccentricity);
+    EXPECT_LT(std::abs(u.final_semi_major_axis_relative_error()), kTargetSemiMajorAxisRelative);
+    EXPECT_GE(u.guided_flights(), 1);
+  }
+}
+
+TEST(FitControlHistory, SmallestUplinkIsOnlyComputedWhenAsked) {
+  TestServer t(ServiceOptions{});
+  v1::FitControlHistoryRequest request =
+      fit_request(1.0, v1::FIT_PHASE_PLANE_CHANGE, kPaperPlaneChangeCoefficients);
+  v1::FitControlHistoryResponse response;
+  ASSERT_TRUE(call(t, request, &response).ok());
+  EXPECT_EQ(response.smallest_uplink_size(), 0);
+}
+
+TEST(FitControlHistory, ClientCancelStopsTheSmallestUplinkSearch) {
+  // The search fits the arcs again (one solve each) and then refits and flies: cancel once a
+  // refit has been counted, past both fits, so that the search itself is what is stopped.
+  TestServer counting(ServiceOptions{});
+  v1::FitControlHistoryRequest fit_only = uplink_request();
+  fit_only.set_find_smallest_uplink(false);
+  v1::FitControlHistoryResponse fitted;
+  ASSERT_TRUE(call(counting, fit_only, &fitted).ok());
+  const std::int64_t fit_solves = fitted.fits_size();
+
+  ServiceOptions options;
+  const std::shared_ptr<WorkCounters> work = options.work;
+  TestServer t(std::move(options));
+  grpc::ClientContext context;
+  grpc::Status status;
+  v1::FitControlHistoryResponse response;
+  std::thread caller(
+      [&] { status = t.stub->FitControlHistory(&context, uplink_request(), &response); });
+  const auto give_up = Clock::now() + kEventTimeout;
+  while (work->fit_solves.load() <= 2 * fit_solves && Clock::now() < give_up) {
+    std::this_thread::yield();
+  }
+  context.TryCancel();
+  caller.join();
+  t.server->shutdown(std::chrono::milliseconds(0));
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
+  EXPECT_EQ(response.smallest_uplink_size(), 0);
+  // Refits after the cancel: at most the one under way when it came (the search polls the stop
+  // signal before each refit and flight).
+  EXPECT_LE(work->fit_solves_after_stop.load(), 1);
+}
+
 TEST(FitControlHistory, RejectsAPerturbationOutOfRangeNamingTheField) {
   TestServer t(ServiceOptions{});
   v1::FitControlHistoryRequest request = fit_request(1.0, v1::FIT_PHASE_ALL, 81);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "apsis/constants.hpp"
+#include "apsis/server/fit.hpp"
 #include "test_support.hpp"
 
 namespace apsis::server::testing {
@@ -340,6 +341,56 @@ TEST(ExportValidation, ManeuverFrameIsAnOcmOptionAndMustBeKnown) {
     request.set_maneuver_frame(v1::MANEUVER_FRAME_UNSPECIFIED);
     EXPECT_TRUE(validate_export(request).empty()) << v1::ExportFormat_Name(format);
   }
+}
+
+TEST(FitValidation, SmallestUplinkNeedsACountThatShrinksAndThePapersPhases) {
+  v1::FitControlHistoryRequest request;
+  *request.mutable_transfer() = paper_plan_request(1.0);
+  request.set_phase(v1::FIT_PHASE_ALL);
+  request.set_basis(v1::FIT_BASIS_FOURIER);
+  request.set_coefficients(81);
+  request.set_find_smallest_uplink(true);
+  const auto fields = [](const std::vector<FieldViolation>& violations) {
+    std::vector<std::string> out;
+    for (const FieldViolation& v : violations) out.push_back(v.field);
+    return out;
+  };
+  EXPECT_TRUE(validate_fit_request(request).empty());
+  request.set_basis(v1::FIT_BASIS_POLYNOMIAL);
+  EXPECT_TRUE(validate_fit_request(request).empty());
+  // A line has the one count 2: there is nothing to shrink.
+  request.set_basis(v1::FIT_BASIS_LINE);
+  request.set_coefficients(2);
+  EXPECT_EQ(fields(validate_fit_request(request)),
+            std::vector<std::string>{"find_smallest_uplink"});
+  request.set_find_smallest_uplink(false);
+  EXPECT_TRUE(validate_fit_request(request).empty());
+  // The guided flights fly the paper's phases: another strategy is refused before planning.
+  request.set_find_smallest_uplink(true);
+  request.set_basis(v1::FIT_BASIS_FOURIER);
+  request.set_coefficients(81);
+  for (const v1::Strategy strategy : {v1::STRATEGY_MINIMUM_TIME, v1::STRATEGY_MINIMUM_PROPELLANT}) {
+    request.mutable_transfer()->set_strategy(strategy);
+    EXPECT_EQ(fields(validate_fit_request(request)),
+              std::vector<std::string>{"find_smallest_uplink"})
+        << v1::Strategy_Name(strategy);
+  }
+  request.mutable_transfer()->set_strategy(v1::STRATEGY_SPENCER_CULP);
+  EXPECT_TRUE(validate_fit_request(request).empty());
+
+  // Through the service: INVALID_ARGUMENT naming the field, and nothing planned.
+  RecordingPlanner planner;
+  ServiceOptions options;
+  options.planner = planner.planner();
+  TestServer t(std::move(options));
+  request.set_basis(v1::FIT_BASIS_LINE);
+  request.set_coefficients(2);
+  grpc::ClientContext context;
+  v1::FitControlHistoryResponse response;
+  const grpc::Status status = t.stub->FitControlHistory(&context, request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+  EXPECT_EQ(bad_request_fields(status), std::vector<std::string>{"find_smallest_uplink"});
+  EXPECT_TRUE(planner.requests().empty());
 }
 
 }  // namespace

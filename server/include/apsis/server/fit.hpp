@@ -48,4 +48,11 @@ Perturbation perturbation_of(const v1::FitControlHistoryRequest& request);
 // The tracked replay's landing and counts.
 void to_proto(const GuidedFlight& flight, const Landing& landing, v1::TrackedReplay* out);
 
+// The landing FitControlHistoryRequest.find_smallest_uplink searches for: issue 12's 0.01 deg in
+// i, 1e-3 in e and 0.1 % in a, which are core's LandingTolerance defaults.
+inline constexpr LandingTolerance kSmallestUplinkLanding{};
+
+// Appends the smallest uplink, one UplinkArc per arc, to out->smallest_uplink.
+void to_proto(const std::vector<UplinkArc>& uplink, v1::FitControlHistoryResponse* out);
+
 }  // namespace apsis::server
