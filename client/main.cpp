@@ -516,6 +516,10 @@ int main(int argc, char** argv) {
   fit->add_option("--velocity-error-mps", fit_inputs.velocity_error_mps,
                   "Replay from a start velocity this much off along track (within +-100)")
       ->type_name("MPS");
+  fit->add_flag("--smallest-uplink", fit_inputs.find_smallest_uplink,
+                "Per arc, search for the fewest coefficients whose guided flight lands (issue "
+                "12's tolerance; the flights fly the perturbation flags) and print the count, "
+                "the samples it replaces, the ratio, the landing and the flights flown");
   fit->add_option("--export", fit_settings.export_path,
                   "Write the guidance set (coefficients, basis, period, span, phase, law, events) "
                   "as JSON")

@@ -206,6 +206,7 @@ v1::FitControlHistoryRequest make_fit_request(const FitInputs& inputs) {
   p->set_velocity_error_mps(inputs.velocity_error_mps);
   if (p->ByteSizeLong() == 0) request.clear_perturbation();
   request.set_include_guidance_set(inputs.include_guidance_set);
+  request.set_find_smallest_uplink(inputs.find_smallest_uplink);
   return request;
 }
 
@@ -225,8 +226,10 @@ void check_perturbation_flags(const FitInputs& inputs) {
       throw UsageError(
           fmt::format("{} must be within +-{:g} {} (got {:g})", f.name, f.bound, f.unit, f.value));
     }
-    if (f.value != 0.0 && !inputs.replay) {
-      throw UsageError(fmt::format("{} applies to the replay: add --replay", f.name));
+    if (f.value != 0.0 && !inputs.replay && !inputs.find_smallest_uplink) {
+      throw UsageError(fmt::format(
+          "{} applies to the replay and the uplink search: add --replay or --smallest-uplink",
+          f.name));
     }
   }
 }
@@ -240,6 +243,34 @@ std::string final_orbit_errors(const Replay& r) {
          fmt::format("  final eccentricity error      {:.6g}\n", r.final_eccentricity_error()) +
          fmt::format("  final inclination error       {:.6g} deg\n",
                      r.final_inclination_error_deg());
+}
+}  // namespace
+
+namespace {
+// The smallest uplink: per arc the count found, what it compresses, and the landing of its flight
+// (flown - planned). A count of 0 is the server's "no count up to the fitted one lands"; that
+// row's landing is the flight at the fitted count.
+std::string uplink_table(const v1::FitControlHistoryResponse& response) {
+  std::string out =
+      "smallest uplink (fewest coefficients whose guided flight lands; landing flown - planned):\n";
+  // The landing is judged on a, e and i; the delta-v and time it took are shown beside them
+  // (burns end on events, so a short law can land late and dearer).
+  out += fmt::format(
+      "{:>4} {:<18} {:>6} {:>7} {:>8} {:>11} {:>11} {:>11} {:>11} {:>10} {:>10} {:>7}\n", "arc",
+      "phase", "count", "samples", "ratio", "da_km", "da/a", "de", "di_deg", "dv_mps", "dt_s",
+      "flights");
+  for (const v1::UplinkArc& u : response.smallest_uplink()) {
+    const std::string count = u.lands() ? fmt::format("{}", u.coefficients()) : "none";
+    const std::string ratio = u.lands() ? fmt::format("{:.1f}", u.compression_ratio()) : "-";
+    out += fmt::format(
+        "{:>4} {:<18} {:>6} {:>7} {:>8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>10.4g} "
+        "{:>10.1f} {:>7}\n",
+        u.arc_index(), phase_label(u.phase()), count, u.samples(), ratio,
+        u.final_semi_major_axis_error_km(), u.final_semi_major_axis_relative_error(),
+        u.final_eccentricity_error(), u.final_inclination_error_deg(), u.delta_v_error_mps(),
+        u.transfer_time_error_s(), u.guided_flights());
+  }
+  return out;
 }
 }  // namespace
 
@@ -274,6 +305,7 @@ std::string fit_table(const v1::FitControlHistoryResponse& response) {
     out += fmt::format("  burns {} fitted, {} on the reference direction\n", r.fitted_burns(),
                        r.unfitted_burns());
   }
+  if (response.smallest_uplink_size() > 0) out += uplink_table(response);
   return out;
 }
 

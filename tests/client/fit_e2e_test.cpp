@@ -148,6 +148,42 @@ TEST_F(FitAgainstServerTest, PerturbedReplayHasBothLandingsAndExportsTheGuidance
   EXPECT_EQ(std::stoi(parsed.out), response.fits_size());
 }
 
+TEST_F(FitAgainstServerTest, SmallestUplinkIsInTheJsonAndTheTable) {
+  const std::vector<std::string> args = {"fit",          "--thrust-to-mass", "1",
+                                         "--phase",      "plane-change",     "--basis",
+                                         "fourier",      "--coefficients",   kPlaneChangeCount,
+                                         "--smallest-uplink"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> all = args;
+    all.insert(all.end(), extra.begin(), extra.end());
+    return all;
+  };
+  const auto json = apsis(with({"--format", "json"}));
+  ASSERT_EQ(json.exit_code, 0) << describe(json);
+  for (const char* name : {"\"smallest_uplink\"", "\"compression_ratio\"", "\"guided_flights\"",
+                           "\"lands\""}) {
+    EXPECT_NE(json.out.find(name), std::string::npos) << name << " in " << json.out;
+  }
+  const v1::FitControlHistoryResponse response = parse_json(json.out);
+  ASSERT_EQ(response.smallest_uplink_size(), response.fits_size());
+  for (const v1::UplinkArc& u : response.smallest_uplink()) {
+    EXPECT_EQ(u.phase(), v1::PHASE_PLANE_CHANGE);
+    EXPECT_TRUE(u.lands());
+    EXPECT_LE(u.coefficients(), 81);
+  }
+  const auto table = apsis(with({}));
+  ASSERT_EQ(table.exit_code, 0) << describe(table);
+  EXPECT_NE(table.out.find("smallest uplink"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("plane change"), std::string::npos) << table.out;
+}
+
+TEST_F(FitAgainstServerTest, SmallestUplinkOfALineNamesTheField) {
+  const auto r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "plane-change", "--basis",
+                        "line", "--coefficients", "2", "--smallest-uplink"});
+  EXPECT_EQ(r.exit_code, kExitInvalidArgument) << describe(r);
+  EXPECT_NE(r.err.find("find_smallest_uplink"), std::string::npos) << r.err;
+}
+
 TEST_F(FitAgainstServerTest, PerturbationOutOfRangeOrWithoutReplayNamesTheFlag) {
   auto r = apsis({"fit", "--thrust-to-mass", "1", "--phase", "all", "--basis", "fourier",
                   "--coefficients", "81", "--replay", "--velocity-error-mps", "150"});

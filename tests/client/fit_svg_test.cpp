@@ -128,8 +128,61 @@ TEST(FitRequest, CarriesTheTransferAndTheSizeGiven) {
   EXPECT_EQ(request.basis(), v1::FIT_BASIS_POLYNOMIAL);
   EXPECT_EQ(request.size_case(), v1::FitControlHistoryRequest::kMaxResidual);
   EXPECT_TRUE(request.replay());
+  EXPECT_FALSE(request.find_smallest_uplink());
+  inputs.find_smallest_uplink = true;
+  EXPECT_TRUE(make_fit_request(inputs).find_smallest_uplink());
+  // The search's flights fly the perturbation too: it needs no --replay.
+  inputs.replay = false;
+  inputs.thrust_error_percent = -2.0;
+  EXPECT_NO_THROW(check_perturbation_flags(inputs));
+  inputs.find_smallest_uplink = false;
+  EXPECT_THROW(check_perturbation_flags(inputs), std::exception);
   EXPECT_THROW(parse_fit_phase("coast"), std::exception);
   EXPECT_THROW(parse_fit_basis("spline"), std::exception);
+}
+
+TEST(FitTable, SmallestUplinkIsOneRowPerArcAfterTheFits) {
+  v1::FitControlHistoryResponse response = response_with(2, 10);
+  EXPECT_EQ(fit_table(response).find("smallest uplink"), std::string::npos);  // not asked
+  v1::UplinkArc* found = response.add_smallest_uplink();
+  found->set_arc_index(0);
+  found->set_phase(v1::PHASE_RECIRCULARIZATION);
+  found->set_coefficients(7);
+  found->set_samples(1126);
+  found->set_compression_ratio(1126.0 / 7.0);
+  found->set_final_inclination_error_deg(-2.5e-3);
+  found->set_transfer_time_error_s(39367.4);
+  found->set_guided_flights(8);
+  found->set_lands(true);
+  // 0: no count up to the fitted one lands.
+  v1::UplinkArc* none = response.add_smallest_uplink();
+  none->set_arc_index(1);
+  none->set_phase(v1::PHASE_PLANE_CHANGE);
+  none->set_samples(40);
+  none->set_guided_flights(1);
+  const std::string table = fit_table(response);
+  const auto header = table.find("smallest uplink");
+  ASSERT_NE(header, std::string::npos) << table;
+  EXPECT_LT(table.find("transfer time"), header);  // after the fit table, in the same renderer
+  std::vector<std::string> rows;
+  for (std::size_t at = table.find('\n', header) + 1; at < table.size();) {
+    const std::size_t end = table.find('\n', at);
+    rows.push_back(table.substr(at, end - at));
+    at = end + 1;
+  }
+  ASSERT_EQ(rows.size(), 3u) << table;  // the column header and one row per arc
+  for (const char* column :
+       {"count", "samples", "ratio", "da/a", "de", "di_deg", "dv_mps", "dt_s", "flights"}) {
+    EXPECT_NE(rows[0].find(column), std::string::npos) << column;
+  }
+  EXPECT_NE(rows[1].find("recircularization"), std::string::npos) << rows[1];
+  EXPECT_NE(rows[1].find(" 7 "), std::string::npos) << rows[1];
+  EXPECT_NE(rows[1].find(" 1126 "), std::string::npos) << rows[1];
+  EXPECT_NE(rows[1].find(" 160.9 "), std::string::npos) << rows[1];
+  EXPECT_NE(rows[1].find("-2.500e-03"), std::string::npos) << rows[1];
+  EXPECT_NE(rows[1].find(" 39367.4 "), std::string::npos) << rows[1];
+  EXPECT_NE(rows[2].find("none"), std::string::npos) << rows[2];
+  EXPECT_EQ(rows[2].find("inf"), std::string::npos) << rows[2];
 }
 
 }  // namespace

@@ -24,12 +24,15 @@ struct FitInputs {
   bool replay = false;
   bool include_samples = false;
   // --thrust-error-percent, --isp-error-percent, --position-error-km, --velocity-error-mps (only
-  // with --replay); --export FILE asks for the guidance set.
+  // with --replay or --smallest-uplink: every flight flies them); --export FILE asks for the
+  // guidance set.
   double thrust_error_percent = 0.0;
   double isp_error_percent = 0.0;
   double position_error_km = 0.0;
   double velocity_error_mps = 0.0;
   bool include_guidance_set = false;
+  // --smallest-uplink: per arc the fewest coefficients whose guided flight lands.
+  bool find_smallest_uplink = false;
 };
 
 // The ranges the server accepts (core's kMaxThrustErrorPercent ... in guidance.hpp), checked
@@ -38,7 +41,8 @@ inline constexpr double kMaxThrustErrorPercent = 20.0;
 inline constexpr double kMaxIspErrorPercent = 20.0;
 inline constexpr double kMaxPositionErrorKm = 100.0;
 inline constexpr double kMaxVelocityErrorMps = 100.0;
-// Throws UsageError naming the flag: a perturbation out of range, or one without --replay.
+// Throws UsageError naming the flag: a perturbation out of range, or one with neither --replay
+// nor --smallest-uplink.
 void check_perturbation_flags(const FitInputs& inputs);
 
 // "first-burn", "plane-change", "recircularization", "all"; throws UsageError otherwise.
@@ -48,7 +52,8 @@ apsis::v1::FitBasis parse_fit_basis(std::string_view name);
 
 apsis::v1::FitControlHistoryRequest make_fit_request(const FitInputs& inputs);
 
-// One row per fitted arc, then the replays' deviations (open loop and tracked) when present.
+// One row per fitted arc, then the replays' deviations (open loop and tracked) and the smallest
+// uplink (one row per arc) when present.
 std::string fit_table(const apsis::v1::FitControlHistoryResponse& response);
 // A header and one row per fitted arc (coefficients are in the json output).
 std::string fit_csv(const apsis::v1::FitControlHistoryResponse& response);
