@@ -72,7 +72,9 @@ std::optional<Error> add_guidance(const TransferRequest& request, FitResult& res
 
 // Plans, fits, (optionally) replays and searches for the smallest uplink; each stage sees the
 // stop signal through `cancelled` (the search through control.cancelled, the same signal, polled
-// between its flights and inside them), and every solve is counted and budgeted by `control`.
+// between its flights and inside them). Every solve, the search's refits too, is counted by
+// `control` and held to its per-solve budgets; its flights' integrator steps are not counted
+// (core's smallest_uplink flies them with the stop signal only).
 Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& request,
                                  const TransferFitOptions& options, Replay replay,
                                  const Perturbation& perturbation, bool guidance_json,
