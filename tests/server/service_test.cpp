@@ -185,7 +185,10 @@ TEST(SweepStreaming, EachLevelIsSentBeforeLaterLevelsFinish) {
   v1::SweepThrustLevelsResponse response;
   ASSERT_TRUE(reader->Read(&response));
   EXPECT_EQ(response.level_index(), 0);
-  EXPECT_EQ(planner.running(), 1);  // level 1 still computing
+  // Level 1 may not have reached the planner yet when level 0 arrives (its worker starts it
+  // when it can): wait for it, then it is still computing, held until the release.
+  ASSERT_TRUE(planner.wait_entered(2));
+  EXPECT_EQ(planner.running(), 1);
   planner.release();
   ASSERT_TRUE(reader->Read(&response));
   EXPECT_EQ(response.level_index(), 1);
