@@ -440,6 +440,8 @@ Landing landing_of(const TransferPlan& plan, const GuidedFlight& flight) {
   l.inclination_error_deg = flown.inclination_deg - planned.inclination_deg;
   l.delta_v_error_mps = flight.delta_v_mps - plan.effective_delta_v.total_mps;
   l.transfer_time_error_s = flight.transfer_time_s - plan.transfer_time_s;
+  l.delta_v_relative_error = l.delta_v_error_mps / plan.effective_delta_v.total_mps;
+  l.transfer_time_relative_error = l.transfer_time_error_s / plan.transfer_time_s;
   return l;
 }
 
@@ -469,9 +471,14 @@ Expected<TrackedReplay> tracked_replay(const TransferRequest& request, const Tra
 namespace apsis {
 
 bool lands(const Landing& l, const LandingTolerance& tol) {
+  const auto within = [](double error, const std::optional<double>& bound) {
+    return !bound || std::abs(error) < *bound;
+  };
   return std::abs(l.inclination_error_deg) < tol.inclination_deg &&
          std::abs(l.eccentricity_error) < tol.eccentricity &&
-         std::abs(l.semi_major_axis_relative_error) < tol.semi_major_axis_relative;
+         std::abs(l.semi_major_axis_relative_error) < tol.semi_major_axis_relative &&
+         within(l.delta_v_relative_error, tol.delta_v_relative) &&
+         within(l.transfer_time_relative_error, tol.transfer_time_relative);
 }
 
 Expected<Landing> guided_landing(const TransferRequest& request, const TransferPlan& plan,
@@ -525,13 +532,27 @@ Expected<std::vector<UplinkArc>> smallest_uplink(const TransferRequest& request,
     int hi = fourier ? (arc.fit.count() - 1) / 2 : arc.fit.count() - 1;
     auto top = flight_at(count_of(hi));
     if (!top) return top.error();
-    if (lands(*top, tol)) {
+    // The orbit against the plan; the cost against the fitted set's own flight under the same
+    // errors (what a smaller count adds).
+    LandingTolerance orbit_only = tol;
+    orbit_only.delta_v_relative.reset();
+    orbit_only.transfer_time_relative.reset();
+    const auto lands_like_top = [&](const Landing& l) {
+      const auto within = [](double a, double b, const std::optional<double>& bound) {
+        return !bound || std::abs(a - b) < *bound;
+      };
+      return lands(l, orbit_only) &&
+             within(l.delta_v_relative_error, top->delta_v_relative_error, tol.delta_v_relative) &&
+             within(l.transfer_time_relative_error, top->transfer_time_relative_error,
+                    tol.transfer_time_relative);
+    };
+    if (lands(*top, orbit_only)) {
       Landing at_hi = *top;
       while (lo < hi) {
         const int mid = lo + (hi - lo) / 2;
         auto l = flight_at(count_of(mid));
         if (!l) return l.error();
-        if (lands(*l, tol)) {
+        if (lands_like_top(*l)) {
           hi = mid;
           at_hi = *l;
         } else {

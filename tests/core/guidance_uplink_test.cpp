@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "apsis/guidance_flight.hpp"
@@ -13,7 +14,7 @@ namespace {
 
 // Tighter than the issue's landing so that the recircularization needs more than a handful of
 // terms (at the issue's 0.01° / 1e-3 / 0.1 % it needs 7, the plane change 1, the first burn 1).
-constexpr LandingTolerance kTight{1e-6, 1e-9, 1e-7};
+constexpr LandingTolerance kTight{1e-6, 1e-9, 1e-7, {}, {}};
 
 struct UplinkCase {
   TransferRequest request;
@@ -86,6 +87,41 @@ TEST(SmallestUplink, IssueToleranceNeedsFarFewerThanThePapersCounts) {
     EXPECT_GT(u.coefficients, 0);
     EXPECT_LT(u.coefficients, paper[j]);
   }
+}
+
+// The guided flight's feedback brings even a 1-term first burn to the target orbit, by a detour:
+// landing on a, e and i alone accepts it. Bounding the cost (Δv within 1 %, time within 5 % of
+// the fitted set's own flight, the service's bounds) refuses the detour and keeps the count
+// whose flight is the plan's.
+TEST(SmallestUplink, ACostBoundRefusesALandingByDetour) {
+  const UplinkCase& s = at_1_n_per_kg();
+  const auto orbit_only = smallest_uplink(s.request, s.plan, s.base, LandingTolerance{}, {});
+  ASSERT_TRUE(orbit_only.ok()) << orbit_only.error().message;
+  LandingTolerance bounded;
+  bounded.delta_v_relative = 0.01;
+  bounded.transfer_time_relative = 0.05;
+  const auto costed = smallest_uplink(s.request, s.plan, s.base, bounded, {});
+  ASSERT_TRUE(costed.ok()) << costed.error().message;
+  ASSERT_EQ(costed->size(), orbit_only->size());
+  bool any_detour_refused = false;
+  for (std::size_t j = 0; j < costed->size(); ++j) {
+    const UplinkArc& free_cost = (*orbit_only)[j];
+    const UplinkArc& u = (*costed)[j];
+    std::printf("arc %d %-18s orbit only: %d coefficients, time %+.2f %%; cost-bounded: %d, "
+                "time %+.2f %%, delta-v %+.3f %%\n",
+                u.arc_index, to_string(u.phase), free_cost.coefficients,
+                100.0 * free_cost.landing.transfer_time_relative_error, u.coefficients,
+                100.0 * u.landing.transfer_time_relative_error,
+                100.0 * u.landing.delta_v_relative_error);
+    ASSERT_GT(u.coefficients, 0);
+    EXPECT_GE(u.coefficients, free_cost.coefficients);
+    // The nominal fitted set flies the plan to ~1e-10, so the bound holds against the plan too.
+    EXPECT_LT(std::abs(u.landing.delta_v_relative_error), 0.01);
+    EXPECT_LT(std::abs(u.landing.transfer_time_relative_error), 0.05);
+    any_detour_refused = any_detour_refused ||
+                         std::abs(free_cost.landing.transfer_time_relative_error) >= 0.05;
+  }
+  EXPECT_TRUE(any_detour_refused);
 }
 
 }  // namespace

@@ -20,6 +20,7 @@
 // ratio): a thrust error is not known to the guidance, only its effect on the state. The state
 // the law sees is the flown one (navigation after the initial dispersion is perfect).
 
+#include <optional>
 #include <vector>
 
 #include "apsis/error.hpp"
@@ -74,6 +75,8 @@ struct Landing {
   double inclination_error_deg = 0.0;
   double delta_v_error_mps = 0.0;
   double transfer_time_error_s = 0.0;
+  double delta_v_relative_error = 0.0;       // over the plan's Δv
+  double transfer_time_relative_error = 0.0;  // over the plan's transfer time
 };
 Landing landing_of(const TransferPlan& plan, const GuidedFlight& flight);
 
@@ -99,6 +102,12 @@ struct LandingTolerance {
   double inclination_deg = 0.01;
   double eccentricity = 1e-3;
   double semi_major_axis_relative = 1e-3;
+  // Also bound what the flight cost, relative to the plan's Δv and transfer time (unset: not
+  // checked; lands() compares with the plan, smallest_uplink with the fitted set's own flight).
+  // A guided flight can reach the target orbit by a long detour (its feedback steers it there
+  // however poor the fit), which lands but is not the plan.
+  std::optional<double> delta_v_relative;
+  std::optional<double> transfer_time_relative;
 };
 bool lands(const Landing& l, const LandingTolerance& tol);
 
@@ -113,7 +122,9 @@ struct UplinkArc {
 };
 
 // Per fitted arc, the fewest coefficients (same basis; Fourier counts odd) whose guided flight
-// lands within `tol`, every other arc flown at its count of `base`. The count is searched by
+// lands within `tol` (its a, e, i against the plan; its Δv and time, when `tol` bounds them,
+// against the flight at the count of `base` under the same perturbation), every other arc
+// flown at its count of `base`. The count is searched by
 // bisection over [1, base count] assuming that landing, once reached, stays reached as the count
 // grows (the brute-force scan of the test checks it on one arc); the count found is verified to
 // land. The stop signal is polled between flights.

@@ -49,8 +49,15 @@ Perturbation perturbation_of(const v1::FitControlHistoryRequest& request);
 void to_proto(const GuidedFlight& flight, const Landing& landing, v1::TrackedReplay* out);
 
 // The landing FitControlHistoryRequest.find_smallest_uplink searches for: issue 12's 0.01 deg in
-// i, 1e-3 in e and 0.1 % in a, which are core's LandingTolerance defaults.
-inline constexpr LandingTolerance kSmallestUplinkLanding{};
+// i, 1e-3 in e and 0.1 % in a (core's LandingTolerance defaults), and a cost near the fitted
+// set's own flight under the same errors: at most 1 % more Δv and 5 % more time (of the plan's).
+// A count too small can still reach the orbit by a long detour (measured at 1 N/kg: a 1-term
+// first burn lands 179 % late); the bounds refuse those and keep the truncation's small cost
+// (the 5-term first burn that passes costs +0.05 % Δv and −2.0 % time).
+inline constexpr double kUplinkDeltaVRelative = 0.01;
+inline constexpr double kUplinkTransferTimeRelative = 0.05;
+inline constexpr LandingTolerance kSmallestUplinkLanding{0.01, 1e-3, 1e-3, kUplinkDeltaVRelative,
+                                                         kUplinkTransferTimeRelative};
 
 // Appends the smallest uplink, one UplinkArc per arc, to out->smallest_uplink.
 void to_proto(const std::vector<UplinkArc>& uplink, v1::FitControlHistoryResponse* out);
