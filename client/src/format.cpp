@@ -196,6 +196,8 @@ std::string plan_table(const v1::PlanTransferResponse& plan) {
   out += "\n";
   out += fmt::format("{:<{}}{}\n", "Fidelity", kLabelWidth,
                      plan.fidelity() == v1::FIDELITY_AVERAGED ? "averaged" : "osculating");
+  out += fmt::format("{:<{}}argument of latitude {:.3f} deg on the initial orbit\n", "Start",
+                     kLabelWidth, plan.initial_argument_of_latitude_deg());
   const auto& orbit = plan.final_orbit();
   out += fmt::format("{:<{}}{}\n", "Transfer time", kLabelWidth,
                      duration_text(plan.transfer_time_s()));

@@ -124,6 +124,15 @@ TEST(FormatTest, PlanTableListsEveryArcAndTheDeltaVSummary) {
   EXPECT_NE(table.find("Served by         host-a/101"), std::string::npos) << table;
 }
 
+TEST(FormatTest, PlanTableSaysWhereOnTheInitialOrbitTheTransferStarts) {
+  v1::PlanTransferResponse plan = sample_plan();
+  plan.set_initial_argument_of_latitude_deg(295.1334);
+  const std::string table = plan_table(plan);
+  EXPECT_NE(table.find("Start             argument of latitude 295.133 deg on the initial orbit"),
+            std::string::npos)
+      << table;
+}
+
 TEST(FormatTest, PlanTableNamesTheStrategyAndPrintsTheBoundsUnderTheDeltaVTable) {
   const std::string table = plan_table(sample_plan());
   const auto lines = lines_of(table);
