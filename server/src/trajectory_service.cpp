@@ -118,6 +118,7 @@ class ChunkingSink final : public HistorySink {
   }
 
   bool add(const HistorySample& sample) override {
+    if (!sampler_) return false;  // a sample before begin(): refused, the plan stops
     if (chunk_.samples_size() == 0) {
       chunk_.set_chunk_index(++chunk_index_);
       chunk_.set_first_sample_index(next_sample_);
@@ -159,6 +160,12 @@ struct CloseOnExit {
   ~CloseOnExit() { queue.close(); }
 };
 
+// Marks the end of the chunks when the planner's job leaves.
+struct FinishOnExit {
+  BoundedQueue<v1::StreamTrajectoryResponse>& queue;
+  ~FinishOnExit() { queue.finish(); }
+};
+
 }  // namespace
 
 grpc::Status TransferPlannerServiceImpl::StreamTrajectory(
@@ -186,11 +193,13 @@ grpc::Status TransferPlannerServiceImpl::StreamTrajectory(
     ChunkingSink sink(core, *placement, *request, options_.served_by, queue);
     std::vector<Job<TransferPlan>> jobs;
     jobs.push_back([&](const CancelCheck& cancelled) {
+      // However the planner ends (an exception too: the computation reports it), the handler
+      // sees the end of the chunks.
+      const FinishOnExit finish_on_exit{queue};
       Expected<TransferPlan> plan = options_.streaming_planner(core, cancelled, sink);
       if (plan && !sink.flush()) {
         plan = Error{ErrorCode::kCancelled, "the stream ended before its last chunk", {}};
       }
-      queue.finish();
       return plan;
     });
     ComputationSettings settings;

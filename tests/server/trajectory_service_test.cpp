@@ -12,6 +12,7 @@
 #include <memory>
 #include <cmath>
 #include <cstddef>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -274,6 +275,30 @@ TEST(TrajectoryService, AStreamMakesItsHistoryOnlyAsFastAsTheClientReads) {
   std::printf("[ figures ] made %lld samples (%lld chunks) for a client that read 2 chunks\n",
               static_cast<long long>(history.made.load()),
               static_cast<long long>(history.made.load() / kDefaultSamplesPerChunk));
+}
+
+// A planner that throws, before its history or in the middle of it, ends the stream with
+// INTERNAL (the handler sees the end of the chunks however the planner ends: it does not wait
+// for a deadline that may never come).
+TEST(TrajectoryService, APlannerThatThrowsEndsTheStreamWithInternal) {
+  for (const bool after_begin : {false, true}) {
+    ServiceOptions options;
+    options.streaming_planner = [after_begin](const TransferRequest& request, const CancelCheck&,
+                                              HistorySink& sink) -> Expected<TransferPlan> {
+      if (after_begin) {
+        const TransferPlan plan = fake_plan(request);
+        if (sink.begin(plan, 10)) sink.add(HistorySample{});
+      }
+      throw std::runtime_error("planner fault");
+    };
+    TestServer t(std::move(options));
+    v1::StreamTrajectoryRequest request;
+    *request.mutable_transfer() = transfer_request(60.0);
+    const Streamed streamed = stream(t, request);
+    EXPECT_EQ(streamed.status.error_code(), grpc::StatusCode::INTERNAL) << after_begin;
+    EXPECT_NE(streamed.status.error_message().find("planner fault"), std::string::npos)
+        << streamed.status.error_message();
+  }
 }
 
 v1::ExportTrajectoryResponse export_text(
