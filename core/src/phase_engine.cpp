@@ -138,11 +138,15 @@ std::optional<Error> HistoryRecorder::record(double t0_s, double t1_s, bool last
                    {}};
     }
     if (!sink_(sample_at(t, state_at(t), law, arc_index))) {
-      return Error{ErrorCode::kCancelled, "the history's receiver stopped the plan", {}};
+      return history_receiver_stopped();
     }
     ++recorded_;
     ++next_index_;
   }
+}
+
+Error history_receiver_stopped() {
+  return Error{ErrorCode::kCancelled, "the history's receiver stopped the plan", {}};
 }
 
 std::int64_t history_sample_count(double duration_s, double step_s) {

@@ -209,7 +209,7 @@ Expected<TransferPlan> plan_averaged(const TransferRequest& request, const Cance
   if (!sink->begin(*answer, samples) ||
       !for_each_averaged_sample(*solution, step_s,
                                 [&](const HistorySample& s) { return sink->add(s); })) {
-    return Error{ErrorCode::kCancelled, "the history's receiver stopped the plan", {}};
+    return engine::history_receiver_stopped();
   }
   return answer;
 }
@@ -321,7 +321,7 @@ Expected<TransferPlan> plan(const TransferRequest& original, const CancelCheck& 
       return history_too_long(samples, kMaxStreamedHistorySamples);
     }
     if (!sink->begin(*answer, samples)) {
-      return Error{ErrorCode::kCancelled, "the history's receiver stopped the plan", {}};
+      return engine::history_receiver_stopped();
     }
     engine::HistoryRecorder recorder(step_s, kMaxStreamedHistorySamples,
                                      [sink](const HistorySample& s) { return sink->add(s); });

@@ -63,31 +63,43 @@ Epoch now_epoch() {
   return epoch ? *epoch : default_plan_epoch();
 }
 
-// A validated transfer planned for a trajectory call, with the call's computation permit (held
-// while the trajectory is written, so a stream counts as a computation until it ends).
-struct PlannedTrajectory {
+// A validated trajectory call admitted: its computation permit (held while the trajectory is
+// written, so a stream counts as a computation until it ends), the core request and where the
+// plan is placed.
+struct AdmittedTrajectory {
   std::optional<ConcurrencyLimiter::Permit> permit;
   TransferRequest request;
   PlanPlacement placement;
-  TransferPlan planned;
-  [[nodiscard]] const TransferPlan& plan() const { return planned; }
 };
 
-// Both trajectory calls after validation: placement, permit, and the plan computed on a worker
-// thread while this thread watches the call, as PlanTransfer does. On failure, the status that
+// Both trajectory calls after validation: placement and permit. On failure, the status that
 // ends the call.
-std::variant<grpc::Status, PlannedTrajectory> plan_trajectory(
-    grpc::ServerContext* context, const ServiceOptions& options, ConcurrencyLimiter& limiter,
-    const v1::PlanTransferRequest& transfer) {
+std::variant<grpc::Status, AdmittedTrajectory> admit_trajectory(
+    ConcurrencyLimiter& limiter, const v1::PlanTransferRequest& transfer) {
   Expected<PlanPlacement> placement = to_core_placement(transfer);
   if (!placement) return to_grpc_status(placement.error());  // validated: never
   std::optional<ConcurrencyLimiter::Permit> permit = limiter.try_acquire();
   if (!permit) return call::busy_status(limiter.limit());
-  TransferRequest request = to_core(transfer);
-  auto planned = call::plan_for_call(context, options, request);
+  return AdmittedTrajectory{std::move(permit), to_core(transfer), *placement};
+}
+
+// An admitted trajectory and its plan (with its history), computed on a worker thread while
+// this thread watches the call, as PlanTransfer does (ExportTrajectory).
+struct PlannedTrajectory {
+  AdmittedTrajectory admitted;
+  TransferPlan planned;
+  [[nodiscard]] const TransferPlan& plan() const { return planned; }
+};
+
+std::variant<grpc::Status, PlannedTrajectory> plan_trajectory(
+    grpc::ServerContext* context, const ServiceOptions& options, ConcurrencyLimiter& limiter,
+    const v1::PlanTransferRequest& transfer) {
+  auto admitted = admit_trajectory(limiter, transfer);
+  if (auto* refused = std::get_if<grpc::Status>(&admitted)) return *refused;
+  AdmittedTrajectory& admitted_call = std::get<AdmittedTrajectory>(admitted);
+  auto planned = call::plan_for_call(context, options, admitted_call.request);
   if (const auto* failed = std::get_if<grpc::Status>(&planned)) return *failed;
-  return PlannedTrajectory{std::move(permit), std::move(request), *placement,
-                           std::get<TransferPlan>(std::move(planned))};
+  return PlannedTrajectory{std::move(admitted_call), std::get<TransferPlan>(std::move(planned))};
 }
 
 // The stream's side of the planner: the head response once the plan is known, then the
@@ -179,18 +191,17 @@ grpc::Status TransferPlannerServiceImpl::StreamTrajectory(
     if (auto violations = validate_stream(*request); !violations.empty()) {
       return invalid_argument_status(std::move(violations));
     }
-    Expected<PlanPlacement> placement = to_core_placement(request->transfer());
-    if (!placement) return to_grpc_status(placement.error());  // validated: never
-    const std::optional<ConcurrencyLimiter::Permit> permit = limiter_.try_acquire();
-    if (!permit) return call::busy_status(limiter_.limit());
-    const TransferRequest core = to_core(request->transfer());
+    auto admission = admit_trajectory(limiter_, request->transfer());
+    if (auto* refused = std::get_if<grpc::Status>(&admission)) return *refused;
+    const AdmittedTrajectory& admitted = std::get<AdmittedTrajectory>(admission);
+    const TransferRequest& core = admitted.request;
 
     // The plan is computed on a worker that converts its history into chunks as it flies; this
     // thread writes them and watches the call. Held at once: the queued chunks, the one being
     // filled and the one being written, however long the history.
     BoundedQueue<v1::StreamTrajectoryResponse> queue(
         static_cast<std::size_t>(std::max(1, options_.stream_queued_chunks)));
-    ChunkingSink sink(core, *placement, *request, options_.served_by, queue);
+    ChunkingSink sink(core, admitted.placement, *request, options_.served_by, queue);
     std::vector<Job<TransferPlan>> jobs;
     jobs.push_back([&](const CancelCheck& cancelled) {
       // However the planner ends (an exception too: the computation reports it), the handler
@@ -245,8 +256,9 @@ grpc::Status TransferPlannerServiceImpl::ExportTrajectory(
     const TransferPlan& plan = trajectory.plan();
 
     const Expected<EphemerisExport> ephemeris = export_from_plan(
-        trajectory.request, plan,
-        to_core_export_options(*request, trajectory.request, plan, trajectory.placement, now_epoch()));
+        trajectory.admitted.request, plan,
+        to_core_export_options(*request, trajectory.admitted.request, plan,
+                               trajectory.admitted.placement, now_epoch()));
     if (!ephemeris) return to_grpc_status(ephemeris.error());
     response->set_format(request->format());
     switch (request->format()) {

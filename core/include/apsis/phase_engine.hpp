@@ -114,6 +114,9 @@ class HistoryRecorder {
   int arc_offset_ = 0;
 };
 
+// kCancelled: a HistorySink (or a recorder's sink) refused a sample.
+Error history_receiver_stopped();
+
 // How many samples a recorder with `step_s` records over a flight of [0, duration_s]: the grid
 // times n·step_s ≤ duration_s.
 std::int64_t history_sample_count(double duration_s, double step_s);
