@@ -23,6 +23,9 @@ TransferRequest minimum_time_request(double thrust_to_mass_n_per_kg) {
 // model by the short-period terms, of order a_T/(μ/r²) ≤ 0.8 % at 1e-3 N/kg (at GEO, end mass);
 // measured: −0.10 % at 1e-3 N/kg.
 constexpr double kWithinAveragedOptimum = 0.01;
+// Where minimum time aims a pitched cut-off's e, as a fraction of the tolerance
+// (kEccentricityAim in minimum_time.cpp), plus the root's goal.
+constexpr double request_tolerance_margin = 0.9 + 1e-4;
 
 Expected<TransferPlan> expect_near_averaged_optimum(const TransferRequest& request) {
   auto plan = plan_transfer(request);
@@ -57,14 +60,46 @@ TEST(MinimumTime, WithinOnePercentOfTheAveragedOptimumAt1e3) {
 // e ≈ 2 a_T⟨cos β⟩/(μ/r²) = 0.09: with the default tolerance (0.01) thrusting all the way cannot
 // end on the target, and the answer says so with the figure. With a tolerance above it the
 // spiral is within 1 % of the averaged optimum.
-TEST(MinimumTime, At1e2TheSpiralsOwnEccentricityIsBeyondTheDefaultTolerance) {
-  const auto plan = plan_transfer(minimum_time_request(1e-2));
+// At 0.01 N/kg the spiral reaches GEO with the eccentricity of its own radial drift,
+// e ≈ 2 a_T⟨cos β⟩/(μ/r²) = 0.09, nine times the default tolerance (0.01). The last stretch's
+// pitch brings it within the tolerance, still within 1 % of the averaged optimum.
+TEST(MinimumTime, At1e2ThePitchBringsTheSpiralsEccentricityWithinTheTolerance) {
+  const auto plan = expect_near_averaged_optimum(minimum_time_request(1e-2));
+  ASSERT_TRUE(plan.ok());
+  EXPECT_LE(plan->final_orbit.eccentricity, request_tolerance_margin * 0.01);
+}
+
+// Around 0.01 N/kg, where the pitch's root and profile change with the level: levels from 3e-3
+// to 1.5e-2 N/kg within 1 % of the averaged optimum, with e within the tolerance. Measured
+// (paper's orbits): 2e-3 −0.10 %, 3e-3 −0.01 %, 5e-3 +0.04 %, 7e-3 −0.13 %, 8.5e-3 +0.46 %,
+// 0.012 −0.47 %, 0.015 −0.01 %, 0.02 +1.06 %; at 0.03 the pole is not solved, at 0.05 the
+// spiral's e (0.29) is beyond the pitch.
+TEST(MinimumTime, LevelsFrom3e3To15e3WithinOnePercent) {
+  for (const double level : {3e-3, 7e-3, 1.5e-2}) {
+    SCOPED_TRACE(level);
+    expect_near_averaged_optimum(minimum_time_request(level));
+  }
+}
+
+// Two more orbit pairs at 0.01 N/kg: coplanar (forced e 0.034 at 26000 km) and a 41° plane
+// change.
+TEST(MinimumTime, At1e2CoplanarAndLargePlaneChange) {
+  TransferRequest coplanar = minimum_time_request(1e-2);
+  coplanar.target_orbit = {26000.0, 28.5};
+  expect_near_averaged_optimum(coplanar);
+  TransferRequest large = minimum_time_request(1e-2);
+  large.initial_orbit.inclination_deg = 41.0;
+  expect_near_averaged_optimum(large);
+}
+
+// At 0.1 N/kg the spiral reaches GEO with e = 0.42, which no pitch of its last stretch removes.
+TEST(MinimumTime, At1e1TheAnswerIsInfeasibleNamingTheThrust) {
+  const auto plan = plan_transfer(minimum_time_request(0.1));
   ASSERT_FALSE(plan.ok());
   EXPECT_EQ(plan.error().code, ErrorCode::kInfeasible);
-  EXPECT_NE(plan.error().message.find("eccentricity"), std::string::npos) << plan.error().message;
-  TransferRequest tolerant = minimum_time_request(1e-2);
-  tolerant.final_eccentricity_tolerance = 0.1;
-  expect_near_averaged_optimum(tolerant);
+  ASSERT_EQ(plan.error().violations.size(), 1u);
+  EXPECT_EQ(plan.error().violations[0].field, "thrust_to_mass_n_per_kg");
+  std::printf("0.1 N/kg: %s\n", plan.error().message.c_str());
 }
 
 TEST(MinimumTime, CoplanarIsTheDifferenceOfCircularSpeeds) {
@@ -109,10 +144,9 @@ TEST(MinimumTime, FasterAndCheaperThanThePapersStrategyAt1e3) {
 // Issue 8: the plan flown again from its own history in Cartesian coordinates reaches its final
 // orbit within 0.01° and 0.05 % in a. A 30 s history over 50 days (143,000 samples), the
 // direction interpolated by cubics (history_replay.cpp: a linear one leaves 0.03° in the plane).
-// Measured: Δi 3.5e-5°, Δa < 1 m.
-TEST(MinimumTime, FlownAgainFromItsHistoryInCartesianCoordinates) {
-  TransferRequest request = minimum_time_request(1e-3);
-  request.history_step_s = 30.0;
+// Measured: Δi 1.6e-5°, Δa 1 m at 1e-3 N/kg; Δi 1.5e-4°, Δa 13 m, Δe 7e-7 at 0.01 N/kg.
+void expect_flown_again(TransferRequest request, double history_step_s) {
+  request.history_step_s = history_step_s;
   const auto plan = plan_transfer(request);
   ASSERT_TRUE(plan.ok()) << plan.error().message;
   const testing::CartesianReplay replay = testing::fly_history_cartesian(request, *plan);
@@ -123,6 +157,16 @@ TEST(MinimumTime, FlownAgainFromItsHistoryInCartesianCoordinates) {
               flown.eccentricity - plan->final_orbit.eccentricity);
   EXPECT_LT(std::abs(flown.inclination_deg - plan->final_orbit.inclination_deg), 0.01);
   EXPECT_LT(std::abs(flown.semi_major_axis_km / plan->final_orbit.semi_major_axis_km - 1.0), 5e-4);
+  EXPECT_LE(flown.eccentricity, request.final_eccentricity_tolerance);
+}
+
+TEST(MinimumTime, FlownAgainFromItsHistoryInCartesianCoordinates) {
+  expect_flown_again(minimum_time_request(1e-3), 30.0);
+}
+
+// The pitched tail at 0.01 N/kg (5 days, a 10 s history).
+TEST(MinimumTime, PitchedSpiralFlownAgainFromItsHistoryInCartesianCoordinates) {
+  expect_flown_again(minimum_time_request(1e-2), 10.0);
 }
 
 }  // namespace
