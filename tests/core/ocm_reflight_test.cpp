@@ -231,12 +231,10 @@ TEST(OcmReflight, TenthNewtonPerKilogramReachesThePlansFinalOrbit) {
 }
 
 // Minimum time thrusts all the way, which cannot end on GEO at 1 N/kg (the thrust is 4.5 times
-// gravity there: INFEASIBLE) and does not yet at 0.1 N/kg (issue 8): its OCM is flown again at
-// 0.01 N/kg, with the eccentricity tolerance its spiral needs (as in minimum_time_test).
+// gravity there) nor at 0.1 N/kg (the spiral's e): both INFEASIBLE. Its OCM is flown again at
+// 0.01 N/kg, where the last stretch's pitch brings e within the default tolerance.
 TEST(OcmReflight, MinimumTimeAtHundredthNewtonPerKilogramReachesThePlansFinalOrbit) {
-  TransferRequest request = request_of(Strategy::kMinimumTime, 1e-2);
-  request.final_eccentricity_tolerance = 0.1;
-  expect_reflight(request, 10.0);
+  expect_reflight(request_of(Strategy::kMinimumTime, 1e-2), 10.0);
 }
 
 TEST(OcmReflight, RtnOneNewtonPerKilogramReachesThePlansFinalOrbit) {
