@@ -211,8 +211,18 @@ std::string plan_table(const v1::PlanTransferResponse& plan) {
                        plan.propellant_mass_kg(), plan.final_mass_kg());
   }
   if (plan.eclipse_time_s() > 0.0) {
-    out += fmt::format("{:<{}}{}\n", "Eclipse", kLabelWidth,
-                       duration_text(plan.eclipse_time_s()));
+    int eclipses = 0;
+    double longest_s = 0.0;
+    for (const auto& arc : plan.arcs()) {
+      if (arc.kind() != v1::ARC_KIND_ECLIPSE) continue;
+      ++eclipses;
+      longest_s = std::max(longest_s, arc.duration_s());
+    }
+    out += fmt::format("{:<{}}{}", "Eclipse", kLabelWidth, duration_text(plan.eclipse_time_s()));
+    if (eclipses > 0) {
+      out += fmt::format(" in {} eclipse arcs, the longest {:.1f} min", eclipses, longest_s / 60.0);
+    }
+    out += "\n";
   }
   out += fmt::format("{:<{}}{:.4f} deg\n", "Final RAAN", kLabelWidth, plan.final_raan_deg());
   const auto& pc = plan.plane_change();

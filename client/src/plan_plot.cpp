@@ -52,6 +52,8 @@ const char* shade_of(v1::ArcKind kind) {
       return "#e8defa";
     case v1::ARC_KIND_COMBINED:
       return "#f7dbe4";
+    case v1::ARC_KIND_ECLIPSE:
+      return "#c8c8c8";
     default:
       return "#ffffff";
   }
@@ -171,7 +173,7 @@ std::string plan_svg(const v1::PlanTransferResponse& plan) {
   double key_y = kTop + static_cast<double>(all.size() - 1) * (kPanelHeight + kPanelGap) + 50.0;
   out += "<g class=\"arc-legend\" font-size=\"10\">\n";
   for (const v1::ArcKind kind : {v1::ARC_KIND_RAISE_APOGEE, v1::ARC_KIND_COAST, v1::ARC_KIND_PLANE_CHANGE,
-                                 v1::ARC_KIND_RECIRCULARIZE, v1::ARC_KIND_SPIRAL, v1::ARC_KIND_COMBINED}) {
+                                 v1::ARC_KIND_RECIRCULARIZE, v1::ARC_KIND_SPIRAL, v1::ARC_KIND_COMBINED, v1::ARC_KIND_ECLIPSE}) {
     out += fmt::format(
         "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"14\" height=\"10\" fill=\"{}\" stroke=\"#999\"/>\n"
         "<text x=\"{:.1f}\" y=\"{:.1f}\">{}</text>\n",

@@ -12,7 +12,10 @@
 #include <string>
 #include <utility>
 
+#include <boost/math/tools/toms748_solve.hpp>
+
 #include "apsis/averaged_dynamics.hpp"
+#include "apsis/sun.hpp"
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
@@ -131,15 +134,7 @@ Expected<TransferPlan> averaged_plan(const TransferRequest& request, const Avera
   TransferPlan plan;
   plan.strategy = Strategy::kMinimumTime;
   plan.fidelity = Fidelity::kAveraged;
-  const engine::StateVector x0 = start_state_of(request);
-  Arc arc;
-  arc.kind = ArcKind::kSpiral;
-  arc.phase = Phase::kSpiral;
-  arc.duration_s = solution.time_s;
-  arc.delta_v_mps = solution.delta_v_mps;
-  arc.start = {engine::elements_of(x0), 1.0};
-  arc.end = {solution.final_elements, solution.final_mass_ratio};
-  plan.arcs.push_back(arc);
+  plan.arcs = averaged_arcs(request, solution);
   plan.effective_delta_v.spiral_mps = solution.delta_v_mps;
   plan.effective_delta_v.total_mps = solution.delta_v_mps;
   plan.transfer_time_s = solution.time_s;
@@ -156,7 +151,8 @@ Expected<TransferPlan> averaged_plan(const TransferRequest& request, const Avera
     const std::int64_t samples = averaged_history_sample_count(solution, *request.history_step_s);
     if (samples > kMaxHistorySamples) return history_too_long(samples, kMaxHistorySamples);
     plan.history.reserve(static_cast<std::size_t>(samples));
-    for_each_averaged_sample(solution, *request.history_step_s, [&](const HistorySample& s) {
+    for_each_averaged_sample(solution, plan.arcs, *request.history_step_s,
+                             [&](const HistorySample& s) {
       plan.history.push_back(s);
       return true;
     });
@@ -172,6 +168,171 @@ std::int64_t averaged_history_sample_count(const AveragedTransfer& solution, dou
   return end_on_grid ? reaching : reaching + 1;
 }
 
+namespace {
+
+constexpr double kTwoPi = 2.0 * kPi;
+constexpr double kSecondsPerDay = 86400.0;
+// Eclipse boundaries in time: to a microsecond (the mean longitude is known to ~1e-12 rad, a
+// nanosecond of a GEO revolution; a microsecond bounds the root finder's work).
+constexpr double kEclipseTimeToleranceS = 1e-6;
+constexpr std::uintmax_t kMaxBoundaryIterations = 100;
+// Each pass moves the entry by the change of the shadow over the last move: from a revolution
+// (~1° of the Sun, ~0.1 % of the orbit) down to microseconds within a few passes.
+constexpr int kMaxEclipseRefinements = 8;
+
+// Where an averaged trajectory is in its revolution: the unwrapped mean longitude.
+class MeanLongitudeClock {
+ public:
+  MeanLongitudeClock(const AveragedTrajectory& trajectory, double lambda0_rad)
+      : trajectory_(trajectory), lambda0_rad_(lambda0_rad),
+        revolutions0_(trajectory.at(0.0).revolutions) {}
+
+  double lambda_at(double t_s) const {
+    return lambda0_rad_ + kTwoPi * (trajectory_.at(t_s).revolutions - revolutions0_);
+  }
+
+  // The time at or after t_from when λ reaches `lambda_rad`; empty past the end.
+  std::optional<double> time_of(double lambda_rad, double t_from_s) const {
+    const double end_s = trajectory_.duration_s();
+    const auto gap = [&](double t) { return lambda_at(t) - lambda_rad; };
+    if (gap(t_from_s) >= 0.0) return t_from_s;
+    if (gap(end_s) < 0.0) return std::nullopt;
+    // λ rises at n, which changes by little over a revolution: bracket from its value here.
+    const Equinoctial el = trajectory_.at(t_from_s).elements;
+    const double n = std::sqrt(kMuEarthKm3PerS2 / (el.a_km * el.a_km * el.a_km));
+    double hi = t_from_s;
+    double step = (lambda_rad - lambda_at(t_from_s)) / n;
+    do {
+      hi = std::min(end_s, hi + 1.25 * step);
+      step *= 2.0;
+    } while (gap(hi) < 0.0);
+    std::uintmax_t iterations = kMaxBoundaryIterations;
+    const auto [lo_s, hi_s] = boost::math::tools::toms748_solve(
+        gap, t_from_s, hi, [](double a, double b) { return b - a < kEclipseTimeToleranceS; },
+        iterations);
+    return 0.5 * (lo_s + hi_s);
+  }
+
+ private:
+  const AveragedTrajectory& trajectory_;
+  double lambda0_rad_;
+  double revolutions0_;
+};
+
+// Mean longitude of eccentric longitude F (Kepler's equation in equinoctial elements).
+double mean_longitude_of(const Equinoctial& el, double eccentric_longitude_rad) {
+  return eccentric_longitude_rad - el.k * std::sin(eccentric_longitude_rad) +
+         el.h * std::cos(eccentric_longitude_rad);
+}
+
+// Whether the search may return the shadow arc the orbit is already in: only at the start (after
+// an eclipse, the arc just left, recomputed at the exit's elements, may end a hair later).
+enum class InShadow { kCounts, kSkipped };
+
+// The next shadow arc the orbit enters at or after mean longitude `lambda_rad` (or, with
+// InShadow::kCounts, the one it is in), as unwrapped mean longitudes (entry, exit); empty when
+// the orbit misses the shadow.
+std::optional<std::pair<double, double>> next_shadow(const Equinoctial& el, const Vector3& sun,
+                                                     double lambda_rad, InShadow in_shadow) {
+  std::optional<std::pair<double, double>> next;
+  for (const LongitudeArc& arc : shadow_arcs(el, sun, kEarthEquatorialRadiusKm)) {
+    const double entry = mean_longitude_of(el, arc.begin_rad);
+    const double length = mean_longitude_of(el, arc.end_rad) - entry;
+    double shifted = entry + kTwoPi * std::floor((lambda_rad - entry) / kTwoPi);  // ≤ λ
+    const bool inside = in_shadow == InShadow::kCounts && shifted + length > lambda_rad;
+    if (shifted < lambda_rad && !inside) shifted += kTwoPi;
+    if (!next || shifted < next->first) next = std::make_pair(shifted, shifted + length);
+  }
+  return next;
+}
+
+// An arc of the trajectory from `from_s` to `to_s`, with the effective Δv c·ln(η_from/η_to) of
+// its mass flow (the trajectory's own ∫ f dt leaves the mass flow out).
+Arc arc_between(const AveragedTrajectory& trajectory, double exhaust_mps, ArcKind kind,
+                double from_s, double to_s) {
+  const AveragedPoint a = trajectory.at(from_s);
+  const AveragedPoint b = trajectory.at(to_s);
+  Arc arc;
+  arc.kind = kind;
+  arc.phase = Phase::kSpiral;
+  arc.start_time_s = from_s;
+  arc.duration_s = to_s - from_s;
+  arc.delta_v_mps = exhaust_mps * std::log(a.mass_ratio / b.mass_ratio);
+  arc.start = {a.elements, a.mass_ratio};
+  arc.end = {b.elements, b.mass_ratio};
+  return arc;
+}
+
+}  // namespace
+
+std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTransfer& solution) {
+  const AveragedTrajectory& trajectory = solution.trajectory;
+  const double end_s = solution.time_s;
+  const Equinoctial start = engine::elements_of(start_state_of(request));
+  const double exhaust_mps = kStandardGravityMps2 * request.specific_impulse_s;
+  const auto arc = [&](ArcKind kind, double from_s, double to_s) {
+    return arc_between(trajectory, exhaust_mps, kind, from_s, to_s);
+  };
+  std::vector<Arc> arcs;
+  if (request.earth_shadow) {
+    const MeanLongitudeClock clock(trajectory, start.lambda_rad);
+    const double epoch_days = request.epoch_days_since_j2000_tt.value_or(0.0);
+    double lit_from_s = 0.0;
+    double t_s = 0.0;
+    while (t_s < end_s) {
+      const double lambda = clock.lambda_at(t_s);
+      const InShadow in_shadow = t_s == 0.0 ? InShadow::kCounts : InShadow::kSkipped;
+      // The shadow of the orbit and the Sun at the entry itself, which is up to a revolution
+      // after t: from those at t, then at each entry found, until the entry moves by less than
+      // kEclipseTimeToleranceS (or the orbit misses the shadow there: no eclipse this time).
+      std::optional<std::pair<double, double>> shadow;
+      std::optional<double> entry_s;
+      double at_s = t_s;
+      for (int pass = 0; pass < kMaxEclipseRefinements; ++pass) {
+        shadow = next_shadow(trajectory.at(at_s).elements,
+                             sun_direction_eme2000(epoch_days + at_s / kSecondsPerDay), lambda,
+                             in_shadow);
+        if (!shadow) break;
+        entry_s = clock.time_of(shadow->first, t_s);
+        if (!entry_s || std::abs(*entry_s - at_s) < kEclipseTimeToleranceS) break;
+        at_s = *entry_s;
+      }
+      // No shadow on this revolution: look again one revolution on.
+      if (!shadow) {
+        const auto next = clock.time_of(lambda + kTwoPi, t_s);
+        if (!next) break;
+        t_s = *next;
+        continue;
+      }
+      if (!entry_s) break;
+      const double exit_s = clock.time_of(shadow->second, *entry_s).value_or(end_s);
+      if (*entry_s > lit_from_s) arcs.push_back(arc(ArcKind::kSpiral, lit_from_s, *entry_s));
+      arcs.push_back(arc(ArcKind::kEclipse, *entry_s, exit_s));
+      lit_from_s = exit_s;
+      t_s = exit_s;
+    }
+    if (lit_from_s < end_s) arcs.push_back(arc(ArcKind::kSpiral, lit_from_s, end_s));
+    // The averaged mass flows at its revolution's mean rate, eclipses included: an eclipse's
+    // share goes to the spiral arc before it (after it, for one at the start), so that
+    // eclipses fire nothing and the arcs' Δv add up to the plan's.
+    for (std::size_t i = 0; i < arcs.size(); ++i) {
+      if (arcs[i].kind != ArcKind::kEclipse) continue;
+      if (i > 0) {
+        arcs[i - 1].delta_v_mps += arcs[i].delta_v_mps;
+      } else if (arcs.size() > 1) {
+        arcs[1].delta_v_mps += arcs[i].delta_v_mps;
+      }
+      arcs[i].delta_v_mps = 0.0;
+    }
+  } else {
+    arcs.push_back(arc(ArcKind::kSpiral, 0.0, end_s));
+  }
+  // The plan's own ends: the request's start (osculating λ) and the solution's final state.
+  arcs.front().start = {start, 1.0};
+  arcs.back().end = {solution.final_elements, solution.final_mass_ratio};
+  return arcs;
+}
+
 Error history_too_long(std::int64_t samples, std::int64_t max_samples) {
   return Error{ErrorCode::kBudgetExceeded,
                "history_step_s: the history would exceed " + std::to_string(max_samples) +
@@ -179,8 +340,9 @@ Error history_too_long(std::int64_t samples, std::int64_t max_samples) {
                {}};
 }
 
-bool for_each_averaged_sample(const AveragedTransfer& solution, double step_s,
-                              const std::function<bool(const HistorySample&)>& sink) {
+bool for_each_averaged_sample(const AveragedTransfer& solution, const std::vector<Arc>& arcs,
+                              double step_s, const std::function<bool(const HistorySample&)>& sink) {
+  std::size_t arc = 0;  // the arc of the last sample: the samples come in time order
   const auto sample_at = [&](double t_s) {
     const AveragedPoint pt = solution.trajectory.at(t_s);
     HistorySample s;
@@ -192,7 +354,9 @@ bool for_each_averaged_sample(const AveragedTransfer& solution, double step_s,
     s.apogee_radius_km = apogee_radius_km(pt.elements);
     s.perigee_radius_km = perigee_radius_km(pt.elements);
     s.mass_ratio = pt.mass_ratio;
-    s.thrusting = true;
+    while (arc + 1 < arcs.size() && arcs[arc + 1].start_time_s <= t_s) ++arc;
+    s.arc_index = static_cast<int>(arc);
+    s.thrusting = arc >= arcs.size() || fires(arcs[arc].kind);
     return s;
   };
   for (std::int64_t n = 0; static_cast<double>(n) * step_s < solution.time_s; ++n) {

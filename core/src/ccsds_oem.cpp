@@ -125,7 +125,7 @@ Expected<EphemerisExport> export_from_plan(const TransferRequest& request, const
     EphemerisSegment segment;
     segment.arc_index = static_cast<int>(a);
     segment.kind = arc.kind;
-    segment.thrusting = arc.kind != ArcKind::kCoast;
+    segment.thrusting = fires(arc.kind);
     std::vector<EphemerisSample> inside;
     for (const HistorySample& h : plan.history) {
       if (h.arc_index != static_cast<int>(a)) continue;

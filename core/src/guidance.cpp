@@ -159,6 +159,7 @@ std::optional<PhaseSelection> selection_for(const TransferFitOptions& o, ArcKind
     case ArcKind::kRecircularize:
       return PhaseSelection{&o.recircularization, "recircularization", FitQuantity::kEccentricity};
     case ArcKind::kCoast:
+    case ArcKind::kEclipse:
     case ArcKind::kSpiral:    // not the paper's laws: no eq. 13 / 17 re-expression
     case ArcKind::kCombined:
       return std::nullopt;

@@ -30,9 +30,13 @@ const char* to_string(ArcKind kind) {
       return "spiral";
     case ArcKind::kCombined:
       return "combined";
+    case ArcKind::kEclipse:
+      return "eclipse";
   }
   return "unknown";
 }
+
+bool fires(ArcKind kind) { return kind != ArcKind::kCoast && kind != ArcKind::kEclipse; }
 
 const char* to_string(Phase phase) {
   switch (phase) {
@@ -207,7 +211,7 @@ Expected<TransferPlan> plan_averaged(const TransferRequest& request, const Cance
     return history_too_long(samples, kMaxStreamedHistorySamples);
   }
   if (!sink->begin(*answer, samples) ||
-      !for_each_averaged_sample(*solution, step_s,
+      !for_each_averaged_sample(*solution, answer->arcs, step_s,
                                 [&](const HistorySample& s) { return sink->add(s); })) {
     return engine::history_receiver_stopped();
   }

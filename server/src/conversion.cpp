@@ -247,6 +247,8 @@ v1::ArcKind to_proto(ArcKind kind) {
       return v1::ARC_KIND_SPIRAL;
     case ArcKind::kCombined:
       return v1::ARC_KIND_COMBINED;
+    case ArcKind::kEclipse:
+      return v1::ARC_KIND_ECLIPSE;
   }
   return v1::ARC_KIND_UNSPECIFIED;
 }

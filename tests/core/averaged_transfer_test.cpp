@@ -2,12 +2,15 @@
 // thrust and mass in newtons and kilograms, shadow, bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 
 #include "apsis/averaged_transfer.hpp"
 #include "apsis/constants.hpp"
+#include "apsis/dynamics.hpp"
+#include "apsis/sun.hpp"
 #include "apsis/phase_engine.hpp"
 #include "apsis/transfer.hpp"
 
@@ -113,6 +116,106 @@ TEST(AveragedTransfer, ShadowLengthensTheTransferAndLandsOnTheSameOrbit) {
   // change of the optimal path.
   EXPECT_NEAR(b.transfer_time_s - b.eclipse_time_s, a.transfer_time_s, 0.02 * a.transfer_time_s);
   expect_landed(b, kGeoRadiusKm);
+}
+
+// Issue 9: eclipse arcs are coasts of their own kind, and their total is the eclipse time.
+// Two independent computations of the same shadow: the solver integrates each revolution's lit
+// fraction (the shadow's boundaries in eccentric longitude, by quadrature), averaged_arcs places
+// each revolution's eclipse in time by the mean longitude. Their totals differ by the
+// discretisation of the second, one revolution's change of the eclipse length per eclipse
+// season boundary: measured −0.19 % for this GTO (106 eclipses), asserted within
+// kEclipseTotalAgreementRel.
+constexpr double kEclipseTotalAgreementRel = 5e-3;
+
+TEST(AveragedTransfer, EclipsesAreArcsOfTheirOwnKindAddingUpToTheEclipseTime) {
+  TransferRequest request = electric(gto(6.0), 1.5e-4);
+  request.epoch_days_since_j2000_tt = 6368.5;  // 2017-06-08
+  request.earth_shadow = true;
+  const TransferPlan plan = plan_or_fail(request);
+  ASSERT_GT(plan.arcs.size(), 2u);
+  double eclipses_s = 0.0;
+  double delta_v_mps = 0.0;
+  int eclipse_count = 0;
+  double longest_s = 0.0;
+  for (std::size_t i = 0; i < plan.arcs.size(); ++i) {
+    const Arc& arc = plan.arcs[i];
+    SCOPED_TRACE(i);
+    ASSERT_TRUE(arc.kind == ArcKind::kSpiral || arc.kind == ArcKind::kEclipse);
+    EXPECT_GT(arc.duration_s, 0.0);
+    // Contiguous, alternating, spirals carrying all the Δv.
+    if (i > 0) {
+      EXPECT_NEAR(arc.start_time_s, plan.arcs[i - 1].start_time_s + plan.arcs[i - 1].duration_s, 1e-6);
+      EXPECT_NE(arc.kind, plan.arcs[i - 1].kind);
+    }
+    if (arc.kind == ArcKind::kEclipse) {
+      EXPECT_EQ(arc.delta_v_mps, 0.0);
+      EXPECT_FALSE(fires(arc.kind));
+      eclipses_s += arc.duration_s;
+      longest_s = std::max(longest_s, arc.duration_s);
+      ++eclipse_count;
+    }
+    delta_v_mps += arc.delta_v_mps;
+  }
+  const Arc& last = plan.arcs.back();
+  EXPECT_NEAR(last.start_time_s + last.duration_s, plan.transfer_time_s, 1e-6);
+  EXPECT_NEAR(delta_v_mps, plan.effective_delta_v.total_mps, 1e-6 * plan.effective_delta_v.total_mps);
+  std::printf("%d eclipse arcs, longest %.1f min, total %.4f d against the integrated %.4f d "
+              "(%+.3f %%)\n",
+              eclipse_count, longest_s / 60.0, eclipses_s / 86400.0, plan.eclipse_time_s / 86400.0,
+              100.0 * (eclipses_s / plan.eclipse_time_s - 1.0));
+  EXPECT_NEAR(eclipses_s, plan.eclipse_time_s, kEclipseTotalAgreementRel * plan.eclipse_time_s);
+  // A GEO eclipse lasts at most ~72 min (the Earth's shadow across the orbit at equinox); the
+  // transfer orbits' are shorter or, near apogee of a GTO, not much longer.
+  EXPECT_LT(longest_s, 3.0 * 3600.0);
+}
+
+// Each eclipse arc's middle is in the Earth's shadow and each spiral arc's middle in sunlight,
+// by Cartesian geometry (the position from the mean elements and the mean longitude at that
+// time, the cylinder r·ŝ < 0, |r − (r·ŝ)ŝ| < R), not by the shadow's roots in eccentric
+// longitude that placed them.
+TEST(AveragedTransfer, EclipseArcsAreInTheShadowBySeparateGeometry) {
+  TransferRequest request = electric(gto(6.0), 1.5e-4);
+  request.epoch_days_since_j2000_tt = 6368.5;
+  request.earth_shadow = true;
+  const auto solution = solve_averaged(request, {});
+  ASSERT_TRUE(solution.ok()) << solution.error().message;
+  const std::vector<Arc> arcs = averaged_arcs(request, *solution);
+  const double lambda0 = engine::elements_of(start_state_of(request)).lambda_rad;
+  const double revolutions0 = solution->trajectory.at(0.0).revolutions;
+  for (std::size_t i = 0; i < arcs.size(); ++i) {
+    SCOPED_TRACE(i);
+    const double t = arcs[i].start_time_s + 0.5 * arcs[i].duration_s;
+    const AveragedPoint pt = solution->trajectory.at(t);
+    Equinoctial el = pt.elements;
+    el.lambda_rad = lambda0 + 2.0 * kPi * (pt.revolutions - revolutions0);
+    const Vector3 r = to_cartesian(el).r_km;
+    const Vector3 sun = sun_direction_eme2000(*request.epoch_days_since_j2000_tt + t / 86400.0);
+    const double along = r.dot(sun);
+    const bool in_shadow = along < 0.0 && (r - along * sun).norm() < kEarthEquatorialRadiusKm;
+    EXPECT_EQ(in_shadow, arcs[i].kind == ArcKind::kEclipse)
+        << "duration " << arcs[i].duration_s << " s, r.s " << along << " km, off axis "
+        << (r - along * sun).norm() << " km";
+  }
+}
+
+// The history's samples inside an eclipse arc are not thrusting, and name that arc.
+TEST(AveragedTransfer, HistorySamplesInAnEclipseAreNotThrusting) {
+  TransferRequest request = electric(gto(6.0), 1.5e-4);
+  request.epoch_days_since_j2000_tt = 6368.5;
+  request.earth_shadow = true;
+  request.history_step_s = 600.0;
+  const TransferPlan plan = plan_or_fail(request);
+  int dark = 0;
+  for (const HistorySample& s : plan.history) {
+    ASSERT_GE(s.arc_index, 0);
+    ASSERT_LT(s.arc_index, static_cast<int>(plan.arcs.size()));
+    const Arc& arc = plan.arcs[static_cast<std::size_t>(s.arc_index)];
+    EXPECT_GE(s.t_s, arc.start_time_s - 1e-6);
+    EXPECT_LE(s.t_s, arc.start_time_s + arc.duration_s + 1e-6);
+    EXPECT_EQ(s.thrusting, fires(arc.kind));
+    if (!s.thrusting) ++dark;
+  }
+  EXPECT_GT(dark, 0);
 }
 
 // The averaged model against the full osculating propagation of the same steering (u* = Bᵀλ/|Bᵀλ|

@@ -24,6 +24,7 @@ Vector3 steering_for(const Arc& arc, const Equinoctial& el, double normal_sign) 
     case ArcKind::kRecircularize:
       return apogee_holding_direction(el, f);
     case ArcKind::kCoast:
+    case ArcKind::kEclipse:
       break;
     case ArcKind::kSpiral:  // other strategies' laws: strategy_test flies them from the history
     case ArcKind::kCombined:

@@ -104,23 +104,27 @@ TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
 }
 
 // An Ariane GTO (250 x 35786 km altitude, 6 deg, perigee at the descending node) to GEO.
-void set_gto(v1::EllipticalOrbit* o) {
+// Minimum time from an Ariane-type GTO (250 × 35786 km altitude at 6°) to GEO, landing within
+// 1e-3 in e.
+v1::PlanTransferRequest gto_to_geo_request() {
+  v1::PlanTransferRequest request;
+  v1::EllipticalOrbit* o = request.mutable_initial_elliptical_orbit();
   o->set_perigee_radius_km(6628.137);
   o->set_apogee_radius_km(42164.137);
   o->set_inclination_deg(6.0);
   o->set_argument_of_perigee_deg(180.0);
+  request.mutable_target_orbit()->set_radius_km(42164.0);
+  request.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  request.set_final_eccentricity_tolerance(1e-3);
+  return request;
 }
 
 TEST(RealPlanner, AnElectricSatelliteFromGtoIsPlannedAveragedWithItsPropellantInKilograms) {
   TestServer t(ServiceOptions{});
-  v1::PlanTransferRequest request;
-  set_gto(request.mutable_initial_elliptical_orbit());
-  request.mutable_target_orbit()->set_radius_km(42164.0);
-  request.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  v1::PlanTransferRequest request = gto_to_geo_request();
   request.set_initial_mass_kg(3550.0);
   request.set_thrust_n(0.5);
   request.set_specific_impulse_s(1800.0);
-  request.set_final_eccentricity_tolerance(1e-3);
   const v1::PlanTransferResponse response = plan(t, request);
   EXPECT_EQ(response.fidelity(), v1::FIDELITY_AVERAGED);
   EXPECT_EQ(response.strategy(), v1::STRATEGY_MINIMUM_TIME);
@@ -142,11 +146,12 @@ TEST(RealPlanner, AnElectricSatelliteFromGtoIsPlannedAveragedWithItsPropellantIn
 TEST(RealPlanner, AnElectricSweepCostsTheSameDeltaVAtEveryLevel) {
   TestServer t(ServiceOptions{});
   v1::SweepThrustLevelsRequest request;
-  set_gto(request.mutable_initial_elliptical_orbit());
-  request.mutable_target_orbit()->set_radius_km(42164.0);
-  request.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  const v1::PlanTransferRequest gto = gto_to_geo_request();
+  *request.mutable_initial_elliptical_orbit() = gto.initial_elliptical_orbit();
+  *request.mutable_target_orbit() = gto.target_orbit();
+  request.set_strategy(gto.strategy());
+  request.set_final_eccentricity_tolerance(gto.final_eccentricity_tolerance());
   request.set_specific_impulse_s(1500.0);
-  request.set_final_eccentricity_tolerance(1e-3);
   for (const double level : {5e-5, 1e-4, 2e-4, 4e-4}) request.add_thrust_to_mass_n_per_kg(level);
   grpc::ClientContext context;
   auto reader = t.stub->SweepThrustLevels(&context, request);
@@ -183,12 +188,8 @@ TEST(RealPlanner, AShadowedElectricTransferStopsAtTheDeadline) {
     return result;
   };
   TestServer t(std::move(options));
-  v1::PlanTransferRequest request;
-  set_gto(request.mutable_initial_elliptical_orbit());
-  request.mutable_target_orbit()->set_radius_km(42164.0);
-  request.set_strategy(v1::STRATEGY_MINIMUM_TIME);
+  v1::PlanTransferRequest request = gto_to_geo_request();
   request.set_thrust_to_mass_n_per_kg(2e-5);
-  request.set_final_eccentricity_tolerance(1e-3);
   request.set_earth_shadow(true);
   request.set_j2(true);
   request.set_epoch("2017-06-08T00:00:00Z");
@@ -201,6 +202,28 @@ TEST(RealPlanner, AShadowedElectricTransferStopsAtTheDeadline) {
   std::lock_guard lock(mutex);
   EXPECT_EQ(outcome, ErrorCode::kCancelled);
   EXPECT_LE(work->cancel_polls_after_stop.load(), 1);
+}
+
+// Issue 9: the engine-off arcs in the shadow reach the caller as ARC_KIND_ECLIPSE, adding up to
+// eclipse_time_s within the core test's agreement (averaged_transfer_test.cpp, 0.5 %).
+TEST(RealPlanner, EclipsesReachTheCallerAsArcsOfTheirOwnKind) {
+  TestServer t(ServiceOptions{});
+  v1::PlanTransferRequest request = gto_to_geo_request();
+  request.set_thrust_to_mass_n_per_kg(1.5e-4);
+  request.set_specific_impulse_s(1500.0);
+  request.set_earth_shadow(true);
+  request.set_epoch("2017-06-08T00:00:00Z");
+  const v1::PlanTransferResponse response = plan(t, request);
+  double eclipses_s = 0.0;
+  int count = 0;
+  for (const auto& arc : response.arcs()) {
+    if (arc.kind() != v1::ARC_KIND_ECLIPSE) continue;
+    ++count;
+    eclipses_s += arc.duration_s();
+    EXPECT_EQ(arc.delta_v_mps(), 0.0);
+  }
+  EXPECT_GT(count, 0);
+  EXPECT_NEAR(eclipses_s, response.eclipse_time_s(), 5e-3 * response.eclipse_time_s());
 }
 
 TEST(RealPlanner, PapersStrategyPlanNamesItselfAndCarriesConsistentBounds) {

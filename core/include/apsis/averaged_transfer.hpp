@@ -19,15 +19,27 @@ engine::StateVector start_state_of(const TransferRequest& request);
 
 Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled);
 
-// The plan of an averaged solution: one spiral arc, the slow elements as its history.
+// The plan of an averaged solution: one spiral arc, the slow elements as its history. With the
+// Earth's shadow, the spiral is cut by an eclipse arc (ArcKind::kEclipse) on every revolution
+// that crosses the shadow (averaged_arcs).
 Expected<TransferPlan> averaged_plan(const TransferRequest& request, const AveragedTransfer& solution);
+
+// The arcs of an averaged solution. The averaged model carries no position along the orbit, so
+// the eclipses are placed by the mean longitude λ(t) = λ0 + 2π·revolutions(t) (∫ n dt of the
+// mean motion, from the request's start), with each revolution's shadow arcs (shadow_arcs) at
+// its mean elements and the Sun at that time. Not included: the secular J2 rate of λ beyond n
+// (3/4 n J2 (R/p)² √(1 − e²)(3 cos² i − 1), ~1e-4 of n at GEO), which shifts where in a
+// revolution an eclipse falls but not its length.
+std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTransfer& solution);
 
 // The history of an averaged solution sampled every `step_s`: t = n·step_s < duration, then the
 // end itself. for_each_averaged_sample hands each sample to `sink` in time order and returns
 // false as soon as the sink does.
 std::int64_t averaged_history_sample_count(const AveragedTransfer& solution, double step_s);
-bool for_each_averaged_sample(const AveragedTransfer& solution, double step_s,
-                              const std::function<bool(const HistorySample&)>& sink);
+// Each sample carries the arc it falls on (`arcs`, as averaged_arcs) and is thrusting except
+// in an eclipse.
+bool for_each_averaged_sample(const AveragedTransfer& solution, const std::vector<Arc>& arcs,
+                              double step_s, const std::function<bool(const HistorySample&)>& sink);
 // kBudgetExceeded on history_step_s: `samples` is above `max_samples`.
 Error history_too_long(std::int64_t samples, std::int64_t max_samples);
 

@@ -169,6 +169,7 @@ enum class ArcKind {
   kRecircularize,
   kSpiral,    // continuous thrust steered for minimum time (in-plane and out-of-plane at once)
   kCombined,  // one burn that changes the orbit's size and its plane together
+  kEclipse,   // engine off in the Earth's shadow: a coast of its own kind
 };
 enum class Phase {
   kFirstBurn,
@@ -179,6 +180,8 @@ enum class Phase {
 };
 
 const char* to_string(ArcKind kind);
+// Whether the engine fires on an arc of this kind (not on coasts and eclipses).
+bool fires(ArcKind kind);
 const char* to_string(Phase phase);
 
 struct ArcState {
