@@ -15,15 +15,15 @@
 // tolerance:
 // 1. σ and ψ in β = atan(σ k(V) cos(u − ψ)) place the pole (Powell's hybrid method, two
 //    equations in two unknowns).
-// 2. Where the spiral's own e is then beyond kEccentricityAim of the tolerance, an in-plane
-//    pitch from the flight direction toward the radius, α = (a/a_tail)^p (c cos L + d sin L) in
-//    the true longitude L, brings it there, along its own direction (the least e to remove).
-//    Its once-per-revolution radial thrust moves e secularly at first order in α, at a cost of
-//    only 1 − cos α ≈ α²/2 of the thrust along the flight direction. σ, ψ, c, d are solved
-//    together (four equations), and the profile p by Brent's method (Boost) on the cut-off
-//    time: the best p depends on the case (measured: near −1 for the paper's orbits, where the
-//    yaw is large at the end, near 1.5 coplanar, where free e built early decays ∝ V under the
-//    along-track thrust).
+// 2. Where the spiral's own e is then beyond the tolerance, an in-plane pitch from the flight
+//    direction toward the radius, α = (a/a_tail)^p (c cos L + d sin L) in the true longitude L,
+//    brings it to kEccentricityAim of the tolerance along its own direction (the least e to
+//    remove). Its once-per-revolution radial thrust moves e secularly at first order in α, at a
+//    cost of only 1 − cos α ≈ α²/2 of the thrust along the flight direction. σ, ψ, c, d are
+//    solved together (four equations), and the profile p by Brent's method (Boost) on the
+//    cut-off time. The best p depends on the case (measured at 0.01 N/kg): about −1.3 for the
+//    paper's orbits, where the yaw is large at the end; about 1.4 coplanar, where e built early
+//    decays ∝ V under the along-track thrust (ė = −(a_T/V) e); about 0 from 41°.
 // The pitch's cost falls with the length of the tail as (Δe)²/(tail), so the tail is long where
 // the forced e is large (tail_start_speed_fraction). Before the tail the spiral is flown once
 // with σ = 1 and no pitch.
