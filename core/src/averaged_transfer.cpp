@@ -238,9 +238,12 @@ std::optional<std::pair<double, double>> next_shadow(const Equinoctial& el, cons
   for (const LongitudeArc& arc : shadow_arcs(el, sun, kEarthEquatorialRadiusKm)) {
     const double entry = mean_longitude_of(el, arc.begin_rad);
     const double length = mean_longitude_of(el, arc.end_rad) - entry;
+    if (!(length > 0.0)) continue;  // the orbit grazing the cylinder: no time in it
     double shifted = entry + kTwoPi * std::floor((lambda_rad - entry) / kTwoPi);  // ≤ λ
     const bool inside = in_shadow == InShadow::kCounts && shifted + length > lambda_rad;
-    if (shifted < lambda_rad && !inside) shifted += kTwoPi;
+    // Otherwise the next one, strictly ahead: after an eclipse, an entry at λ itself is the arc
+    // just left.
+    if (!inside) shifted += kTwoPi;
     if (!next || shifted < next->first) next = std::make_pair(shifted, shifted + length);
   }
   return next;
@@ -306,6 +309,14 @@ std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTra
       }
       if (!entry_s) break;
       const double exit_s = clock.time_of(shadow->second, *entry_s).value_or(end_s);
+      // An eclipse shorter than the boundaries' tolerance is none; the search moves on a
+      // revolution (and so always moves forward).
+      if (exit_s - *entry_s < kEclipseTimeToleranceS) {
+        const auto next = clock.time_of(lambda + kTwoPi, t_s);
+        if (!next) break;
+        t_s = *next;
+        continue;
+      }
       if (*entry_s > lit_from_s) arcs.push_back(arc(ArcKind::kSpiral, lit_from_s, *entry_s));
       arcs.push_back(arc(ArcKind::kEclipse, *entry_s, exit_s));
       lit_from_s = exit_s;
