@@ -219,12 +219,6 @@ class MeanLongitudeClock {
   double revolutions0_;
 };
 
-// Mean longitude of eccentric longitude F (Kepler's equation in equinoctial elements).
-double mean_longitude_of(const Equinoctial& el, double eccentric_longitude_rad) {
-  return eccentric_longitude_rad - el.k * std::sin(eccentric_longitude_rad) +
-         el.h * std::cos(eccentric_longitude_rad);
-}
-
 // Whether the search may return the shadow arc the orbit is already in: only at the start (after
 // an eclipse, the arc just left, recomputed at the exit's elements, may end a hair later).
 enum class InShadow { kCounts, kSkipped };
@@ -236,8 +230,8 @@ std::optional<std::pair<double, double>> next_shadow(const Equinoctial& el, cons
                                                      double lambda_rad, InShadow in_shadow) {
   std::optional<std::pair<double, double>> next;
   for (const LongitudeArc& arc : shadow_arcs(el, sun, kEarthEquatorialRadiusKm)) {
-    const double entry = mean_longitude_of(el, arc.begin_rad);
-    const double length = mean_longitude_of(el, arc.end_rad) - entry;
+    const double entry = mean_longitude_from_eccentric_rad(el.h, el.k, arc.begin_rad);
+    const double length = mean_longitude_from_eccentric_rad(el.h, el.k, arc.end_rad) - entry;
     if (!(length > 0.0)) continue;  // the orbit grazing the cylinder: no time in it
     double shifted = entry + kTwoPi * std::floor((lambda_rad - entry) / kTwoPi);  // ≤ λ
     const bool inside = in_shadow == InShadow::kCounts && shifted + length > lambda_rad;
