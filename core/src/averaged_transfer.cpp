@@ -294,18 +294,12 @@ std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTra
         if (!entry_s || std::abs(*entry_s - at_s) < kEclipseTimeToleranceS) break;
         at_s = *entry_s;
       }
-      // No shadow on this revolution: look again one revolution on.
-      if (!shadow) {
-        const auto next = clock.time_of(lambda + kTwoPi, t_s);
-        if (!next) break;
-        t_s = *next;
-        continue;
-      }
-      if (!entry_s) break;
-      const double exit_s = clock.time_of(shadow->second, *entry_s).value_or(end_s);
-      // An eclipse shorter than the boundaries' tolerance is none; the search moves on a
-      // revolution (and so always moves forward).
-      if (exit_s - *entry_s < kEclipseTimeToleranceS) {
+      if (shadow && !entry_s) break;  // the next entry lies past the end
+      const double exit_s =
+          shadow ? clock.time_of(shadow->second, *entry_s).value_or(end_s) : t_s;
+      // No shadow on this revolution, or an eclipse shorter than the boundaries' tolerance:
+      // look again one revolution on (so the search always moves forward).
+      if (!shadow || exit_s - *entry_s < kEclipseTimeToleranceS) {
         const auto next = clock.time_of(lambda + kTwoPi, t_s);
         if (!next) break;
         t_s = *next;

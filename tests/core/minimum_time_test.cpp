@@ -25,7 +25,7 @@ TransferRequest minimum_time_request(double thrust_to_mass_n_per_kg) {
 constexpr double kWithinAveragedOptimum = 0.01;
 // Where minimum time aims a pitched cut-off's e, as a fraction of the tolerance
 // (kEccentricityAim in minimum_time.cpp), plus the root's goal.
-constexpr double request_tolerance_margin = 0.9 + 1e-4;
+constexpr double kPitchedEccentricityFraction = 0.9 + 1e-4;
 
 Expected<TransferPlan> expect_near_averaged_optimum(const TransferRequest& request) {
   auto plan = plan_transfer(request);
@@ -66,7 +66,7 @@ TEST(MinimumTime, WithinOnePercentOfTheAveragedOptimumAt1e3) {
 TEST(MinimumTime, At1e2ThePitchBringsTheSpiralsEccentricityWithinTheTolerance) {
   const auto plan = expect_near_averaged_optimum(minimum_time_request(1e-2));
   ASSERT_TRUE(plan.ok());
-  EXPECT_LE(plan->final_orbit.eccentricity, request_tolerance_margin * 0.01);
+  EXPECT_LE(plan->final_orbit.eccentricity, kPitchedEccentricityFraction * 0.01);
 }
 
 // Around 0.01 N/kg, where the pitch's root and profile change with the level: levels from 3e-3
