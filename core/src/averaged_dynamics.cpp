@@ -170,7 +170,6 @@ const Rule& gauss_legendre(int n) {
   return rules[clamped];
 }
 
-constexpr double kTwoPi = 2.0 * kPi;
 
 // Roots in [0, 2π) of S(F) = c0 + a1 cos F + b1 sin F + a2 cos 2F + b2 sin 2F. With z = e^{iF},
 // z² S is a quartic in z; its roots on the unit circle are the real roots. Each is polished by

@@ -71,7 +71,6 @@ constexpr double kMaxThrustToMassNPerKg = 1e-2;
 constexpr double kMinPerigeeKm = kEarthEquatorialRadiusKm;
 constexpr double kMaxEccentricity = 0.98;
 constexpr double kFailedResidual = 10.0;
-constexpr double kSecondsPerDay = 86400.0;
 // How often (in integrator steps) the caller's cancellation hook is polled.
 constexpr int kCancelPollSteps = 16;
 

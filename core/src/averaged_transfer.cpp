@@ -19,6 +19,7 @@
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
+#include "apsis/strategy.hpp"
 
 namespace apsis {
 
@@ -170,8 +171,6 @@ std::int64_t averaged_history_sample_count(const AveragedTransfer& solution, dou
 
 namespace {
 
-constexpr double kTwoPi = 2.0 * kPi;
-constexpr double kSecondsPerDay = 86400.0;
 // Eclipse boundaries in time: to a microsecond (the mean longitude is known to ~1e-12 rad, a
 // nanosecond of a GEO revolution; a microsecond bounds the root finder's work).
 constexpr double kEclipseTimeToleranceS = 1e-6;
@@ -394,7 +393,10 @@ engine::Schedule averaged_steering_schedule(const TransferRequest& request,
 
   engine::Schedule schedule;
   schedule.start = start_state_of(request);
-  schedule.phases.push_back([spec](const engine::OrbitPoint&) { return spec; });
+  const std::optional<engine::EarthShadow> shadow = earth_shadow_of(request);
+  schedule.phases.push_back([spec, shadow](const engine::OrbitPoint& start) {
+    return shadow ? engine::fire_outside_shadow(spec, *shadow, start) : spec;
+  });
   return schedule;
 }
 

@@ -1,5 +1,6 @@
 #include "apsis/dynamics.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "apsis/constants.hpp"
@@ -141,6 +142,26 @@ LocalFrame local_frame_fgw(double true_longitude_rad) {
   const double c = std::cos(true_longitude_rad);
   const double s = std::sin(true_longitude_rad);
   return {Vector3(c, s, 0.0), Vector3(-s, c, 0.0), Vector3(0.0, 0.0, 1.0)};
+}
+
+Vector3 j2_acceleration_fgw(const Equinoctial& el, double eccentric_longitude_rad, double j2) {
+  const InPlaneState s = in_plane_state(el, eccentric_longitude_rad);
+  const EquinoctialFrame frame = equinoctial_frame(el.p, el.q);
+  // The inertial z axis (the Earth's pole) in f, g, w components.
+  const Vector3 pole_fgw(frame.f.z(), frame.g.z(), frame.w.z());
+  const Vector3 r_fgw(s.x_km, s.y_km, 0.0);
+  const double r = r_fgw.norm();
+  const double z_over_r = r_fgw.dot(pole_fgw) / r;
+  const double ratio = kEarthEquatorialRadiusKm / r;
+  const double scale = -1.5 * j2 * kMuEarthKm3PerS2 / (r * r) * ratio * ratio;
+  return scale * ((1.0 - 5.0 * z_over_r * z_over_r) / r * r_fgw + 2.0 * z_over_r * pole_fgw);
+}
+
+double shadow_depth_km(const Eigen::Ref<const Vector3>& r_km,
+                       const Eigen::Ref<const Vector3>& sun_direction, double shadow_radius_km) {
+  const double along_sun_km = r_km.dot(sun_direction);
+  const double off_axis_km = (r_km - along_sun_km * sun_direction).norm();
+  return std::min(shadow_radius_km - off_axis_km, -along_sun_km);
 }
 
 }  // namespace apsis

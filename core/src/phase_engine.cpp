@@ -14,6 +14,7 @@
 
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
+#include "apsis/sun.hpp"
 #include "format_number.hpp"
 
 namespace apsis::engine {
@@ -37,9 +38,6 @@ OrbitPoint orbit_point(const StateVector& x, double t_s) {
 
 namespace {
 
-// Event sampling: a switching function is evaluated at least this many times per orbit so that
-// no pair of crossings of a once-per-revolution function falls between two samples.
-constexpr double kEventSamplesPerRevolution = 16.0;
 // Event times are located to this relative (and absolute, in s) precision.
 constexpr double kEventTimeRelTol = 1e-14;
 constexpr double kEventTimeAbsTolS = 1e-12;
@@ -55,6 +53,7 @@ const EventDetector kPropellantExhausted{
 
 struct Rhs {
   const Propulsion& propulsion;
+  const ForceModel& forces;
   const SteeringLaw* steering;  // null while coasting
 
   void operator()(const StateVector& x, StateVector& dxdt, double t) const {
@@ -62,14 +61,25 @@ struct Rhs {
     const double n = mean_motion_rad_per_s(pt.el.a_km);
     dxdt.fill(0.0);
     dxdt[5] = n;
-    if (steering == nullptr) return;
-    const Vector3 u = (*steering)(pt);
-    const Eigen::Matrix<double, 6, 1> rates = propulsion.accel_kmps2(pt.mass_ratio) *
-                                              (gauss_matrix(pt.el, pt.eccentric_longitude_rad) * u);
+    if (steering == nullptr && forces.j2 == 0.0) return;
+    const GaussMatrix m = gauss_matrix(pt.el, pt.eccentric_longitude_rad);
+    Eigen::Matrix<double, 6, 1> rates = Eigen::Matrix<double, 6, 1>::Zero();
+    if (steering != nullptr) {
+      rates = propulsion.accel_kmps2(pt.mass_ratio) * (m * (*steering)(pt));
+      dxdt[6] = propulsion.mass_ratio_rate_per_s();
+    }
+    if (forces.j2 != 0.0) {
+      rates += m * j2_acceleration_fgw(pt.el, pt.eccentric_longitude_rad, forces.j2);
+    }
     for (int i = 0; i < 6; ++i) dxdt[static_cast<std::size_t>(i)] += rates(i);
-    dxdt[6] = propulsion.mass_ratio_rate_per_s();
   }
 };
+
+Vector3 position_km(const OrbitPoint& pt) {
+  const InPlaneState s = in_plane_state(pt.el, pt.eccentric_longitude_rad);
+  const EquinoctialFrame frame = equinoctial_frame(pt.el.p, pt.el.q);
+  return s.x_km * frame.f + s.y_km * frame.g;
+}
 
 bool crosses(Crossing c, double g0, double g1) {
   return c == Crossing::kRising ? (g0 < 0.0 && g1 >= 0.0) : (g0 > 0.0 && g1 <= 0.0);
@@ -78,7 +88,7 @@ bool crosses(Crossing c, double g0, double g1) {
 Arc make_arc(const PhaseSpec& spec, bool firing, double t0, const StateVector& x0, double t1,
              const StateVector& x1, const Propulsion& propulsion) {
   Arc arc;
-  arc.kind = firing ? spec.burn_kind : ArcKind::kCoast;
+  arc.kind = firing ? spec.burn_kind : spec.coast_kind;
   arc.phase = spec.phase;
   arc.start_time_s = t0;
   arc.duration_s = t1 - t0;
@@ -196,7 +206,7 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
                    {}};
     }
     const SteeringLaw* law = firing ? &spec.steering : nullptr;
-    const Rhs rhs{propulsion, law};
+    const Rhs rhs{propulsion, settings.forces, law};
     // The detectors watched on this arc; the terminal one (if any) is last.
     std::vector<const EventDetector*> detectors;
     for (const EventDetector& ev : firing ? spec.stop_firing : spec.start_firing) {
@@ -206,6 +216,10 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
     if (spec.end) detectors.push_back(&*spec.end);
     const std::size_t propellant_index = detectors.size();
     if (firing) detectors.push_back(&kPropellantExhausted);
+    int samples_per_revolution = kEventSamplesPerRevolution;
+    for (const EventDetector* ev : detectors) {
+      samples_per_revolution = std::max(samples_per_revolution, ev->samples_per_revolution);
+    }
 
     const OrbitPoint start_pt = orbit_point(run.x, run.t_s);
     const double period = orbital_period_s(start_pt.el.a_km);
@@ -249,7 +263,7 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
         return xs;
       };
       const double sample_dt =
-          orbital_period_s(stepper.current_state()[0]) / kEventSamplesPerRevolution;
+          orbital_period_s(stepper.current_state()[0]) / samples_per_revolution;
       const int n_sub = std::max(1, static_cast<int>(std::ceil((tb - ta) / sample_dt)));
       double t_prev = ta;
       for (int j = 1; j <= n_sub && !hit; ++j) {
@@ -335,6 +349,31 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
 }
 
 }  // namespace
+
+namespace {
+// Shadow sampling: one sample per degree of mean anomaly. An eclipse shorter than one
+// interval (240 s at GEO, under 2 min in a GTO) can fall between two samples and be missed:
+// only grazing passes at the ends of an eclipse season are that short (a central eclipse lasts
+// 72 min at GEO, 21 min at a GTO perigee).
+constexpr int kShadowSamplesPerRevolution = 360;
+}  // namespace
+
+double shadow_depth_km(const EarthShadow& shadow, const OrbitPoint& pt) {
+  const Vector3 sun =
+      sun_direction_eme2000(shadow.epoch_days_since_j2000_tt + pt.t_s / kSecondsPerDay);
+  return apsis::shadow_depth_km(position_km(pt), sun, shadow.radius_km);
+}
+
+PhaseSpec fire_outside_shadow(PhaseSpec spec, const EarthShadow& shadow, const OrbitPoint& start) {
+  const auto depth = [shadow](const OrbitPoint& pt) { return shadow_depth_km(shadow, pt); };
+  spec.stop_firing.push_back(
+      EventDetector{depth, Crossing::kRising, {}, kShadowSamplesPerRevolution});
+  spec.start_firing.push_back(
+      EventDetector{depth, Crossing::kFalling, {}, kShadowSamplesPerRevolution});
+  spec.coast_kind = ArcKind::kEclipse;
+  spec.fire_at_start = spec.fire_at_start && shadow_depth_km(shadow, start) <= 0.0;
+  return spec;
+}
 
 Expected<PhaseRun> run_phase(const PhaseSpec& spec, const StateVector& x0, double t0_s,
                              const Propulsion& propulsion, const IntegratorSettings& settings,

@@ -36,6 +36,11 @@ const char* to_string(ArcKind kind) {
   return "unknown";
 }
 
+std::optional<engine::EarthShadow> earth_shadow_of(const TransferRequest& request) {
+  if (!request.earth_shadow) return std::nullopt;
+  return engine::EarthShadow{request.epoch_days_since_j2000_tt.value_or(0.0)};
+}
+
 bool fires(ArcKind kind) { return kind != ArcKind::kCoast && kind != ArcKind::kEclipse; }
 
 const char* to_string(Phase phase) {
@@ -235,6 +240,9 @@ TransferPlan plan_of_flight(const TransferRequest& request, const SolvedStrategy
     plan.bounds = transfer_bounds(request.initial_orbit, request.target_orbit,
                                   plan.effective_delta_v.total_mps);
   }
+  for (const Arc& arc : plan.arcs) {
+    if (arc.kind == ArcKind::kEclipse) plan.eclipse_time_s += arc.duration_s;
+  }
   plan.work = work;
   plan.fidelity = Fidelity::kOsculating;
   return plan;
@@ -295,7 +303,8 @@ Expected<TransferPlan> plan(const TransferRequest& original, const CancelCheck& 
       request,
       engine::Propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
                          request.specific_impulse_s * kStandardGravityMps2 / 1000.0},
-      {opt.integrator_abs_tol, opt.integrator_rel_tol, opt.max_arcs, opt.max_revolutions, &work},
+      {opt.integrator_abs_tol, opt.integrator_rel_tol, opt.max_arcs, opt.max_revolutions, &work,
+       engine::ForceModel{request.j2 ? kJ2Earth : 0.0}},
       cancelled,
       engine::make_state(initial, 1.0)};
 

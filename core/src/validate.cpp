@@ -113,9 +113,12 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
   if (averaged && request.target_orbit.inclination_deg != 0.0) {
     check.fail("target_orbit.inclination_deg", "the averaged model plans to an equatorial target (0) only");
   }
-  if (!averaged && (request.earth_shadow || request.j2)) {
-    check.fail(request.earth_shadow ? "earth_shadow" : "j2",
-               "is modelled by the averaged fidelity only (FIDELITY_AVERAGED or unspecified)");
+  // The osculating flight has J2 for every strategy; the shadow only interrupts a phase that
+  // fires throughout (engine::fire_outside_shadow), the minimum-time spiral.
+  if (!averaged && request.earth_shadow && request.strategy != Strategy::kMinimumTime) {
+    check.fail("earth_shadow",
+               "is modelled for STRATEGY_MINIMUM_TIME only (the other strategies place their burns "
+               "without it)");
   }
   if (averaged && initial_thrust_to_mass_n_per_kg(request) > kMaxAveragedThrustToMassNPerKg) {
     check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg", "the averaged model needs T/m0 at most " + format_number(kMaxAveragedThrustToMassNPerKg) +

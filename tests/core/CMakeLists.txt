@@ -25,3 +25,4 @@ apsis_add_test(apsis_core_guidance_set_test SOURCES guidance_set_test.cpp LIBS a
 apsis_add_test(apsis_core_guidance_uplink_test SOURCES guidance_uplink_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_history_sink_test SOURCES history_sink_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_start_latitude_test SOURCES start_latitude_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_osculating_forces_test SOURCES osculating_forces_test.cpp LIBS apsis::core)

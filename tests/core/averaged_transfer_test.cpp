@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "apsis/averaged_transfer.hpp"
 #include "apsis/constants.hpp"
@@ -224,16 +225,25 @@ TEST(AveragedTransfer, HistorySamplesInAnEclipseAreNotThrusting) {
 // figure). The flight is open loop, so its final e and i are printed, not required here.
 constexpr double kFidelityAgreementRel = 5e-3;
 
-void expect_fidelities_agree(const TransferRequest& request, double agreement_rel) {
-  auto averaged = solve_averaged(request, {});
-  ASSERT_TRUE(averaged.ok()) << averaged.error().message;
-  const engine::Schedule schedule = averaged_steering_schedule(request, *averaged);
+// The osculating flight of an averaged plan's steering, with the request's J2 (full) and shadow
+// (engine::fire_outside_shadow, in the schedule).
+Expected<engine::PhaseRun> osculating_flight(const TransferRequest& request, const AveragedTransfer& averaged) {
+  const engine::Schedule schedule = averaged_steering_schedule(request, averaged);
   const engine::Propulsion propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
                                       request.specific_impulse_s * kStandardGravityMps2 / 1000.0};
   engine::IntegratorSettings settings;
   settings.abs_tol = 1e-10;
   settings.rel_tol = 1e-10;
-  auto flown = engine::fly(schedule, propulsion, settings, {}, nullptr);
+  settings.forces.j2 = request.j2 ? kJ2Earth : 0.0;
+  return engine::fly(schedule, propulsion, settings, {}, nullptr);
+}
+
+void expect_fidelities_agree(const TransferRequest& request, double agreement_rel) {
+  auto averaged = solve_averaged(request, {});
+  ASSERT_TRUE(averaged.ok()) << averaged.error().message;
+  const engine::Propulsion propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
+                                      request.specific_impulse_s * kStandardGravityMps2 / 1000.0};
+  auto flown = osculating_flight(request, *averaged);
   ASSERT_TRUE(flown.ok()) << flown.error().message;
   const double dv_mps = propulsion.delta_v_mps(1.0, flown->x[6]);
   const OrbitSummary end = summarize(engine::elements_of(flown->x));
@@ -269,6 +279,95 @@ TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringFromGto) {
   expect_fidelities_agree(electric(gto(6.0), 1e-4), kGtoFidelityAgreementRel);
 }
 
+// The same with the Earth's shadow and J2 in both models: secular J2 and each revolution's lit
+// fraction in the averaged one; the full J2 acceleration and the engine stopped at each shadow
+// entry in the osculating one. The start is the GTO's apogee: both models take the request's
+// elements, as mean elements in one and as osculating ones in the other, and at a 250 km
+// perigee J2's short-period terms make those two different orbits (measured from the perigee:
+// +5.2 % in Δv with J2 alone, against −0.95 % with the shadow alone; from the apogee, where the
+// terms are a hundredth as large, J2 changes nothing: −1.25 %). A mean-to-osculating conversion
+// of the start is not built. From the apogee, both flights miss the averaged Δv and time by
+// the open-loop gap of a GTO start (−1.43 % and −1.30 % with shadow and J2, over
+// kGtoFidelityAgreementRel), so what is checked is what the shadow and J2 add in each model,
+// against the same start without them: the two agree within the 0.5 %
+// (kFidelityAgreementRel) of the total, i.e. the forces change the open-loop gap by less than
+// that. Measured: +12.47 m/s and +4.43 d averaged, +6.01 m/s and +4.00 d osculating (0.29 %
+// and 0.27 % of the total). Beside them:
+// - the eclipse time to kEclipseFidelityAgreementRel: the flights' pace differs by up to
+//   kGtoFidelityAgreementRel, and the eclipse seasons fall where the orbit is at each date;
+// - the node at mid-transfer (the target is equatorial, where the node is not defined), to the
+//   same fraction of the regression accumulated by then, doubled: the pace, plus the O(J2)
+//   difference of the secular rate of mean and osculating elements (J2Osculating tests).
+constexpr double kEclipseFidelityAgreementRel = 2.0 * kGtoFidelityAgreementRel;
+constexpr double kNodeFidelityAgreementRel = 2.0 * kGtoFidelityAgreementRel;
+
+struct ModelPair {
+  double averaged_dv_mps, averaged_s, osculating_dv_mps, osculating_s;
+};
+
+ModelPair both_models(const TransferRequest& request) {
+  auto averaged = solve_averaged(request, {});
+  EXPECT_TRUE(averaged.ok()) << averaged.error().message;
+  if (!averaged.ok()) return {};
+  auto flown = osculating_flight(request, *averaged);
+  EXPECT_TRUE(flown.ok()) << flown.error().message;
+  if (!flown.ok()) return {};
+  const engine::Propulsion propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
+                                      request.specific_impulse_s * kStandardGravityMps2 / 1000.0};
+  return {averaged->delta_v_mps, averaged->time_s, propulsion.delta_v_mps(1.0, flown->x[6]), flown->t_s};
+}
+
+TEST(AveragedTransfer, OsculatingFlightWithShadowAndJ2AgreesFromGtoApogee) {
+  TransferRequest r = electric(gto(6.0), 1.5e-4);
+  r.initial_elliptical_orbit->true_anomaly_deg = 180.0;
+  r.epoch_days_since_j2000_tt = 6368.5;  // 2017-06-08
+  // What the shadow and J2 add, in each model: against the same start without them.
+  const ModelPair without = both_models(r);
+  r.earth_shadow = true;
+  r.j2 = true;
+  const ModelPair with = both_models(r);
+  const double averaged_added_dv = with.averaged_dv_mps - without.averaged_dv_mps;
+  const double osculating_added_dv = with.osculating_dv_mps - without.osculating_dv_mps;
+  const double averaged_added_s = with.averaged_s - without.averaged_s;
+  const double osculating_added_s = with.osculating_s - without.osculating_s;
+  std::printf("added by shadow and J2: averaged %+.2f m/s %+.4f d, osculating %+.2f m/s %+.4f d\n",
+              averaged_added_dv, averaged_added_s / 86400.0, osculating_added_dv, osculating_added_s / 86400.0);
+  EXPECT_NEAR(osculating_added_dv, averaged_added_dv, kFidelityAgreementRel * with.averaged_dv_mps);
+  EXPECT_NEAR(osculating_added_s, averaged_added_s, kFidelityAgreementRel * with.averaged_s);
+  auto averaged = solve_averaged(r, {});
+  ASSERT_TRUE(averaged.ok()) << averaged.error().message;
+  const engine::Schedule schedule = averaged_steering_schedule(r, *averaged);
+  engine::IntegratorSettings settings;
+  settings.forces.j2 = kJ2Earth;
+  const double mid_s = 0.5 * averaged->time_s;
+  std::vector<HistorySample> samples;
+  engine::HistoryRecorder recorder(mid_s, samples);
+  auto flown = engine::fly(schedule,
+                           {r.thrust_to_mass_n_per_kg / 1000.0, r.specific_impulse_s * kStandardGravityMps2 / 1000.0},
+                           settings, {}, &recorder);
+  ASSERT_TRUE(flown.ok()) << flown.error().message;
+  ASSERT_GE(samples.size(), 2u);
+  double eclipse_s = 0.0;
+  int eclipses = 0;
+  for (const Arc& arc : flown->arcs) {
+    if (arc.kind != ArcKind::kEclipse) continue;
+    eclipse_s += arc.duration_s;
+    ++eclipses;
+  }
+  auto node_deg = [](const Equinoctial& el) { return std::atan2(el.p, el.q) * kDegPerRad; };
+  const double start_node_deg = node_deg(engine::elements_of(schedule.start));
+  const double averaged_drift_deg =
+      std::remainder(node_deg(averaged->trajectory.at(mid_s).elements) - start_node_deg, 360.0);
+  const double osculating_drift_deg = std::remainder(node_deg(samples[1].elements) - start_node_deg, 360.0);
+  std::printf("eclipses: osculating %d, %.4f d; averaged %.4f d (%+.3f %%); node drift by mid-transfer: "
+              "osculating %.3f deg, averaged %.3f deg\n",
+              eclipses, eclipse_s / 86400.0, averaged->eclipse_time_s / 86400.0,
+              (eclipse_s / averaged->eclipse_time_s - 1.0) * 100.0, osculating_drift_deg, averaged_drift_deg);
+  EXPECT_GT(eclipses, 0);
+  EXPECT_NEAR(eclipse_s, averaged->eclipse_time_s, kEclipseFidelityAgreementRel * averaged->eclipse_time_s);
+  EXPECT_NEAR(osculating_drift_deg, averaged_drift_deg, kNodeFidelityAgreementRel * std::abs(averaged_drift_deg));
+}
+
 TEST(AveragedTransfer, BadInputNamesTheField) {
   auto field_of = [](const TransferRequest& r) -> std::string {
     const auto violations = validate(r);
@@ -299,6 +398,43 @@ TEST(AveragedTransfer, BadInputNamesTheField) {
   low.thrust_to_mass_n_per_kg = 5e-6;
   low.strategy = Strategy::kMinimumTime;
   EXPECT_EQ(field_of(low), "thrust_to_mass_n_per_kg");
+  // The osculating fidelity: J2 with any strategy, the shadow with minimum time only.
+  TransferRequest paper;
+  paper.thrust_to_mass_n_per_kg = 1.0;
+  paper.j2 = true;
+  EXPECT_EQ(field_of(paper), "");
+  paper.earth_shadow = true;
+  paper.epoch_days_since_j2000_tt = 6368.5;
+  EXPECT_EQ(field_of(paper), "earth_shadow");
+  paper.strategy = Strategy::kMinimumTime;
+  paper.fidelity = Fidelity::kOsculating;
+  paper.thrust_to_mass_n_per_kg = 1e-2;
+  EXPECT_EQ(field_of(paper), "");
+}
+
+// The paper's strategy flown with J2 (osculating, 6 h at 1 N/kg) still lands (plan_transfer
+// checks the orbit reached against the target), and by the end of its first burn (the apogee
+// raised from 7000 km, still at 28.5°) the node has regressed from its start at 0 by about
+// the closed-form rate, −1.5 n J2 (R/a)² cos i: less than the rate at the initial orbit would
+// give over that time (a grows), and more than a tenth of it. (The final node of an equatorial
+// target is not defined.)
+TEST(OsculatingJ2, ThePaperStrategyLandsAndItsNodeRegresses) {
+  TransferRequest r;
+  r.thrust_to_mass_n_per_kg = 1.0;
+  r.j2 = true;
+  const TransferPlan plan = plan_or_fail(r);
+  ASSERT_FALSE(plan.arcs.empty());
+  const Arc& first = plan.arcs.front();
+  const double t_s = first.start_time_s + first.duration_s;
+  const double a = r.initial_orbit.radius_km;
+  const double initial_rate_drift_deg = -1.5 * mean_motion_rad_per_s(a) * kJ2Earth *
+                                        std::pow(kEarthEquatorialRadiusKm / a, 2) *
+                                        std::cos(r.initial_orbit.inclination_deg * kRadPerDeg) * t_s * kDegPerRad;
+  const double node_deg = std::atan2(first.end.elements.p, first.end.elements.q) * kDegPerRad;
+  std::printf("node after the first burn (%.0f s): %.5f deg; at the initial orbit's rate %.5f deg\n", t_s, node_deg,
+              initial_rate_drift_deg);
+  EXPECT_LT(node_deg, 0.1 * initial_rate_drift_deg);
+  EXPECT_GT(node_deg, initial_rate_drift_deg);
 }
 
 }  // namespace

@@ -82,7 +82,7 @@ TEST(Convergence, FirstBurnEndTimeConvergesAsToleranceShrinks) {
     const engine::Propulsion propulsion{1e-3,
                                         kDefaultSpecificImpulseS * kStandardGravityMps2 / 1e3};
     auto run = engine::run_phase(spec, engine::make_state(el, 1.0), 0.0, propulsion,
-                                 {tol, tol, 100, 1e4}, {}, nullptr);
+                                 {tol, tol, 100, 1e4, nullptr, {}}, {}, nullptr);
     return run->t_s;
   };
   const double reference = end_time(1e-13);

@@ -29,10 +29,6 @@
 
 namespace apsis {
 
-// Earth's second zonal harmonic (EGM2008, unnormalized) with the equatorial radius in
-// constants.hpp as its reference radius.
-inline constexpr double kJ2Earth = 1.08262668e-3;
-
 // Gauss–Legendre nodes per quadrature panel (a revolution is cut into up to three panels: at
 // perigee and at the two points where the optimal normal thrust changes sign, see
 // averaged_dynamics.cpp). Convergence (averaged_dynamics_test), max relative error of the rates

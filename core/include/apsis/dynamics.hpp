@@ -54,4 +54,18 @@ struct LocalFrame {
 };
 LocalFrame local_frame_fgw(double true_longitude_rad);
 
+// The acceleration of the Earth's J2 zonal harmonic (coefficient `j2`, reference radius
+// kEarthEquatorialRadiusKm, the equator the inertial x–y plane) at eccentric longitude F, in
+// f, g, w components, km/s²: a = −(3/2) J2 μ R²/r⁴ [(1 − 5 (z/r)²) r̂ + 2 (z/r) ẑ].
+Vector3 j2_acceleration_fgw(const Equinoctial& el, double eccentric_longitude_rad, double j2);
+
+// How deep a position lies in the Earth's cylindrical shadow, the same model as the averaged
+// dynamics (averaged_dynamics.hpp): the cylinder of `shadow_radius_km` about the anti-Sun axis
+// through the Earth's centre. Positive inside, negative outside, in km: the smaller of the
+// depth inside the cylinder's wall, R − |r⊥|, and the distance behind the terminator plane,
+// −r·ŝ. Zero only on the night side's wall (at r·ŝ = 0, |r⊥| = |r| > R). `sun_direction`: unit
+// vector to the Sun in the same inertial frame as `r_km`.
+double shadow_depth_km(const Eigen::Ref<const Vector3>& r_km,
+                       const Eigen::Ref<const Vector3>& sun_direction, double shadow_radius_km);
+
 }  // namespace apsis

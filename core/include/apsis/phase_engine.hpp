@@ -15,6 +15,7 @@
 #include <optional>
 #include <vector>
 
+#include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
 #include "apsis/error.hpp"
 #include "apsis/transfer.hpp"
@@ -53,18 +54,27 @@ using SteeringLaw = std::function<Vector3(const OrbitPoint&)>;
 
 enum class Crossing { kRising, kFalling };
 
+// Event sampling: a switching function is evaluated at least this many times per orbit so that
+// no pair of crossings of a once-per-revolution function falls between two samples.
+inline constexpr int kEventSamplesPerRevolution = 16;
+
 // A switching function g(x): the event is a zero crossing in the given direction, taken only
 // where `armed` (if set) holds at the crossing.
 struct EventDetector {
   std::function<double(const OrbitPoint&)> g;
   Crossing crossing = Crossing::kRising;
   std::function<bool(const OrbitPoint&)> armed;
+  // The engine samples g at least kEventSamplesPerRevolution times a revolution, enough for a
+  // function that crosses zero once or twice per revolution; a state shorter than that (a
+  // shadow) asks for more. A sign change that begins and ends between two samples is missed.
+  int samples_per_revolution = kEventSamplesPerRevolution;
 };
 
 // One phase of a strategy: a steering law plus its triggers and its end.
 struct PhaseSpec {
   Phase phase = Phase::kFirstBurn;
   ArcKind burn_kind = ArcKind::kRaiseApogee;
+  ArcKind coast_kind = ArcKind::kCoast;
   SteeringLaw steering;
   bool fire_at_start = true;
   std::vector<EventDetector> start_firing;  // watched while coasting: any one starts a burn
@@ -77,6 +87,11 @@ struct PhaseSpec {
 // initial mass burnt is beyond any single stage, and the acceleration would diverge as η → 0.
 inline constexpr double kMinimumMassRatio = 0.05;
 
+// What acts on the spacecraft besides two-body gravity and the thrust, on coasts and burns.
+struct ForceModel {
+  double j2 = 0.0;  // the Earth's J2 (kJ2Earth); 0: two-body
+};
+
 struct IntegratorSettings {
   double abs_tol = 1e-11;
   double rel_tol = 1e-11;
@@ -84,7 +99,23 @@ struct IntegratorSettings {
   double max_revolutions = 20000.0;
   // Where every phase adds the steps and revolutions it integrated (none when null).
   PlanningWork* work = nullptr;
+  ForceModel forces;
 };
+
+// The Earth's cylindrical shadow (shadow_depth_km in dynamics.hpp), the Sun placed by the
+// low-precision ephemeris (sun.hpp) at the epoch plus the transfer time.
+struct EarthShadow {
+  double epoch_days_since_j2000_tt = 0.0;  // the transfer's t = 0
+  double radius_km = kEarthEquatorialRadiusKm;
+};
+// Shadow depth (positive inside) of the spacecraft at `pt`.
+double shadow_depth_km(const EarthShadow& shadow, const OrbitPoint& pt);
+
+// For a phase that fires throughout (no triggers of its own, as a spiral): the engine off in the
+// shadow. Entering it stops the burn, leaving it starts it again; those coasts are
+// ArcKind::kEclipse; a phase that begins in the shadow begins coasting. `start`: where the
+// phase begins.
+PhaseSpec fire_outside_shadow(PhaseSpec spec, const EarthShadow& shadow, const OrbitPoint& start);
 
 // Receives the state on a uniform time grid (for the element history): t = n·step_s, n ≥ 0,
 // each grid time once, up to the end of the flight.

@@ -48,6 +48,10 @@ struct StrategyDefinition {
   StrategySolver solve;
 };
 
+// The request's Earth shadow for the engine: nothing unless earth_shadow (validated with an
+// epoch).
+std::optional<engine::EarthShadow> earth_shadow_of(const TransferRequest& request);
+
 // Every strategy the planner knows, one row each.
 std::span<const StrategyDefinition> strategies();
 
