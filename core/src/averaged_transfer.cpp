@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <boost/math/tools/toms748_solve.hpp>
 
@@ -50,8 +51,9 @@ EllipticalStartOrbit start_orbit_of(const TransferRequest& request) {
           request.initial_argument_of_latitude_deg.value_or(0.0)};
 }
 
-engine::StateVector start_state_of(const TransferRequest& request) {
-  const EllipticalStartOrbit o = start_orbit_of(request);
+namespace {
+
+Equinoctial equinoctial_of(const EllipticalStartOrbit& o) {
   const double a = 0.5 * (o.perigee_radius_km + o.apogee_radius_km);
   const double e = (o.apogee_radius_km - o.perigee_radius_km) / (o.apogee_radius_km + o.perigee_radius_km);
   const double raan = o.raan_deg * kRadPerDeg;
@@ -63,7 +65,93 @@ engine::StateVector start_state_of(const TransferRequest& request) {
                        rho * std::sin(raan),
                        rho * std::cos(raan),
                        wrap_pi(varpi + mean_anomaly_rad(e, o.true_anomaly_deg * kRadPerDeg))};
-  return engine::make_state(el, 1.0);
+  return el;
+}
+
+}  // namespace
+
+engine::StateVector start_state_of(const TransferRequest& request) {
+  return engine::make_state(equinoctial_of(start_orbit_of(request)), 1.0);
+}
+
+namespace {
+
+// Samples of the coasting revolution that gives the mean start orbit, uniform in time: the
+// trapezoidal rule is spectrally accurate for the periodic short-period terms (their
+// harmonics up to the 4th of the mean anomaly at first order in J2, far below the 32nd).
+constexpr int kMeanElementSamples = 64;
+
+EllipticalStartOrbit elliptical_orbit_of(const Equinoctial& el) {
+  const double e = std::hypot(el.h, el.k);
+  const double varpi = std::atan2(el.h, el.k);
+  const double raan = std::atan2(el.p, el.q);
+  const double eccentric_anomaly = eccentric_longitude_rad(el) - varpi;
+  const double true_anomaly =
+      2.0 * std::atan2(std::sqrt(1.0 + e) * std::sin(0.5 * eccentric_anomaly),
+                       std::sqrt(1.0 - e) * std::cos(0.5 * eccentric_anomaly));
+  return {el.a_km * (1.0 - e),
+          el.a_km * (1.0 + e),
+          2.0 * std::atan(std::hypot(el.p, el.q)) * kDegPerRad,
+          raan * kDegPerRad,
+          std::remainder(varpi - raan, kTwoPi) * kDegPerRad,
+          true_anomaly * kDegPerRad};
+}
+
+// The mean elements of `osculating` averaged over a coasting window of `window_s` under J2,
+// each less its secular drift (the first-order rates at the osculating elements; their error
+// is O(J2²)); the mean longitude unwrapped against that drift.
+std::optional<Equinoctial> averaged_over_coast(const engine::StateVector& osculating, double window_s) {
+  const Equinoctial el0 = engine::elements_of(osculating);
+  const J2SecularRates secular = j2_secular_rates(el0);
+  const double varpi_rate = secular.raan_rad_per_s + secular.argument_of_perigee_rad_per_s;
+  const double lambda_rate = mean_motion_rad_per_s(el0.a_km) + secular.mean_anomaly_drift_rad_per_s + varpi_rate;
+  engine::PhaseSpec coast;
+  coast.fire_at_start = false;
+  coast.end = engine::EventDetector{[window_s](const engine::OrbitPoint& pt) { return pt.t_s - window_s; },
+                                    engine::Crossing::kRising,
+                                    {}};
+  engine::IntegratorSettings settings;
+  settings.forces.j2 = kJ2Earth;
+  std::vector<HistorySample> samples;
+  engine::HistoryRecorder recorder(window_s / kMeanElementSamples, samples);
+  if (!engine::run_phase(coast, osculating, 0.0, {}, settings, {}, &recorder) ||
+      samples.size() < static_cast<std::size_t>(kMeanElementSamples)) {
+    return std::nullopt;
+  }
+  Equinoctial mean{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  for (int j = 0; j < kMeanElementSamples; ++j) {
+    const HistorySample& sample = samples[static_cast<std::size_t>(j)];
+    const Equinoctial& el = sample.elements;
+    const double t = sample.t_s;
+    // Back along the drift to t = 0: the rotations of the eccentricity vector by ϖ̇t and of the
+    // node vector by Ω̇t, to first order.
+    const double lambda = el0.lambda_rad + lambda_rate * t +
+                          std::remainder(el.lambda_rad - el0.lambda_rad - lambda_rate * t, kTwoPi);
+    mean.a_km += el.a_km / kMeanElementSamples;
+    mean.h += (el.h - el.k * varpi_rate * t) / kMeanElementSamples;
+    mean.k += (el.k + el.h * varpi_rate * t) / kMeanElementSamples;
+    mean.p += (el.p - el.q * secular.raan_rad_per_s * t) / kMeanElementSamples;
+    mean.q += (el.q + el.p * secular.raan_rad_per_s * t) / kMeanElementSamples;
+    mean.lambda_rad += (lambda - lambda_rate * t) / kMeanElementSamples;
+  }
+  return mean;
+}
+
+}  // namespace
+
+EllipticalStartOrbit averaged_start_orbit_of(const TransferRequest& request) {
+  if (!request.j2) return start_orbit_of(request);
+  const engine::StateVector x0 = start_state_of(request);
+  // The window is one anomalistic period of the mean orbit, where the short-period terms
+  // return to their start: first the osculating orbit's period, then the mean one's.
+  std::optional<Equinoctial> mean = averaged_over_coast(x0, orbital_period_s(x0[0]));
+  if (mean) {
+    const double n = mean_motion_rad_per_s(mean->a_km) + j2_secular_rates(*mean).mean_anomaly_drift_rad_per_s;
+    mean = averaged_over_coast(x0, kTwoPi / n);
+  }
+  // A coast of one revolution from a validated orbit has no failure mode but a bug.
+  if (!mean) return start_orbit_of(request);
+  return elliptical_orbit_of(*mean);
 }
 
 namespace {
@@ -77,8 +165,7 @@ namespace {
 class WarmStarts {
  public:
   using Key = std::array<double, 10>;
-  static Key key_of(const TransferRequest& request) {
-    const EllipticalStartOrbit o = start_orbit_of(request);
+  static Key key_of(const TransferRequest& request, const EllipticalStartOrbit& o) {
     return {o.perigee_radius_km, o.apogee_radius_km, o.inclination_deg, o.raan_deg,
             o.argument_of_perigee_deg, request.target_orbit.radius_km, request.specific_impulse_s,
             request.earth_shadow ? 1.0 : 0.0, request.j2 ? 1.0 : 0.0,
@@ -124,9 +211,10 @@ Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const 
   options.earth_shadow = request.earth_shadow;
   options.epoch_days_since_j2000_tt = request.epoch_days_since_j2000_tt.value_or(0.0);
   options.j2 = request.j2;
-  const WarmStarts::Key key = WarmStarts::key_of(request);
+  const EllipticalStartOrbit start = averaged_start_orbit_of(request);
+  const WarmStarts::Key key = WarmStarts::key_of(request, start);
   options.warm_start = warm_starts().find(key);
-  auto solution = solve_averaged_minimum_time(start_orbit_of(request), options, cancelled);
+  auto solution = solve_averaged_minimum_time(start, options, cancelled);
   if (solution) warm_starts().store(key, solution->shooting_unknowns);
   return solution;
 }
@@ -264,7 +352,8 @@ Arc arc_between(const AveragedTrajectory& trajectory, double exhaust_mps, ArcKin
 std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTransfer& solution) {
   const AveragedTrajectory& trajectory = solution.trajectory;
   const double end_s = solution.time_s;
-  const Equinoctial start = engine::elements_of(start_state_of(request));
+  // The averaged model's clock starts from its own (mean) start.
+  const Equinoctial start = equinoctial_of(averaged_start_orbit_of(request));
   const double exhaust_mps = kStandardGravityMps2 * request.specific_impulse_s;
   const auto arc = [&](ArcKind kind, double from_s, double to_s) {
     return arc_between(trajectory, exhaust_mps, kind, from_s, to_s);

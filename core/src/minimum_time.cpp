@@ -141,7 +141,6 @@ struct LawData {
   double in_plane_sign;  // +1 raising (prograde), −1 lowering
   double tail_start_radius_km;
   TailSteering steering;
-  std::optional<engine::EarthShadow> shadow;  // the engine off in it
 };
 
 // The spiral's thrust direction: `in_plane` turned out of the plane by the yaw law.
@@ -191,9 +190,7 @@ engine::PhaseFactory spiral_to(const LawData& law, double radius_km, const TailS
   tuned.steering = steering;
   return [tuned, radius_km](const OrbitPoint& start) -> std::optional<PhaseSpec> {
     if (start.el.a_km == radius_km) return std::nullopt;
-    PhaseSpec spec = spiral_phase(tuned, radius_km);
-    if (tuned.shadow) return engine::fire_outside_shadow(std::move(spec), *tuned.shadow, start);
-    return spec;
+    return spiral_phase(tuned, radius_km);
   };
 }
 
@@ -386,7 +383,7 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
       v1 + tail_start_speed_fraction(v1, v2, forced_eccentricity) * (v2 - v1);
   const double r_tail = kMuEarthKm3PerS2 / (v_tail * v_tail);
   const LawData law{std::move(averaged).value(), i2 < i1 ? -1.0 : 1.0, r2 >= r1 ? 1.0 : -1.0,
-                    r_tail, TailSteering{}, earth_shadow_of(request)};
+                    r_tail, TailSteering{}};
 
   auto head = ctx.fly(engine::Schedule{ctx.start, {spiral_to(law, r_tail, TailSteering{})}, 0.0});
   if (!head) return not_spiralling(head.error(), request.thrust_to_mass_n_per_kg);

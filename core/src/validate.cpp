@@ -113,12 +113,23 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
   if (averaged && request.target_orbit.inclination_deg != 0.0) {
     check.fail("target_orbit.inclination_deg", "the averaged model plans to an equatorial target (0) only");
   }
-  // The osculating flight has J2 for every strategy; the shadow only interrupts a phase that
-  // fires throughout (engine::fire_outside_shadow), the minimum-time spiral.
-  if (!averaged && request.earth_shadow && request.strategy != Strategy::kMinimumTime) {
-    check.fail("earth_shadow",
-               "is modelled for STRATEGY_MINIMUM_TIME only (the other strategies place their burns "
-               "without it)");
+  // The osculating flight has J2 for every strategy. The shadow only interrupts a phase that
+  // fires throughout (engine::fire_outside_shadow) and is steered knowing it: the averaged
+  // optimum's own steering (from an elliptical start, or below
+  // kMinOsculatingThrustToMassNPerKg). The circular spiral's yaw law is solved without it.
+  if (!averaged && request.earth_shadow) {
+    if (request.strategy != Strategy::kMinimumTime) {
+      check.fail("earth_shadow",
+                 "is modelled for STRATEGY_MINIMUM_TIME only (the other strategies place their "
+                 "burns without it)");
+    } else if (!request.initial_elliptical_orbit &&
+               initial_thrust_to_mass_n_per_kg(request) >= kMinOsculatingThrustToMassNPerKg) {
+      check.fail("earth_shadow",
+                 "with FIDELITY_OSCULATING from a circular start at " +
+                     format_number(kMinOsculatingThrustToMassNPerKg) +
+                     " N/kg or more: the spiral's yaw law is solved without the shadow (use "
+                     "FIDELITY_AVERAGED)");
+    }
   }
   if (averaged && initial_thrust_to_mass_n_per_kg(request) > kMaxAveragedThrustToMassNPerKg) {
     check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg", "the averaged model needs T/m0 at most " + format_number(kMaxAveragedThrustToMassNPerKg) +

@@ -279,20 +279,14 @@ TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringFromGto) {
   expect_fidelities_agree(electric(gto(6.0), 1e-4), kGtoFidelityAgreementRel);
 }
 
-// The same with the Earth's shadow and J2 in both models: secular J2 and each revolution's lit
-// fraction in the averaged one; the full J2 acceleration and the engine stopped at each shadow
-// entry in the osculating one. The start is the GTO's apogee: both models take the request's
-// elements, as mean elements in one and as osculating ones in the other, and at a 250 km
-// perigee J2's short-period terms make those two different orbits (measured from the perigee:
-// +5.2 % in Δv with J2 alone, against −0.95 % with the shadow alone; from the apogee, where the
-// terms are a hundredth as large, J2 changes nothing: −1.25 %). A mean-to-osculating conversion
-// of the start is not built. From the apogee, both flights miss the averaged Δv and time by
-// the open-loop gap of a GTO start (−1.43 % and −1.30 % with shadow and J2, over
-// kGtoFidelityAgreementRel), so what is checked is what the shadow and J2 add in each model,
-// against the same start without them: the two agree within the 0.5 %
-// (kFidelityAgreementRel) of the total, i.e. the forces change the open-loop gap by less than
-// that. Measured: +12.47 m/s and +4.43 d averaged, +6.01 m/s and +4.00 d osculating (0.29 %
-// and 0.27 % of the total). Beside them:
+// The same with the Earth's shadow and J2 in both models, from the GTO's perigee (250 km),
+// where J2's short-period terms are largest: secular J2 and each revolution's lit fraction in
+// the averaged model, which starts from the mean orbit of the request's osculating one
+// (averaged_start_orbit_of); the full J2 acceleration and the engine stopped at each shadow
+// entry in the osculating flight. They agree as without J2 and shadow (the open-loop gap of
+// this start, −0.55 %), within kGtoFidelityAgreementRel. Taking the request's elements as mean
+// ones instead measured +5.2 % in Δv with J2 alone: the two models then started on orbits
+// 0.4 % apart in a. Beside Δv and time:
 // - the eclipse time to kEclipseFidelityAgreementRel: the flights' pace differs by up to
 //   kGtoFidelityAgreementRel, and the eclipse seasons fall where the orbit is at each date;
 // - the node at mid-transfer (the target is equatorial, where the node is not defined), to the
@@ -301,39 +295,48 @@ TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringFromGto) {
 constexpr double kEclipseFidelityAgreementRel = 2.0 * kGtoFidelityAgreementRel;
 constexpr double kNodeFidelityAgreementRel = 2.0 * kGtoFidelityAgreementRel;
 
-struct ModelPair {
-  double averaged_dv_mps, averaged_s, osculating_dv_mps, osculating_s;
-};
+// The mean start orbit against Brouwer's first-order short-period term of a (Brouwer 1959,
+// a' − a'' = a'' γ2 {(3 cos² i − 1)[(a/r)³ − (1 − e²)^(−3/2)] + 3 sin² i (a/r)³ cos 2(ω + ν)},
+// γ2 = (J2/2)(R/a)², the right side in mean elements): at the GTO's perigee about 82 km, 0.34 %
+// of a. What is left is second order: the first-order terms' own relative size at the perigee
+// (δa/a ≈ δr/r ≈ 0.34 %) times the powers they enter with ((a/r)³: 3 each, and
+// (1 − e²)^(−3/2)), ≲ 3 %: kBrouwerSecondOrderRel. Measured 2.1 % (84.16 against 82.45 km).
+constexpr double kBrouwerSecondOrderRel = 3e-2;
 
-ModelPair both_models(const TransferRequest& request) {
-  auto averaged = solve_averaged(request, {});
-  EXPECT_TRUE(averaged.ok()) << averaged.error().message;
-  if (!averaged.ok()) return {};
-  auto flown = osculating_flight(request, *averaged);
-  EXPECT_TRUE(flown.ok()) << flown.error().message;
-  if (!flown.ok()) return {};
-  const engine::Propulsion propulsion{request.thrust_to_mass_n_per_kg / 1000.0,
-                                      request.specific_impulse_s * kStandardGravityMps2 / 1000.0};
-  return {averaged->delta_v_mps, averaged->time_s, propulsion.delta_v_mps(1.0, flown->x[6]), flown->t_s};
+TEST(AveragedTransfer, MeanStartOrbitUnderJ2IsBrouwersShortPeriodTerm) {
+  TransferRequest r = electric(gto(6.0), 1e-4);
+  const EllipticalStartOrbit osculating = averaged_start_orbit_of(r);
+  EXPECT_EQ(osculating.perigee_radius_km, r.initial_elliptical_orbit->perigee_radius_km);  // two-body: as given
+  r.j2 = true;
+  const EllipticalStartOrbit mean = averaged_start_orbit_of(r);
+  const double a_osc = 0.5 * (osculating.perigee_radius_km + osculating.apogee_radius_km);
+  const double a = 0.5 * (mean.perigee_radius_km + mean.apogee_radius_km);
+  const double e = (mean.apogee_radius_km - mean.perigee_radius_km) / (mean.apogee_radius_km + mean.perigee_radius_km);
+  const double i = mean.inclination_deg * kRadPerDeg;
+  const double nu = mean.true_anomaly_deg * kRadPerDeg;
+  const double u = mean.argument_of_perigee_deg * kRadPerDeg + nu;
+  const double radius_km = a * (1.0 - e * e) / (1.0 + e * std::cos(nu));
+  const double a_over_r3 = std::pow(a / radius_km, 3);
+  const double gamma2 = 0.5 * kJ2Earth * std::pow(kEarthEquatorialRadiusKm / a, 2);
+  const double brouwer_km = a * gamma2 *
+                            ((3.0 * std::cos(i) * std::cos(i) - 1.0) * (a_over_r3 - std::pow(1.0 - e * e, -1.5)) +
+                             3.0 * std::sin(i) * std::sin(i) * a_over_r3 * std::cos(2.0 * u));
+  std::printf("a osculating − mean: %.3f km; Brouwer's first-order term %.3f km\n", a_osc - a, brouwer_km);
+  EXPECT_NEAR(a_osc - a, brouwer_km, kBrouwerSecondOrderRel * brouwer_km);
 }
 
-TEST(AveragedTransfer, OsculatingFlightWithShadowAndJ2AgreesFromGtoApogee) {
+TEST(AveragedTransfer, OsculatingFlightWithJ2FromGtoPerigeeStartsOnTheSameOrbit) {
+  TransferRequest r = electric(gto(6.0), 1e-4);
+  r.j2 = true;
+  expect_fidelities_agree(r, kGtoFidelityAgreementRel);
+}
+
+TEST(AveragedTransfer, OsculatingFlightWithShadowAndJ2AgreesFromGto) {
   TransferRequest r = electric(gto(6.0), 1.5e-4);
-  r.initial_elliptical_orbit->true_anomaly_deg = 180.0;
   r.epoch_days_since_j2000_tt = 6368.5;  // 2017-06-08
-  // What the shadow and J2 add, in each model: against the same start without them.
-  const ModelPair without = both_models(r);
   r.earth_shadow = true;
   r.j2 = true;
-  const ModelPair with = both_models(r);
-  const double averaged_added_dv = with.averaged_dv_mps - without.averaged_dv_mps;
-  const double osculating_added_dv = with.osculating_dv_mps - without.osculating_dv_mps;
-  const double averaged_added_s = with.averaged_s - without.averaged_s;
-  const double osculating_added_s = with.osculating_s - without.osculating_s;
-  std::printf("added by shadow and J2: averaged %+.2f m/s %+.4f d, osculating %+.2f m/s %+.4f d\n",
-              averaged_added_dv, averaged_added_s / 86400.0, osculating_added_dv, osculating_added_s / 86400.0);
-  EXPECT_NEAR(osculating_added_dv, averaged_added_dv, kFidelityAgreementRel * with.averaged_dv_mps);
-  EXPECT_NEAR(osculating_added_s, averaged_added_s, kFidelityAgreementRel * with.averaged_s);
+  expect_fidelities_agree(r, kGtoFidelityAgreementRel);
   auto averaged = solve_averaged(r, {});
   ASSERT_TRUE(averaged.ok()) << averaged.error().message;
   const engine::Schedule schedule = averaged_steering_schedule(r, *averaged);
@@ -408,8 +411,15 @@ TEST(AveragedTransfer, BadInputNamesTheField) {
   EXPECT_EQ(field_of(paper), "earth_shadow");
   paper.strategy = Strategy::kMinimumTime;
   paper.fidelity = Fidelity::kOsculating;
-  paper.thrust_to_mass_n_per_kg = 1e-2;
+  paper.thrust_to_mass_n_per_kg = 1e-2;  // the circular spiral
+  EXPECT_EQ(field_of(paper), "earth_shadow");
+  paper.thrust_to_mass_n_per_kg = 1e-4;  // the averaged optimum's steering
   EXPECT_EQ(field_of(paper), "");
+  TransferRequest from_gto = electric(gto(6.0), 1e-3);
+  from_gto.fidelity = Fidelity::kOsculating;
+  from_gto.earth_shadow = true;
+  from_gto.epoch_days_since_j2000_tt = 6368.5;
+  EXPECT_EQ(field_of(from_gto), "");
 }
 
 // The paper's strategy flown with J2 (osculating, 6 h at 1 N/kg) still lands (plan_transfer

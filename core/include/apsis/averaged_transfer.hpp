@@ -17,6 +17,15 @@ EllipticalStartOrbit start_orbit_of(const TransferRequest& request);
 // The osculating state at the start (mass ratio 1).
 engine::StateVector start_state_of(const TransferRequest& request);
 
+// The orbit the averaged model starts from. Without J2: the request's start. With J2 the
+// request's start is an osculating orbit, and the averaged model's elements are mean ones:
+// the osculating elements over one coasting revolution under J2 (sampled uniformly in time,
+// their secular drift over the revolution removed), averaged. J2's first-order short-period
+// terms are periodic in the mean anomaly with zero mean, so this is the mean orbit to O(J2²).
+// At a 250 km GTO perigee the two differ by ~0.5 % in a, which moves the averaged optimum by
+// percents (the osculating flight from the same start: averaged_transfer_test).
+EllipticalStartOrbit averaged_start_orbit_of(const TransferRequest& request);
+
 Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled);
 
 // The plan of an averaged solution: one spiral arc, the slow elements as its history. With the
