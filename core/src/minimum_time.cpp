@@ -33,6 +33,7 @@
 #include <boost/math/tools/minima.hpp>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -74,8 +75,13 @@ constexpr double kInclinationGoalRad = 1e-4 * kRadPerDeg;
 // torn open within a revolution, and no thrust-all-the-way law ends on a circle.
 constexpr double kMaxThrustToGravity = 1.0;
 constexpr int kMaxShootingEvaluations = 60;
-// Powell's relative step tolerance: the pole alone as tight as the method goes; with the pitch,
-// 1e-8 of unknowns of ~0.1 leaves residuals ~1e-9, far inside the goals, in fewer flights.
+// Powell stops at the first flight whose residual is within this fraction of the goals
+// (kInclinationGoalRad for the pole, and for e about the aim): an order inside, so the answer
+// does not sit on the goal's edge; the test of e (0.9 + 1e-4 of the tolerance 0.01) needs it
+// below 0.57.
+constexpr double kGoalSafetyFraction = 0.1;
+// Powell's relative step tolerance, the fallback where the goals are not met: the pole alone as
+// tight as the method goes; with the pitch, 1e-8 of unknowns of ~0.1 leaves residuals ~1e-9.
 constexpr double kPoleStepTolerance = 1e-12;
 constexpr double kPitchStepTolerance = 1e-8;
 // Powell's first step, in the scaled unknowns (σ − 1, ψ and the pitch in radians): MINPACK's
@@ -263,7 +269,8 @@ struct TailProblem {
 };
 
 // Powell's hybrid method on the unknowns `unknowns` of (σ − 1, ψ, c, d) (the others as in
-// `start`), for as many residual rows `rows`.
+// `start`), for as many residual rows `rows`. It stops at the first flight within
+// kGoalSafetyFraction of the goals, or else at the step tolerance.
 Expected<TailFlight> solve_tail_root(TailProblem& problem, const std::vector<int>& unknowns,
                                      const std::vector<int>& rows, const TailSteering& start,
                                      double relative_step_tolerance) {
@@ -274,20 +281,39 @@ Expected<TailFlight> solve_tail_root(TailProblem& problem, const std::vector<int
     for (int j = 0; j < n; ++j) full(unknowns[j]) = z(j);
     return with_unknowns(start, full);
   };
+  // Every flight of this solve, by its z: the solver asks for some again (after two failed
+  // steps it evaluates the Jacobian at the same point, and retries the same steps when no step
+  // has succeeded yet), and the answer is one of them.
+  std::deque<std::pair<Eigen::VectorXd, TailFlight>> flights;
+  auto flown_at = [&](const Eigen::VectorXd& z) -> TailFlight* {
+    for (auto& [flown_z, flight] : flights) {
+      if (flown_z == z) return &flight;
+    }
+    return nullptr;
+  };
   std::optional<Error> failure;
+  const TailFlight* accepted = nullptr;
   struct Residual {
     std::function<int(const Eigen::VectorXd&, Eigen::VectorXd&)> f;
     int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const { return f(z, out); }
   };
   Residual residual{[&](const Eigen::VectorXd& z, Eigen::VectorXd& out) {
-    auto tail = problem.fly(steering_at(z));
+    const TailFlight* tail = flown_at(z);
     if (!tail) {
-      failure = tail.error();
-      return -1;
+      auto flight = problem.fly(steering_at(z));
+      if (!flight) {
+        failure = flight.error();
+        return -1;
+      }
+      tail = &flights.emplace_back(z, std::move(flight).value()).second;
     }
     const Eigen::Vector4d r = problem.residual(tail->run.x);
     out.resize(n);
     for (int i = 0; i < n; ++i) out(i) = r(rows[i]);
+    if (out.norm() <= kGoalSafetyFraction * kInclinationGoalRad) {
+      accepted = tail;
+      return -1;  // stops the solver (its "user asked")
+    }
     return 0;
   }};
   Eigen::HybridNonLinearSolver<Residual> solver(residual);
@@ -299,6 +325,8 @@ Expected<TailFlight> solve_tail_root(TailProblem& problem, const std::vector<int
   for (int j = 0; j < n; ++j) z(j) = z0(unknowns[j]);
   solver.solveNumericalDiff(z);
   if (failure) return *failure;
+  if (accepted) return *accepted;
+  if (const TailFlight* answer = flown_at(z)) return *answer;
   return problem.fly(steering_at(z));
 }
 
