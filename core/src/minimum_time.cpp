@@ -95,11 +95,15 @@ constexpr double kEccentricityAim = 0.9;
 // α = 0.5 rad from LEO to GEO. Measured, paper's orbits: it removes 0.17 at 0.02 N/kg and does
 // not find a root for 0.29 at 0.05 N/kg or 0.42 at 0.1 N/kg (1.5 s of trial flights each).
 constexpr double kMaxPitchedEccentricityChange = 0.25;
-// Brent's search for the pitch profile's exponent p: the interval, and the precision: 2^-3 of p
-// (measured at 0.01 N/kg, paper's orbits: p = −1 costs 2 m/s more than p = −1.29).
+// Brent's search for the pitch profile's exponent p: the interval, and the precision: Boost's
+// relative tolerance 2^(1 − bits), Brent stopping when the bracket is within 0.5 |p| + 0.125 of
+// its best p. Each trial is a four-unknown solve (10 to 60 flights). Measured at 0.01 N/kg
+// against 3 bits: the same p and Δv on the paper's orbits (4 trials instead of 5, 132 flights
+// instead of 195) and at 41° (7 trials instead of 6), +0.5 m/s coplanar (2 trials instead of
+// 4); from 3e-3 to 1.5e-2 N/kg within 2 m/s.
 constexpr double kLowestPitchExponent = -2.0;
 constexpr double kHighestPitchExponent = 2.0;
-constexpr int kPitchExponentBits = 3;
+constexpr int kPitchExponentBits = 2;
 constexpr std::uintmax_t kMaxPitchExponentTrials = 8;
 
 // The plane turns about the initial line of nodes, the f axis (Ω = 0 at the start): the angle
