@@ -76,10 +76,11 @@ constexpr double kInclinationGoalRad = 1e-4 * kRadPerDeg;
 constexpr double kMaxThrustToGravity = 1.0;
 constexpr int kMaxShootingEvaluations = 60;
 // Powell stops at the first flight whose residual is within this fraction of the goals
-// (kInclinationGoalRad for the pole, and for e about the aim): an order inside, so the answer
-// does not sit on the goal's edge; the test of e (0.9 + 1e-4 of the tolerance 0.01) needs it
-// below 0.57.
-constexpr double kGoalSafetyFraction = 0.1;
+// (kInclinationGoalRad for the pole, and for e about the aim): inside, so the answer does not
+// sit on the goal's edge; the test of e at 0.9 + 1e-4 of the tolerance 0.01 needs it below
+// 0.57. Measured at 0.01 N/kg, paper's orbits: the same Δv as with 0.1, in 119 flights
+// instead of 132.
+constexpr double kGoalSafetyFraction = 0.5;
 // Powell's relative step tolerance, the fallback where the goals are not met: the pole alone as
 // tight as the method goes; with the pitch, 1e-8 of unknowns of ~0.1 leaves residuals ~1e-9.
 constexpr double kPoleStepTolerance = 1e-12;
