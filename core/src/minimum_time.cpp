@@ -33,6 +33,7 @@
 #include <boost/math/tools/minima.hpp>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -74,8 +75,14 @@ constexpr double kInclinationGoalRad = 1e-4 * kRadPerDeg;
 // torn open within a revolution, and no thrust-all-the-way law ends on a circle.
 constexpr double kMaxThrustToGravity = 1.0;
 constexpr int kMaxShootingEvaluations = 60;
-// Powell's relative step tolerance: the pole alone as tight as the method goes; with the pitch,
-// 1e-8 of unknowns of ~0.1 leaves residuals ~1e-9, far inside the goals, in fewer flights.
+// Powell stops at the first flight whose residual is within this fraction of the goals
+// (kInclinationGoalRad for the pole, and for e about the aim): inside, so the answer does not
+// sit on the goal's edge; the test of e at 0.9 + 1e-4 of the tolerance 0.01 needs it below
+// 0.57. Measured at 0.01 N/kg, paper's orbits: the same Δv as with 0.1, in 119 flights
+// instead of 132.
+constexpr double kGoalSafetyFraction = 0.5;
+// Powell's relative step tolerance, the fallback where the goals are not met: the pole alone as
+// tight as the method goes; with the pitch, 1e-8 of unknowns of ~0.1 leaves residuals ~1e-9.
 constexpr double kPoleStepTolerance = 1e-12;
 constexpr double kPitchStepTolerance = 1e-8;
 // Powell's first step, in the scaled unknowns (σ − 1, ψ and the pitch in radians): MINPACK's
@@ -89,11 +96,15 @@ constexpr double kEccentricityAim = 0.9;
 // α = 0.5 rad from LEO to GEO. Measured, paper's orbits: it removes 0.17 at 0.02 N/kg and does
 // not find a root for 0.29 at 0.05 N/kg or 0.42 at 0.1 N/kg (1.5 s of trial flights each).
 constexpr double kMaxPitchedEccentricityChange = 0.25;
-// Brent's search for the pitch profile's exponent p: the interval, and the precision: 2^-3 of p
-// (measured at 0.01 N/kg, paper's orbits: p = −1 costs 2 m/s more than p = −1.29).
+// Brent's search for the pitch profile's exponent p: the interval, and the precision: Boost's
+// relative tolerance 2^(1 − bits), Brent stopping when the bracket is within 0.5 |p| + 0.125 of
+// its best p. Each trial is a four-unknown solve (10 to 60 flights). Measured at 0.01 N/kg
+// against 3 bits: the same p and Δv on the paper's orbits (4 trials instead of 5, 132 flights
+// instead of 195) and at 41° (7 trials instead of 6), +0.5 m/s coplanar (2 trials instead of
+// 4); from 3e-3 to 1.5e-2 N/kg within 2 m/s.
 constexpr double kLowestPitchExponent = -2.0;
 constexpr double kHighestPitchExponent = 2.0;
-constexpr int kPitchExponentBits = 3;
+constexpr int kPitchExponentBits = 2;
 constexpr std::uintmax_t kMaxPitchExponentTrials = 8;
 
 // The plane turns about the initial line of nodes, the f axis (Ω = 0 at the start): the angle
@@ -263,7 +274,8 @@ struct TailProblem {
 };
 
 // Powell's hybrid method on the unknowns `unknowns` of (σ − 1, ψ, c, d) (the others as in
-// `start`), for as many residual rows `rows`.
+// `start`), for as many residual rows `rows`. It stops at the first flight within
+// kGoalSafetyFraction of the goals, or else at the step tolerance.
 Expected<TailFlight> solve_tail_root(TailProblem& problem, const std::vector<int>& unknowns,
                                      const std::vector<int>& rows, const TailSteering& start,
                                      double relative_step_tolerance) {
@@ -274,20 +286,39 @@ Expected<TailFlight> solve_tail_root(TailProblem& problem, const std::vector<int
     for (int j = 0; j < n; ++j) full(unknowns[j]) = z(j);
     return with_unknowns(start, full);
   };
+  // Every flight of this solve, by its z: the solver asks for some again (after two failed
+  // steps it evaluates the Jacobian at the same point, and retries the same steps when no step
+  // has succeeded yet), and the answer is one of them.
+  std::deque<std::pair<Eigen::VectorXd, TailFlight>> flights;
+  auto flown_at = [&](const Eigen::VectorXd& z) -> TailFlight* {
+    for (auto& [flown_z, flight] : flights) {
+      if (flown_z == z) return &flight;
+    }
+    return nullptr;
+  };
   std::optional<Error> failure;
+  const TailFlight* accepted = nullptr;
   struct Residual {
     std::function<int(const Eigen::VectorXd&, Eigen::VectorXd&)> f;
     int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const { return f(z, out); }
   };
   Residual residual{[&](const Eigen::VectorXd& z, Eigen::VectorXd& out) {
-    auto tail = problem.fly(steering_at(z));
+    const TailFlight* tail = flown_at(z);
     if (!tail) {
-      failure = tail.error();
-      return -1;
+      auto flight = problem.fly(steering_at(z));
+      if (!flight) {
+        failure = flight.error();
+        return -1;
+      }
+      tail = &flights.emplace_back(z, std::move(flight).value()).second;
     }
     const Eigen::Vector4d r = problem.residual(tail->run.x);
     out.resize(n);
     for (int i = 0; i < n; ++i) out(i) = r(rows[i]);
+    if (out.norm() <= kGoalSafetyFraction * kInclinationGoalRad) {
+      accepted = tail;
+      return -1;  // stops the solver (its "user asked")
+    }
     return 0;
   }};
   Eigen::HybridNonLinearSolver<Residual> solver(residual);
@@ -299,6 +330,8 @@ Expected<TailFlight> solve_tail_root(TailProblem& problem, const std::vector<int
   for (int j = 0; j < n; ++j) z(j) = z0(unknowns[j]);
   solver.solveNumericalDiff(z);
   if (failure) return *failure;
+  if (accepted) return *accepted;
+  if (const TailFlight* answer = flown_at(z)) return *answer;
   return problem.fly(steering_at(z));
 }
 
