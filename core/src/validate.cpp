@@ -138,10 +138,11 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
   const double ratio = initial_thrust_to_mass_n_per_kg(request);
   // (Out of range altogether is validate_spacecraft's violation.)
   if (request.strategy != Strategy::kMinimumTime && ratio >= kMinThrustToMassNPerKg &&
-      ratio < kMinOsculatingThrustToMassNPerKg) {
+      ratio < kMinPaperThrustToMassNPerKg) {
     check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg",
-               "below " + format_number(kMinOsculatingThrustToMassNPerKg) +
-                   " N/kg only STRATEGY_MINIMUM_TIME is planned");
+               "below " + format_number(kMinPaperThrustToMassNPerKg) +
+                   " N/kg only STRATEGY_MINIMUM_TIME is planned (the other strategies fly every "
+                   "revolution: over the 20,000 of the revolution budget)");
   }
 }
 

@@ -396,8 +396,10 @@ TEST(AveragedTransfer, BadInputNamesTheField) {
   r.strategy = Strategy::kSpencerCulp;
   EXPECT_EQ(field_of(r), "initial_elliptical_orbit");
   TransferRequest low;
-  low.thrust_to_mass_n_per_kg = 1e-4;  // the paper's strategy at 1e-4 N/kg
+  low.thrust_to_mass_n_per_kg = 5e-5;  // the paper's strategy at 5e-5 N/kg
   EXPECT_EQ(field_of(low), "thrust_to_mass_n_per_kg");
+  low.thrust_to_mass_n_per_kg = 1e-4;
+  EXPECT_EQ(field_of(low), "");
   low.thrust_to_mass_n_per_kg = 5e-6;
   low.strategy = Strategy::kMinimumTime;
   EXPECT_EQ(field_of(low), "thrust_to_mass_n_per_kg");

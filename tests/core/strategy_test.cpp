@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <set>
 #include <string>
 
@@ -166,6 +168,40 @@ TEST(Strategies, MinimumPropellantPlansFlownFromTheirHistoriesReachTheirFinalOrb
     EXPECT_LT(std::abs(flown.semi_major_axis_km / plan->final_orbit.semi_major_axis_km - 1.0),
               5e-4)
         << c.level;
+  }
+}
+
+
+// Issue 9: the paper's strategy and minimum propellant below 1e-3 N/kg, down to
+// kMinPaperThrustToMassNPerKg, flown osculating (plan_transfer checks the orbit reached). As the
+// thrust falls the paper's strategy tends to its many-revolution limit: its Δv rises (longer
+// burns away from the apsides) by less at each step down. Measured: 6206.3, 6228.4, 6233.8 m/s
+// at 1e-3, 2e-4, 1e-4 N/kg; the planner's work 13,309 revolutions at 1e-4. Minimum propellant
+// costs no more than the paper's strategy there.
+TEST(Strategies, ThePaperStrategyFliesDownTo1e4NPerKg) {
+  double previous_dv = 0.0;
+  double previous_rise = std::numeric_limits<double>::infinity();
+  for (const double level : {1e-3, 2e-4, 1e-4}) {
+    TransferRequest r;
+    r.thrust_to_mass_n_per_kg = level;
+    auto plan = plan_transfer(r);
+    ASSERT_TRUE(plan.ok()) << level << ": " << plan.error().message;
+    const double dv = plan->effective_delta_v.total_mps;
+    std::printf("%g N/kg: %.1f m/s, %.1f d, %.0f revolutions\n", level, dv, plan->transfer_time_s / 86400.0,
+                plan->work.revolutions);
+    if (previous_dv > 0.0) {
+      EXPECT_GT(dv, previous_dv);
+      EXPECT_LT(dv - previous_dv, previous_rise);
+      previous_rise = dv - previous_dv;
+    }
+    if (level == 1e-4) {
+      TransferRequest m = r;
+      m.strategy = Strategy::kMinimumPropellant;
+      auto cheapest = plan_transfer(m);
+      ASSERT_TRUE(cheapest.ok()) << cheapest.error().message;
+      EXPECT_LE(cheapest->effective_delta_v.total_mps, dv);
+    }
+    previous_dv = dv;
   }
 }
 

@@ -207,7 +207,7 @@ INSTANTIATE_TEST_SUITE_P(
         PlanCase{"FidelityUnknown", [](auto& r) { r.set_fidelity(static_cast<v1::Fidelity>(9)); },
                  "fidelity"},
         PlanCase{"ElectricThrustForThePapersStrategy",
-                 [](auto& r) { r.set_thrust_to_mass_n_per_kg(1e-4); },
+                 [](auto& r) { r.set_thrust_to_mass_n_per_kg(5e-5); },
                  "thrust_to_mass_n_per_kg"},
         PlanCase{
             "FirstBurnPlacementUnknown",

@@ -27,10 +27,14 @@ inline constexpr double kPaperCoastRadiusRatio = 1.01;
 
 // Documented input ranges (validated by validate()).
 // Thrust-to-mass from 1e-5 N/kg (electric orbit raising) upward. Below
-// kMinOsculatingThrustToMassNPerKg only the averaged minimum-time planner flies (tens of
-// thousands of revolutions are beyond the osculating engine's revolution budget).
+// kMinOsculatingThrustToMassNPerKg minimum time flies the averaged optimum's steering (its
+// circular spiral's tail solve is hundreds of trial flights of thousands of revolutions).
 inline constexpr double kMinThrustToMassNPerKg = 1e-5;
 inline constexpr double kMinOsculatingThrustToMassNPerKg = 1e-3;
+// The paper's strategy and minimum propellant are flown osculating down to this: LEO to GEO at
+// 1e-4 N/kg is 13,309 revolutions (measured), 2/3 of the engine's default 20,000-revolution
+// budget, and the count grows as 1/T below it.
+inline constexpr double kMinPaperThrustToMassNPerKg = 1e-4;
 // Below this T/m0 the planner's automatic choice of fidelity for minimum time is the averaged
 // model (over 300 revolutions LEO to GEO); at and above it the osculating spiral, as before the
 // averaged fidelity existed, so every answer at those levels is unchanged.
