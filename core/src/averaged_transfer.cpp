@@ -100,7 +100,7 @@ EllipticalStartOrbit elliptical_orbit_of(const Equinoctial& el) {
 // The mean elements of `osculating` averaged over a coasting window of `window_s` under J2,
 // each less its secular drift (the first-order rates at the osculating elements; their error
 // is O(J2²)); the mean longitude unwrapped against that drift.
-std::optional<Equinoctial> averaged_over_coast(const engine::StateVector& osculating, double window_s) {
+Expected<Equinoctial> averaged_over_coast(const engine::StateVector& osculating, double window_s) {
   const Equinoctial el0 = engine::elements_of(osculating);
   const J2SecularRates secular = j2_secular_rates(el0);
   const double varpi_rate = secular.raan_rad_per_s + secular.argument_of_perigee_rad_per_s;
@@ -114,10 +114,8 @@ std::optional<Equinoctial> averaged_over_coast(const engine::StateVector& oscula
   settings.forces.j2 = kJ2Earth;
   std::vector<HistorySample> samples;
   engine::HistoryRecorder recorder(window_s / kMeanElementSamples, samples);
-  if (!engine::run_phase(coast, osculating, 0.0, {}, settings, {}, &recorder) ||
-      samples.size() < static_cast<std::size_t>(kMeanElementSamples)) {
-    return std::nullopt;
-  }
+  auto run = engine::run_phase(coast, osculating, 0.0, {}, settings, {}, &recorder);
+  if (!run) return run.error();
   Equinoctial mean{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int j = 0; j < kMeanElementSamples; ++j) {
     const HistorySample& sample = samples[static_cast<std::size_t>(j)];
@@ -139,18 +137,16 @@ std::optional<Equinoctial> averaged_over_coast(const engine::StateVector& oscula
 
 }  // namespace
 
-EllipticalStartOrbit averaged_start_orbit_of(const TransferRequest& request) {
+Expected<EllipticalStartOrbit> averaged_start_orbit_of(const TransferRequest& request) {
   if (!request.j2) return start_orbit_of(request);
   const engine::StateVector x0 = start_state_of(request);
   // The window is one anomalistic period of the mean orbit, where the short-period terms
   // return to their start: first the osculating orbit's period, then the mean one's.
-  std::optional<Equinoctial> mean = averaged_over_coast(x0, orbital_period_s(x0[0]));
-  if (mean) {
-    const double n = mean_motion_rad_per_s(mean->a_km) + j2_secular_rates(*mean).mean_anomaly_drift_rad_per_s;
-    mean = averaged_over_coast(x0, kTwoPi / n);
-  }
-  // A coast of one revolution from a validated orbit has no failure mode but a bug.
-  if (!mean) return start_orbit_of(request);
+  auto first = averaged_over_coast(x0, orbital_period_s(x0[0]));
+  if (!first) return first.error();
+  const double n = mean_motion_rad_per_s(first->a_km) + j2_secular_rates(*first).mean_anomaly_drift_rad_per_s;
+  auto mean = averaged_over_coast(x0, kTwoPi / n);
+  if (!mean) return mean.error();
   return elliptical_orbit_of(*mean);
 }
 
@@ -211,11 +207,14 @@ Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const 
   options.earth_shadow = request.earth_shadow;
   options.epoch_days_since_j2000_tt = request.epoch_days_since_j2000_tt.value_or(0.0);
   options.j2 = request.j2;
-  const EllipticalStartOrbit start = averaged_start_orbit_of(request);
-  const WarmStarts::Key key = WarmStarts::key_of(request, start);
+  const auto start = averaged_start_orbit_of(request);
+  if (!start) return start.error();
+  const WarmStarts::Key key = WarmStarts::key_of(request, *start);
   options.warm_start = warm_starts().find(key);
-  auto solution = solve_averaged_minimum_time(start, options, cancelled);
-  if (solution) warm_starts().store(key, solution->shooting_unknowns);
+  auto solution = solve_averaged_minimum_time(*start, options, cancelled);
+  if (!solution) return solution;
+  warm_starts().store(key, solution->shooting_unknowns);
+  solution->start_mean_longitude_rad = equinoctial_of(*start).lambda_rad;
   return solution;
 }
 
@@ -352,15 +351,14 @@ Arc arc_between(const AveragedTrajectory& trajectory, double exhaust_mps, ArcKin
 std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTransfer& solution) {
   const AveragedTrajectory& trajectory = solution.trajectory;
   const double end_s = solution.time_s;
-  // The averaged model's clock starts from its own (mean) start.
-  const Equinoctial start = equinoctial_of(averaged_start_orbit_of(request));
+  const Equinoctial start = engine::elements_of(start_state_of(request));
   const double exhaust_mps = kStandardGravityMps2 * request.specific_impulse_s;
   const auto arc = [&](ArcKind kind, double from_s, double to_s) {
     return arc_between(trajectory, exhaust_mps, kind, from_s, to_s);
   };
   std::vector<Arc> arcs;
   if (request.earth_shadow) {
-    const MeanLongitudeClock clock(trajectory, start.lambda_rad);
+    const MeanLongitudeClock clock(trajectory, solution.start_mean_longitude_rad);
     const double epoch_days = request.epoch_days_since_j2000_tt.value_or(0.0);
     double lit_from_s = 0.0;
     double t_s = 0.0;

@@ -305,10 +305,10 @@ constexpr double kBrouwerSecondOrderRel = 3e-2;
 
 TEST(AveragedTransfer, MeanStartOrbitUnderJ2IsBrouwersShortPeriodTerm) {
   TransferRequest r = electric(gto(6.0), 1e-4);
-  const EllipticalStartOrbit osculating = averaged_start_orbit_of(r);
+  const EllipticalStartOrbit osculating = averaged_start_orbit_of(r).value();
   EXPECT_EQ(osculating.perigee_radius_km, r.initial_elliptical_orbit->perigee_radius_km);  // two-body: as given
   r.j2 = true;
-  const EllipticalStartOrbit mean = averaged_start_orbit_of(r);
+  const EllipticalStartOrbit mean = averaged_start_orbit_of(r).value();
   const double a_osc = 0.5 * (osculating.perigee_radius_km + osculating.apogee_radius_km);
   const double a = 0.5 * (mean.perigee_radius_km + mean.apogee_radius_km);
   const double e = (mean.apogee_radius_km - mean.perigee_radius_km) / (mean.apogee_radius_km + mean.perigee_radius_km);
@@ -447,6 +447,25 @@ TEST(OsculatingJ2, ThePaperStrategyLandsAndItsNodeRegresses) {
               initial_rate_drift_deg);
   EXPECT_LT(node_deg, 0.1 * initial_rate_drift_deg);
   EXPECT_GT(node_deg, initial_rate_drift_deg);
+}
+
+
+// The paper's strategy with J2 plans 0.01 N/kg (9 days) and above; from 1e-3 N/kg (81 days)
+// down, J2 turns the apsides off the line of nodes, where its plane-change windows are placed,
+// and the plan is refused with the reason rather than flown off its target.
+TEST(OsculatingJ2, ThePaperStrategyWithJ2PlansDownTo1e2NPerKg) {
+  TransferRequest r;
+  r.j2 = true;
+  for (const double level : {0.1, 0.01}) {
+    r.thrust_to_mass_n_per_kg = level;
+    const TransferPlan plan = plan_or_fail(r);
+    EXPECT_GT(plan.transfer_time_s, 0.0) << level;
+  }
+  r.thrust_to_mass_n_per_kg = 1e-3;
+  const auto refused = plan_transfer(r);
+  ASSERT_FALSE(refused.ok());
+  std::printf("1e-3 N/kg with J2: %s\n", refused.error().message.c_str());
+  EXPECT_NE(refused.error().message.find("line of nodes"), std::string::npos);
 }
 
 }  // namespace

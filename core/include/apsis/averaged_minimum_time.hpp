@@ -105,6 +105,10 @@ struct AveragedTransfer {
   Equinoctial final_elements;
   // atan2(p, q) of the final pole: the node of the residual inclination (undefined at i = 0).
   double final_raan_deg = 0.0;
+  // The mean longitude at t = 0 of the orbit the solve started from, which the averaged model
+  // itself does not carry: the origin of the eclipses' clock (averaged_arcs). Set by
+  // solve_averaged.
+  double start_mean_longitude_rad = 0.0;
   // Scaled initial costates, conjugate to (a/a_T, h, k, p, q, m/m0) in τ = t f0 / V_T, with
   // |(λ_a, λ_h, λ_k, λ_p, λ_q)| = 1.
   Eigen::Matrix<double, 6, 1> initial_costates = Eigen::Matrix<double, 6, 1>::Zero();

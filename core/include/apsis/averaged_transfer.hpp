@@ -24,7 +24,8 @@ engine::StateVector start_state_of(const TransferRequest& request);
 // terms are periodic in the mean anomaly with zero mean, so this is the mean orbit to O(J2²).
 // At a 250 km GTO perigee the two differ by ~0.5 % in a, which moves the averaged optimum by
 // percents (the osculating flight from the same start: averaged_transfer_test).
-EllipticalStartOrbit averaged_start_orbit_of(const TransferRequest& request);
+// An error only if that coast fails (kCancelled never: it is not polled, one revolution).
+Expected<EllipticalStartOrbit> averaged_start_orbit_of(const TransferRequest& request);
 
 Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled);
 
