@@ -2,8 +2,8 @@
 // Δv, transfer time and averaged right-hand sides evaluated as counters. Cases: LEO 7000 km /
 // 28.5° → GEO at 1e-4 N/kg (two-body), GTO 250 × 35786 km / 6° → GEO at 1.5e-4 N/kg two-body,
 // and with shadow (epoch 2017-06-08) and J2. Goal (issue 9): under 100 ms each.
-// And a 64-level electric sweep through plan_transfer (BM_ElectricSweep64Levels), and the
-// paper's strategy and minimum propellant at 1e-4 N/kg (BM_OsculatingStrategyAt1e4).
+// And a 64-level electric sweep through plan_transfer (BM_ElectricSweep64Levels). The other
+// strategies at 1e-4 N/kg: strategy_bench.
 // Run: build/bench/apsis_averaged_bench
 #include <benchmark/benchmark.h>
 
@@ -57,36 +57,6 @@ void BM_AveragedMinimumTime(benchmark::State& state) {
   state.counters["rhs_evaluations"] = rhs;
 }
 BENCHMARK(BM_AveragedMinimumTime)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
-
-// The strategies other than minimum time at 1e-4 N/kg, LEO 7000 km / 28.5° → 42241 km, through
-// plan_transfer: flown osculating, every one of the ~13,000 revolutions, two-body. (The shadow
-// is refused for them; with J2 the paper's plane-change windows no longer meet the line of
-// nodes at this level, as J2 turns the apsides off the nodes over 800 days, and the plan is
-// refused saying so.)
-void BM_OsculatingStrategyAt1e4(benchmark::State& state) {
-  apsis::TransferRequest request;
-  request.thrust_to_mass_n_per_kg = 1e-4;
-  request.strategy = state.range(0) == 0 ? apsis::Strategy::kSpencerCulp : apsis::Strategy::kMinimumPropellant;
-  state.SetLabel(apsis::to_string(request.strategy));
-  double delta_v_mps = 0.0;
-  double time_days = 0.0;
-  double revolutions = 0.0;
-  for (auto _ : state) {
-    auto plan = apsis::plan_transfer(request);
-    if (!plan) {
-      state.SkipWithError(plan.error().message.c_str());
-      break;
-    }
-    delta_v_mps = plan->effective_delta_v.total_mps;
-    time_days = plan->transfer_time_s / 86400.0;
-    revolutions = plan->work.revolutions;
-    benchmark::DoNotOptimize(plan);
-  }
-  state.counters["delta_v_mps"] = delta_v_mps;
-  state.counters["transfer_time_d"] = time_days;
-  state.counters["revolutions_integrated"] = revolutions;
-}
-BENCHMARK(BM_OsculatingStrategyAt1e4)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 
 // Issue 9's sweep: 64 thrust levels from 1e-4 N/kg up (1 % apart) from the GTO to GEO through
 // plan_transfer on one core, as the service plans each level. The first level solves cold (each

@@ -1,5 +1,7 @@
-// Time per plan for each strategy at 1e5, 10, 1, 0.1, 0.01 and 1e-3 N/kg (the paper's orbits),
-// on one core, with the plan's Δv and transfer time as counters (README, "Which strategy").
+// Time per plan for each strategy at 1e5, 10, 1, 0.1, 0.01, 1e-3 and 1e-4 N/kg (the paper's
+// orbits), on one core, with the plan's Δv and transfer time as counters (README, "Which
+// strategy"). At 1e-4 N/kg the paper's strategy and minimum propellant fly every one of
+// ~13,000 revolutions; minimum time is the averaged model.
 // Goals (issue 8): minimum time under 50 ms, minimum propellant under 1 s at every level.
 // Run: build/bench/apsis_strategy_bench
 #include <benchmark/benchmark.h>
@@ -10,7 +12,7 @@
 
 namespace {
 
-constexpr double kLevelsNPerKg[] = {1e5, 10.0, 1.0, 0.1, 0.01, 1e-3};
+constexpr double kLevelsNPerKg[] = {1e5, 10.0, 1.0, 0.1, 0.01, 1e-3, 1e-4};
 constexpr apsis::Strategy kStrategies[] = {apsis::Strategy::kSpencerCulp,
                                            apsis::Strategy::kMinimumTime,
                                            apsis::Strategy::kMinimumPropellant};
@@ -38,7 +40,7 @@ void BM_Plan(benchmark::State& state) {
   state.counters["transfer_time_h"] = transfer_time_h;
 }
 BENCHMARK(BM_Plan)
-    ->ArgsProduct({{0, 1, 2}, {0, 1, 2, 3, 4, 5}})
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2, 3, 4, 5, 6}})
     ->ArgNames({"strategy", "level"})
     ->Unit(benchmark::kMillisecond);
 

@@ -220,7 +220,7 @@ Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const 
 
 Expected<TransferPlan> averaged_plan(const TransferRequest& request, const AveragedTransfer& solution) {
   TransferPlan plan;
-  plan.strategy = Strategy::kMinimumTime;
+  plan.strategy = request.strategy;
   plan.fidelity = Fidelity::kAveraged;
   plan.arcs = averaged_arcs(request, solution);
   plan.effective_delta_v.spiral_mps = solution.delta_v_mps;

@@ -162,6 +162,15 @@ Fidelity resolved_fidelity(const TransferRequest& request) {
       (many_revolutions || averaged_only || request.initial_elliptical_orbit)) {
     return Fidelity::kAveraged;
   }
+  // Many revolutions to an equatorial target: minimum propellant's families there are the
+  // paper's schedule and the minimum-time spiral, and the spiral (the averaged optimum) is the
+  // cheaper by ~10 % (5636 against 6234 m/s LEO to GEO at 1e-4 N/kg); its open-loop osculating
+  // flight misses the target's 0.01° (solve_minimum_propellant drops it), the averaged plan does
+  // not. The same with shadow or J2, which the paper's schedule does not fly there.
+  if (request.strategy == Strategy::kMinimumPropellant && many_revolutions &&
+      request.target_orbit.inclination_deg == 0.0) {
+    return Fidelity::kAveraged;
+  }
   return Fidelity::kOsculating;
 }
 

@@ -107,8 +107,10 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
       return;
   }
   const bool averaged = resolved_fidelity(request) == Fidelity::kAveraged;
-  if (averaged && request.strategy != Strategy::kMinimumTime) {
-    check.fail("fidelity", "the averaged model plans STRATEGY_MINIMUM_TIME only");
+  if (averaged && request.strategy != Strategy::kMinimumTime &&
+      !(request.strategy == Strategy::kMinimumPropellant && request.fidelity == Fidelity::kAutomatic)) {
+    check.fail("fidelity", "the averaged model plans STRATEGY_MINIMUM_TIME only (and minimum "
+                           "propellant's many-revolution spiral when the planner chooses)");
   }
   if (averaged && request.target_orbit.inclination_deg != 0.0) {
     check.fail("target_orbit.inclination_deg", "the averaged model plans to an equatorial target (0) only");

@@ -177,7 +177,7 @@ TEST(Strategies, MinimumPropellantPlansFlownFromTheirHistoriesReachTheirFinalOrb
 // thrust falls the paper's strategy tends to its many-revolution limit: its Δv rises (longer
 // burns away from the apsides) by less at each step down. Measured: 6206.3, 6228.4, 6233.8 m/s
 // at 1e-3, 2e-4, 1e-4 N/kg; the planner's work 13,309 revolutions at 1e-4. Minimum propellant
-// costs no more than the paper's strategy there.
+// there is the many-revolution spiral, cheaper than the paper's strategy.
 TEST(Strategies, ThePaperStrategyFliesDownTo1e4NPerKg) {
   double previous_dv = 0.0;
   double previous_rise = std::numeric_limits<double>::infinity();
@@ -199,7 +199,11 @@ TEST(Strategies, ThePaperStrategyFliesDownTo1e4NPerKg) {
       m.strategy = Strategy::kMinimumPropellant;
       auto cheapest = plan_transfer(m);
       ASSERT_TRUE(cheapest.ok()) << cheapest.error().message;
-      EXPECT_LE(cheapest->effective_delta_v.total_mps, dv);
+      // The many-revolution spiral (the averaged optimum, 5636.5 m/s), not the paper's schedule.
+      std::printf("minimum propellant: %.1f m/s, %s\n", cheapest->effective_delta_v.total_mps,
+                  to_string(cheapest->fidelity));
+      EXPECT_LT(cheapest->effective_delta_v.total_mps, dv);
+      EXPECT_EQ(cheapest->strategy, Strategy::kMinimumPropellant);
     }
     previous_dv = dv;
   }
