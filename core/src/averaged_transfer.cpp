@@ -77,8 +77,9 @@ engine::StateVector start_state_of(const TransferRequest& request) {
 namespace {
 
 // Samples of the coasting revolution that gives the mean start orbit, uniform in time: the
-// trapezoidal rule is spectrally accurate for the periodic short-period terms (their
-// harmonics up to the 4th of the mean anomaly at first order in J2, far below the 32nd).
+// trapezoidal rule is spectrally accurate for the periodic short-period terms. In the mean
+// anomaly their harmonics decay as ρ^k, ρ = e/(1 + √(1 − e²)) (0.43 for a GTO, 0.52 at
+// e = 0.82), so 64 samples alias at ρ^64 < 1e-17.
 constexpr int kMeanElementSamples = 64;
 
 EllipticalStartOrbit elliptical_orbit_of(const Equinoctial& el) {
@@ -116,6 +117,12 @@ Expected<Equinoctial> averaged_over_coast(const engine::StateVector& osculating,
   engine::HistoryRecorder recorder(window_s / kMeanElementSamples, samples);
   auto run = engine::run_phase(coast, osculating, 0.0, {}, settings, {}, &recorder);
   if (!run) return run.error();
+  if (samples.size() < static_cast<std::size_t>(kMeanElementSamples)) {
+    return Error{ErrorCode::kInternal,
+                 "the mean start orbit's coast recorded " + std::to_string(samples.size()) + " of " +
+                     std::to_string(kMeanElementSamples) + " samples",
+                 {}};
+  }
   Equinoctial mean{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int j = 0; j < kMeanElementSamples; ++j) {
     const HistorySample& sample = samples[static_cast<std::size_t>(j)];
