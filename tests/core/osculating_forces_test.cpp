@@ -133,11 +133,10 @@ TEST(J2Osculating, TwoBodyWithoutIt) {
 // geometry (shadow_arcs: the roots of a quadratic in cos F, sin F), the Sun held at the
 // eclipse's middle, converted to time by Kepler's equation.
 //
-// Tolerance: the Sun moves 0.041° an hour; over half an eclipse (at most 36 min) that moves a
-// boundary by at most r·0.0123° ≈ 9 km at GTO apogee, 2.5 s at the slowest speed of 3.6 km/s on
-// the shadow's wall there; the two boundaries move the same way, so the duration changes by
-// the difference only. kEclipseAgreementS bounds both.
-constexpr double kEclipseAgreementS = 2.0;
+// The Sun is taken at each boundary's own time, as the engine had it there (it moves 0.04° an
+// hour, seconds of a GTO boundary). What is left: the engine's event location (1e-14 of t) and
+// the orbit's motion under 1e-12 km/s² in an arc (mm), far below kEclipseAgreementS.
+constexpr double kEclipseAgreementS = 1e-3;
 constexpr double kGtoPerigeeKm = kEarthEquatorialRadiusKm + 250.0;
 constexpr double kGtoApogeeKm = kEarthEquatorialRadiusKm + 35786.0;
 
@@ -164,20 +163,25 @@ TEST(ShadowOsculating, EclipseArcsAreTheGeometricShadow) {
     if (arc.kind != ArcKind::kEclipse) continue;
     if (arc.start_time_s == 0.0 || arc.start_time_s + arc.duration_s >= run->t_s) continue;  // cut by the span
     ++eclipses;
-    const double mid_s = arc.start_time_s + 0.5 * arc.duration_s;
-    const Vector3 sun = sun_direction_eme2000(shadow.epoch_days_since_j2000_tt + mid_s / kSecondsPerDay);
-    const std::vector<LongitudeArc> geometric = shadow_arcs(arc.start.elements, sun, kEarthEquatorialRadiusKm);
-    ASSERT_EQ(geometric.size(), 1u);
+    // Each boundary from the geometry with the Sun where the engine had it at that boundary,
+    // as the time from the arc's start state along the two-body orbit.
     const double n = mean_motion_rad_per_s(a);
     const Equinoctial& at = arc.start.elements;
-    const double entry_m = mean_longitude_from_eccentric_rad(at.h, at.k, geometric[0].begin_rad);
-    const double exit_m = mean_longitude_from_eccentric_rad(at.h, at.k, geometric[0].end_rad);
-    const double geometric_duration_s = std::remainder(exit_m - entry_m, kTwoPi) / n;
-    const double entry_s = arc.start_time_s + std::remainder(entry_m - at.lambda_rad, kTwoPi) / n;
-    std::printf("eclipse at %.1f s: %.3f s, geometric %.3f s (entry %+.3f s)\n", arc.start_time_s, arc.duration_s,
-                geometric_duration_s, entry_s - arc.start_time_s);
-    EXPECT_NEAR(arc.duration_s, geometric_duration_s, kEclipseAgreementS);
+    auto boundary_s = [&](double sun_time_s, bool entry) {
+      const Vector3 sun = sun_direction_eme2000(shadow.epoch_days_since_j2000_tt + sun_time_s / kSecondsPerDay);
+      const std::vector<LongitudeArc> geometric = shadow_arcs(at, sun, kEarthEquatorialRadiusKm);
+      EXPECT_EQ(geometric.size(), 1u);
+      const double f = entry ? geometric.front().begin_rad : geometric.front().end_rad;
+      const double m = mean_longitude_from_eccentric_rad(at.h, at.k, f);
+      return arc.start_time_s + std::remainder(m - at.lambda_rad, kTwoPi) / n;
+    };
+    const double end_s = arc.start_time_s + arc.duration_s;
+    const double entry_s = boundary_s(arc.start_time_s, true);
+    const double exit_s = boundary_s(end_s, false);
+    std::printf("eclipse at %.1f s for %.3f s: geometric entry %+.2e s, exit %+.2e s\n", arc.start_time_s,
+                arc.duration_s, entry_s - arc.start_time_s, exit_s - end_s);
     EXPECT_NEAR(entry_s, arc.start_time_s, kEclipseAgreementS);
+    EXPECT_NEAR(exit_s, end_s, kEclipseAgreementS);
   }
   EXPECT_GE(eclipses, 2);
 }
