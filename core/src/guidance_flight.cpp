@@ -58,8 +58,14 @@ ArcState perturbed_start(const ArcState& start, const Perturbation& p) {
 namespace {
 
 SteeringLawKind law_for(Phase phase) {
-  return phase == Phase::kPlaneChange ? SteeringLawKind::kInclinationPitch
-                                      : SteeringLawKind::kEccentricityYaw;
+  switch (phase) {
+    case Phase::kFirstBurn:
+      return SteeringLawKind::kEccentricityYaw;
+    case Phase::kPlaneChange:
+      return SteeringLawKind::kInclinationPitch;
+    default:
+      return SteeringLawKind::kEccentricityYawHoldingApogee;
+  }
 }
 ReferenceDirection reference_for(Phase phase) {
   switch (phase) {
@@ -353,6 +359,25 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
   }
 }
 
+// A recircularization this close short of its planned start (eccentric anomaly) starts at once:
+// the start event of a coast begun on its own crossing would wait a revolution.
+constexpr double kRecircularizationStartSlackRad = 1e-9;
+
+// Coasts until the eccentric anomaly from apogee rises through `anomaly_rad` (in (−π, π)).
+PhaseSpec coast_to_anomaly_phase(Phase phase, double anomaly_rad) {
+  PhaseSpec spec;
+  spec.phase = phase;
+  spec.fire_at_start = false;
+  spec.end = EventDetector{[anomaly_rad](const OrbitPoint& pt) {
+                             return std::sin(anomaly_from_apogee_rad(pt.el,
+                                                                     pt.eccentric_longitude_rad) -
+                                             anomaly_rad);
+                           },
+                           Crossing::kRising,
+                           {}};
+  return spec;
+}
+
 std::vector<const GuidanceArc*> arcs_of(const GuidanceSet& set, Phase phase) {
   std::vector<const GuidanceArc*> out;
   for (const GuidanceArc& a : set.arcs) {
@@ -396,14 +421,23 @@ Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& 
   } else if (auto r = fly(engine::coast_to_apogee_phase(Phase::kRecircularization)); !r) {
     return r.error();
   }
-  const OrbitPoint after_plane = engine::orbit_point(ctx.x, ctx.t_s);
-  if (ev.plane_change_windows > 0 &&
-      std::abs(anomaly_from_apogee_rad(after_plane.el, after_plane.eccentric_longitude_rad)) >
-          ev.window_guard_half_width_rad + std::abs(ev.window_centre_offset_rad)) {
-    // An extra window aimed at a small remaining pole error can sit anywhere on the orbit; the
-    // recircularization starts from apogee as planned.
-    if (auto r = fly(engine::coast_to_apogee_phase(Phase::kRecircularization)); !r) {
-      return r.error();
+  if (ev.plane_change_windows > 0) {
+    // The recircularization starts where the plan's did: where its last window ended, past
+    // apogee by the window's centre offset plus its half-width. Its fitted e(Δv) was flown from
+    // there, and eq. 13 turns the planned rate into the apogee-holding yaw only at the planned
+    // orbit position: started from apogee instead (after an extra window aimed at a small pole
+    // error, which can sit anywhere on the orbit), the same rates lower the apogee (at 0.1 N/kg
+    // with issue 12's errors, by 195 km). A flight that is already between that point and the
+    // guard's edge (a window cut at its guard) starts there; one short of it (a pole reached
+    // early) or anywhere else coasts to it.
+    const double planned_start_rad = ev.window_centre_offset_rad + ev.window_half_width_rad;
+    const double latest_start_rad = ev.window_centre_offset_rad + ev.window_guard_half_width_rad;
+    const OrbitPoint pt = engine::orbit_point(ctx.x, ctx.t_s);
+    const double now_rad = anomaly_from_apogee_rad(pt.el, pt.eccentric_longitude_rad);
+    if (now_rad < planned_start_rad - kRecircularizationStartSlackRad || now_rad > latest_start_rad) {
+      if (auto r = fly(coast_to_anomaly_phase(Phase::kRecircularization, planned_start_rad)); !r) {
+        return r.error();
+      }
     }
   }
   if (eccentricity(engine::elements_of(ctx.x)) > ev.recircularization_stop_eccentricity) {

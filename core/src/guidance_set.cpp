@@ -33,6 +33,8 @@ const char* to_string(SteeringLawKind k) {
   switch (k) {
     case SteeringLawKind::kEccentricityYaw:
       return "eccentricity-yaw";
+    case SteeringLawKind::kEccentricityYawHoldingApogee:
+      return "eccentricity-yaw-holding-apogee";
     case SteeringLawKind::kInclinationPitch:
       return "inclination-pitch";
   }
@@ -54,42 +56,68 @@ Vector3 reference_direction(ReferenceDirection d, double normal_sign, const Equi
 
 namespace {
 
-// Minimizes J(x) = (f(x) − c)² + w²(x − x_ref)² on [lo, hi] by a safeguarded Newton descent from
-// x_ref: the exact second derivative where J is convex there, a bounded step along −J' where it
-// is not (x_ref can be a maximum of the rate term: normal thrust when less than the extremal rate
-// is asked for), and step halving until J decreases. So the result is the local minimizer in the
-// basin of the reference. f_at(x) returns (f, f', f''). A fixed number of iterations: no
-// allocation, bounded work per call.
+// A rate term of a law: the rate the thrust gives at angle x, per unit thrust acceleration,
+// A cos x + B sin x (eq. 13's R cos(α − φ), eq. 17's W sin β, the apogee rate), and the rate
+// commanded of it.
+struct RateTerm {
+  double a = 0.0;
+  double b = 0.0;
+  double command = 0.0;
+  double value(double x) const { return a * std::cos(x) + b * std::sin(x); }
+  double slope(double x) const { return -a * std::sin(x) + b * std::cos(x); }
+};
+
+// Minimizes J(x) = Σ_k (f_k(x) − c_k)² + w²(x − x_ref)² on [lo, hi] (f_k = terms[k].value, at
+// most two terms) by a safeguarded Newton descent from x_ref: the exact second derivative where
+// J is convex there, a bounded step along −J' where it is not (x_ref can be a maximum of a rate
+// term: normal thrust when less than the extremal rate is asked for), and step halving until J
+// decreases. So the result is the local minimizer in the basin of the reference. A fixed number
+// of iterations: no allocation, bounded work per call.
 //
-// The command is first limited to where J is convex at x_ref, J''(x_ref) ≥ kConvexMargin·2(f'² +
-// w²): beyond (a command well inside the extremum while x_ref sits on it), J has two minima
-// symmetric about x_ref and the one taken would flip with the sign of a vanishing gradient, so the
-// thrust would chatter between them. `clipped` says the command was limited there.
+// Each command is first limited to where its own term is convex at x_ref, (f_k − c_k) f_k'' ≥
+// −(1 − kConvexMargin)(f_k'² + w²/n) (n terms; f'' = −f for these terms), so that J''(x_ref) ≥
+// kConvexMargin·2(Σ f_k'² + w²): beyond (a command well inside the extremum while x_ref sits on
+// it), J has two minima symmetric about x_ref and the one taken would flip with the sign of a
+// vanishing gradient, so the thrust would chatter between them. `clipped` says a command was
+// limited there.
 constexpr double kConvexMargin = 0.1;
 
-template <typename F>
-double regularized_solve(F f_at, double c, double w, double x_ref, double lo, double hi,
-                         bool& clipped) {
+template <std::size_t N>
+double regularized_solve(std::array<RateTerm, N> terms, double w, double x_ref, double lo,
+                         double hi, bool& clipped) {
   constexpr double kMaxStepRad = 0.5;
   constexpr int kMaxHalvings = 40;
   const double w2 = w * w;
-  {
-    const std::array<double, 3> f = f_at(x_ref);
-    // J''/2 = f'² + (f − c) f'' + w² ≥ margin·(f'² + w²)  ⇔  (f − c) f'' ≥ −(1 − margin)(f'² + w²).
-    const double limit = -(1.0 - kConvexMargin) * (f[1] * f[1] + w2);
-    clipped = (f[0] - c) * f[2] < limit;
-    if (clipped) c = f[0] - limit / f[2];
+  clipped = false;
+  for (RateTerm& t : terms) {
+    const double f = t.value(x_ref);
+    const double fp = t.slope(x_ref);
+    const double curvature = -f;
+    const double limit = -(1.0 - kConvexMargin) * (fp * fp + w2 / static_cast<double>(N));
+    if ((f - t.command) * curvature < limit) {
+      clipped = true;
+      t.command = f - limit / curvature;
+    }
   }
   auto cost = [&](double x) {
-    const double r = f_at(x)[0] - c;
-    return r * r + w2 * (x - x_ref) * (x - x_ref);
+    double j = w2 * (x - x_ref) * (x - x_ref);
+    for (const RateTerm& t : terms) {
+      const double r = t.value(x) - t.command;
+      j += r * r;
+    }
+    return j;
   };
   double x = x_ref;
   double j = cost(x);
   for (int it = 0; it < kGuidanceSolverIterations; ++it) {
-    const std::array<double, 3> f = f_at(x);
-    const double grad = 2.0 * ((f[0] - c) * f[1] + w2 * (x - x_ref));
-    const double hess = 2.0 * (f[1] * f[1] + (f[0] - c) * f[2] + w2);
+    double grad = 2.0 * w2 * (x - x_ref);
+    double hess = 2.0 * w2;
+    for (const RateTerm& t : terms) {
+      const double f = t.value(x);
+      const double fp = t.slope(x);
+      grad += 2.0 * (f - t.command) * fp;
+      hess += 2.0 * (fp * fp - (f - t.command) * f);
+    }
     double step = hess > 0.0 ? -grad / hess : (grad > 0.0 ? -kMaxStepRad : kMaxStepRad);
     step = std::clamp(step, -kMaxStepRad, kMaxStepRad);
     double x_new = std::clamp(x + step, lo, hi);
@@ -152,7 +180,7 @@ GuidanceCommand evaluate_guidance(const GuidanceSet& set, const GuidanceArc& arc
   GuidanceCommand out{u_ref, AngleStatus::kSingular, fit.value, fit.per_delta_v * fit.accel_kmps2};
   if (!(accel_kmps2 > 0.0)) return out;
   const GaussMatrix m = gauss_matrix(el, big_f);
-  if (arc.law == SteeringLawKind::kEccentricityYaw) {
+  if (arc.law != SteeringLawKind::kInclinationPitch) {
     const double e = eccentricity(el);
     if (e < std::max(arc.reference_below_eccentricity, kGuidanceSingularEccentricity)) return out;
     // de/dt = a_T (R cos(α − φ) cos β + D sin β), β = 0 on these arcs.
@@ -160,18 +188,32 @@ GuidanceCommand evaluate_guidance(const GuidanceSet& set, const GuidanceArc& arc
     const double b_coef = (el.h * m(1, 1) + el.k * m(2, 1)) / e;
     const double r = std::hypot(a_coef, b_coef);
     if (r <= kGuidanceSingularLeverRatio * m.block<2, 2>(1, 0).norm()) return out;
-    const double phi = std::atan2(b_coef, a_coef);
-    const double c = commanded(arc, fit, e, accel_kmps2, r);
-    out.commanded_rate = c * accel_kmps2;
     const double yaw_ref = std::atan2(u_ref.y(), u_ref.x());
     bool clipped = false;
-    const double yaw = regularized_solve(
-        [&](double a) {
-          const double ca = std::cos(a - phi);
-          const double sa = std::sin(a - phi);
-          return std::array<double, 3>{r * ca, -r * sa, -r * ca};
-        },
-        c, arc.regularization * r, yaw_ref, yaw_ref - kPi, yaw_ref + kPi, clipped);
+    double c = 0.0;
+    double yaw = yaw_ref;
+    if (arc.law == SteeringLawKind::kEccentricityYaw) {
+      c = commanded(arc, fit, e, accel_kmps2, r);
+      yaw = regularized_solve(std::array<RateTerm, 1>{RateTerm{a_coef, b_coef, c}},
+                              arc.regularization * r, yaw_ref, yaw_ref - kPi, yaw_ref + kPi,
+                              clipped);
+    } else {
+      // Holding the apogee (see kEccentricityYawHoldingApogee): the fitted de/dΔv as commanded,
+      // and the apogee's rate in e's units, d(r_a)/dΔv / a = (1 + e) da/dΔv / a + de/dΔv,
+      // commanded to bring r_a back to the held radius in τ, bounded like the e correction.
+      c = fit.per_delta_v;
+      const double ra_km = el.a_km * (1.0 + e);
+      const double a_hold = m(0, 0) * (1.0 + e) / el.a_km + a_coef;
+      const double b_hold = m(0, 1) * (1.0 + e) / el.a_km + b_coef;
+      const double bound = arc.correction_fraction * std::hypot(a_hold, b_hold);
+      const double hold = std::clamp((set.events.target_apogee_radius_km - ra_km) /
+                                         (el.a_km * arc.time_constant_s * accel_kmps2),
+                                     -bound, bound);
+      yaw = regularized_solve(
+          std::array<RateTerm, 2>{RateTerm{a_coef, b_coef, c}, RateTerm{a_hold, b_hold, hold}},
+          arc.regularization * r, yaw_ref, yaw_ref - kPi, yaw_ref + kPi, clipped);
+    }
+    out.commanded_rate = c * accel_kmps2;
     out.u_fgw = thrust_direction(yaw, 0.0);
     out.status = std::abs(c) > r || clipped ? AngleStatus::kSaturated : AngleStatus::kSolved;
     return out;
@@ -195,12 +237,9 @@ GuidanceCommand evaluate_guidance(const GuidanceSet& set, const GuidanceArc& arc
   out.commanded_rate = c * accel_kmps2 * kDegPerRad;
   const double pitch_ref = std::copysign(kPi / 2.0, u_ref.z());
   bool clipped = false;
-  const double pitch = regularized_solve(
-      [&](double b) {
-        const double sb = std::sin(b);
-        return std::array<double, 3>{w * sb, w * std::cos(b), -w * sb};
-      },
-      c, arc.regularization * std::abs(w), pitch_ref, -kPi / 2.0, kPi / 2.0, clipped);
+  const double pitch =
+      regularized_solve(std::array<RateTerm, 1>{RateTerm{0.0, w, c}}, arc.regularization * std::abs(w),
+                        pitch_ref, -kPi / 2.0, kPi / 2.0, clipped);
   const Vector3 flight = max_semi_major_axis_rate_direction(el, big_f);
   out.u_fgw = thrust_direction(std::atan2(flight.y(), flight.x()), pitch);
   out.status =
@@ -300,9 +339,11 @@ std::vector<FieldViolation> validate(const GuidanceSet& set) {
       add(at + "reference_below_eccentricity", "must be in [0, 1)");
     }
     if (std::abs(a.normal_sign) != 1.0) add(at + "normal_sign", "must be 1 or -1");
-    const bool e_law = a.law == SteeringLawKind::kEccentricityYaw;
+    const bool e_law = a.law != SteeringLawKind::kInclinationPitch;
     const bool normal = a.reference == ReferenceDirection::kOrbitNormal;
-    if (e_law == normal) {
+    const bool holds_apogee = a.law == SteeringLawKind::kEccentricityYawHoldingApogee;
+    if (e_law == normal ||
+        (holds_apogee && a.reference != ReferenceDirection::kApogeeHolding)) {
       add(at + "reference", std::string("does not go with the law ") + to_string(a.law));
     }
   }
@@ -602,8 +643,9 @@ constexpr std::array<std::pair<const char*, Phase>, 4> kPhaseNames{{
     {"recircularization", Phase::kRecircularization},
     {"trim", Phase::kTrim},
 }};
-constexpr std::array<std::pair<const char*, SteeringLawKind>, 2> kLawNames{{
+constexpr std::array<std::pair<const char*, SteeringLawKind>, 3> kLawNames{{
     {"eccentricity-yaw", SteeringLawKind::kEccentricityYaw},
+    {"eccentricity-yaw-holding-apogee", SteeringLawKind::kEccentricityYawHoldingApogee},
     {"inclination-pitch", SteeringLawKind::kInclinationPitch},
 }};
 constexpr std::array<std::pair<const char*, ReferenceDirection>, 3> kReferenceNames{{

@@ -141,7 +141,10 @@ TEST_F(FitAgainstServerTest, PerturbedReplayHasBothLandingsAndExportsTheGuidance
       "assert d['format'] == 'apsis-guidance-set', d['format']\n"
       "for a in d['arcs']:\n"
       "    assert a['basis'] == 'fourier' and a['period_s'] > 0 and a['t1_s'] > a['t0_s']\n"
-      "    assert a['law'] in ('eccentricity-yaw', 'inclination-pitch')\n"
+      "    law = {'first-burn': 'eccentricity-yaw', 'plane-change': 'inclination-pitch',\n"
+      "           'recircularization': 'eccentricity-yaw-holding-apogee',\n"
+      "           'trim': 'eccentricity-yaw-holding-apogee'}[a['phase']]\n"
+      "    assert a['law'] == law, (a['phase'], a['law'])\n"
       "print(len(d['arcs']))\n";
   const auto parsed = run_process({APSIS_PYTHON3, "-c", script, path});
   ASSERT_EQ(parsed.exit_code, 0) << describe(parsed);

@@ -6,12 +6,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
 #include "apsis/client/paper.hpp"  // kPaperTable1: the eight levels (header only)
+#include "apsis/constants.hpp"
 #include "apsis/guidance_flight.hpp"
+#include "apsis/steering.hpp"
 
 namespace apsis {
 namespace {
@@ -24,6 +27,10 @@ constexpr int kSamplesPerArc = landing::kSamplesPerArc;
 constexpr double kToleranceModeMaxResidual = 1e-4;
 // The lowest level does not fly: see LowestLevel.FirstBurnIsBeyondThePaperCount.
 constexpr double kUnflownLevelNPerKg = 0.01;
+// Where an event on the anomaly is located: the engine brackets the crossing time to 1e-14
+// relative (about 1e-9 s at t ~ 1e5 s, i.e. 1e-13° of a 15-hour orbit); this bound, 1e-6°, is
+// that with the room of the elements' rounding (1e-16 relative of a, λ) to spare.
+constexpr double kEventAnomalyDeg = 1e-6;
 
 TransferRequest request_at(double thrust_to_mass) {
   TransferRequest request;
@@ -95,19 +102,19 @@ TEST_P(TrackedLanding, ToleranceModeLands) {
   expect_lands(GetParam(), tolerance_mode(), {}, "max-residual 1e-4");
 }
 
-// With the errors of issue 12 the levels from 1e5 to 1 N/kg land; 0.1 N/kg lands in i and e
-// but not in a (measured: Δi = 1.6e-4°, Δe = −3e-16, Δa = −212 km = −0.50 %): its first burn
-// (~10 revolutions, flown on the fitted rate without the correction, see guidance_set_from_fits)
-// ends at e 0.381 instead of 0.369, and the one recircularization burn flown from there (the
-// plan has five) does not hold the apogee. Not landed: left out of this test, stated in the
-// README.
+// With the errors of issue 12. At 0.1 N/kg the first burn (~10 revolutions, flown on the fitted
+// rate without the correction, see guidance_set_from_fits) ends at e 0.381 instead of 0.369 and
+// the plane change needs an extra window; the recircularization then starts where the plan's
+// did and holds the apogee (kEccentricityYawHoldingApogee). Before both, that level missed a by
+// −212 km (−0.50 %).
 class PerturbedLanding : public ::testing::TestWithParam<double> {};
 
 TEST_P(PerturbedLanding, PaperCountsLandWithEngineAndNavigationErrors) {
   expect_lands(GetParam(), paper_counts(), issue_perturbation(), "thrust-2 isp+2 1km 1m/s");
 }
 
-INSTANTIATE_TEST_SUITE_P(Table1, PerturbedLanding, ::testing::Values(1e5, 1e4, 1e3, 1e2, 1e1, 1.0));
+INSTANTIATE_TEST_SUITE_P(Table1, PerturbedLanding,
+                         ::testing::Values(1e5, 1e4, 1e3, 1e2, 1e1, 1.0, 0.1));
 
 TEST(LowestLevel, FirstBurnIsBeyondThePaperCount) {
   // Why 0.01 N/kg is not flown: its first burn is a 4-day spiral (348514 s, tens of
@@ -142,6 +149,52 @@ TEST(OpenLoop, ReplayWithTheSameErrorsMissesWhereTheTrackedGuidanceLands) {
   // A 2 % thrust deficit over fixed-time windows leaves ~2 % of the 28.5° plane change undone.
   EXPECT_GT(std::abs(r->final_inclination_error_deg), kLandInclinationDeg);
   expect_lands(1.0, paper_counts(), issue_perturbation(), "tracked, same errors");
+}
+
+TEST(HoldingApogee, RecircularizationOnEq13AloneMissesAWhereHoldingTheApogeeLands) {
+  // The mechanism of the 0.1 N/kg perturbed landing: the same set and errors, the
+  // recircularization and trim arcs flown once on eq. 13 alone (the e correction as on the other
+  // arcs) and once holding the apogee (the set as built).
+  constexpr double kLevel = 0.1;
+  const TransferRequest request = request_at(kLevel);
+  const TransferPlan& plan = plan_at(kLevel);
+  const auto fits = fit_transfer(request, plan, paper_counts());
+  ASSERT_TRUE(fits.ok()) << fits.error().message;
+  const auto set = guidance_set_from_fits(request, plan, *fits);
+  ASSERT_TRUE(set.ok()) << set.error().message;
+  GuidanceSet eq13_only = *set;
+  int switched = 0;
+  for (GuidanceArc& a : eq13_only.arcs) {
+    if (a.law == SteeringLawKind::kEccentricityYawHoldingApogee) {
+      a.law = SteeringLawKind::kEccentricityYaw;
+      ++switched;
+    }
+  }
+  ASSERT_GT(switched, 0);
+  const Perturbation p = issue_perturbation();
+  const ArcState start = perturbed_start(plan.arcs.front().start, p);
+  const auto held = fly_guidance_set(*set, start, plan.arcs.front().start_time_s, p);
+  const auto plain = fly_guidance_set(eq13_only, start, plan.arcs.front().start_time_s, p);
+  ASSERT_TRUE(held.ok()) << held.error().message;
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  const Landing h = landing_of(plan, *held);
+  const Landing q = landing_of(plan, *plain);
+  std::printf("0.1 N/kg with errors: da holding %+.4g km, eq. 13 alone %+.4g km\n",
+              h.semi_major_axis_error_km, q.semi_major_axis_error_km);
+  EXPECT_GT(std::abs(q.semi_major_axis_relative_error), kLandSemiMajorAxisRelative);
+  EXPECT_LT(std::abs(h.semi_major_axis_relative_error), kLandSemiMajorAxisRelative);
+  // This flight's plane change needed an extra window away from apogee; its recircularization
+  // still starts where the plan's did, where the last planned window ended.
+  ASSERT_GT(held->fitted_burns + held->unfitted_burns, 6);
+  const auto first_recircularization =
+      std::find_if(held->arcs.begin(), held->arcs.end(),
+                   [](const Arc& a) { return a.kind == ArcKind::kRecircularize; });
+  ASSERT_NE(first_recircularization, held->arcs.end());
+  const Equinoctial& el = first_recircularization->start.elements;
+  const double planned_start_deg =
+      plan.plane_change.centre_offset_deg + plan.plane_change.half_window_deg;
+  EXPECT_NEAR(anomaly_from_apogee_rad(el, eccentric_longitude_rad(el)) * kDegPerRad,
+              planned_start_deg, kEventAnomalyDeg);
 }
 
 TEST(Perturbation, OutOfRangeIsRejectedNamingTheField) {

@@ -193,5 +193,19 @@ TEST(GuidanceSet, MissingOrInvalidFieldsAreNamed) {
             "arcs[0].coefficients");
 }
 
+TEST(GuidanceSet, HoldingApogeeLawNeedsTheApogeeHoldingReference) {
+  GuidanceSet set = at_1_n_per_kg().set;
+  std::size_t j = 0;
+  while (j < set.arcs.size() && set.arcs[j].law != SteeringLawKind::kEccentricityYawHoldingApogee) ++j;
+  ASSERT_LT(j, set.arcs.size());
+  set.arcs[j].reference = ReferenceDirection::kFlightDirection;
+  const auto v = validate(set);
+  ASSERT_FALSE(v.empty());
+  EXPECT_EQ(v.front().field, "arcs[" + std::to_string(j) + "].reference");
+  const auto r = guidance_set_from_json(to_json(set));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().violations.front().field, "arcs[" + std::to_string(j) + "].reference");
+}
+
 }  // namespace
 }  // namespace apsis

@@ -13,7 +13,8 @@ namespace apsis {
 namespace {
 
 // Tighter than the landing so that the recircularization needs more than a handful of
-// terms (at the 0.01° / 1e-3 / 0.1 % it needs 7, the plane change 1, the first burn 1).
+// terms (at the 0.01° / 1e-3 / 0.1 % every arc lands with 1: the burns end on events and
+// the recircularization holds the apogee by feedback; measured 39 here).
 constexpr LandingTolerance kTight{1e-6, 1e-9, 1e-7, {}, {}};
 
 struct UplinkCase {

@@ -10,7 +10,9 @@
 // them (apogee radius reached, eccentricity reached), not at the fitted end time; plane-change
 // windows stop when the plane has turned to its planned end-of-window pole (see GuidanceEvents).
 // A phase that needs more burns than the set has flies the extra ones on the reference direction
-// (counted in unfitted_burns).
+// (counted in unfitted_burns). The recircularization starts where the plan's did, where the last
+// planned window ended, coasting there when the plane change ended elsewhere (its fitted e(Δv)
+// was flown from there).
 //
 // Where the law is inside a burn: the velocity gained since the burn started (see
 // evaluate_guidance), what an accelerometer integrates. The engine's steering sees the state, not

@@ -87,6 +87,22 @@ const char* to_string(ReferenceDirection d);
 enum class SteeringLawKind {
   kEccentricityYaw,   // eq. 13 (regularized), pitch 0
   kInclinationPitch,  // eq. 17 (regularized), in-plane part along the flight direction
+  // Eq. 13 with the apogee held (recircularization and trim arcs), pitch 0: the yaw minimizes
+  //   J(α) = (R cos(α − φ) − C)² + (ρ(α) − D)² + (κR)²(α − α_ref)²,
+  // C the fitted de/dΔv (no e correction), ρ(α) = d(r_a)/dΔv / a the apogee's rate in e's units
+  // and D = sat((r_a,held − r_a)/(a·τ·a_T)), |D| ≤ σ·max|ρ|, r_a,held =
+  // events.target_apogee_radius_km (the plan holds the apogee the first burn reached). Why: these
+  // arcs fly next to eq. 13's double root, where a few per cent of rate error (a flight that left
+  // the first burn at another e, or at another point of the orbit) turns the yaw by tenths of a
+  // radian off the apogee-holding direction, and the apogee walks: at 0.1 N/kg with issue 12's
+  // errors, 160 to 925 km, against 42 km allowed (0.1 % in a). The measured error the fitted
+  // history implies there is the apogee's, r_a − r_a,held (the plan holds it constant), not e's
+  // (e is planned against Δv along the planned orbit, and the phase ends on e anyway). Equal
+  // weights: in e's units an apogee-rate error and an e-rate error move a and e by the same
+  // relative amount, and the landing tolerance is the same on both (1e-3). On the plan both
+  // residuals vanish at the same yaw (the fit is of an apogee-holding flight), so the nominal
+  // flight is eq. 13's.
+  kEccentricityYawHoldingApogee,
 };
 const char* to_string(SteeringLawKind k);
 
