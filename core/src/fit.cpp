@@ -114,6 +114,24 @@ class Ledger {
   std::int64_t spent_ = 0;
 };
 
+}  // namespace
+
+RequestLedger::RequestLedger(FitControl control) : control_(std::move(control)) {}
+
+FitControl RequestLedger::remaining() {
+  FitControl c = control_;
+  if (control_.budget.max_request_work) {
+    c.budget.max_request_work = *control_.budget.max_request_work - spent_;
+  }
+  c.on_work = [this](const WorkReport& report) {
+    spent_ += report.solve_work;
+    if (control_.on_work) control_.on_work(report);
+  };
+  return c;
+}
+
+namespace {
+
 // Phase θ = 2π(t − t0)/period of the Fourier basis.
 double fourier_phase(double t0_s, double period_s, double t_s) {
   return 2.0 * kPi * (t_s - t0_s) / period_s;

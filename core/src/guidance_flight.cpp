@@ -264,6 +264,8 @@ struct FlightContext {
   engine::Propulsion propulsion;  // the flown (true) engine
   engine::IntegratorSettings settings;
   const CancelCheck& cancelled;
+  const WorkObserver& on_work;
+  PlanningWork work;  // settings.work points here
   GuidedFlight& out;
   Tally tally;
   StateVector x;
@@ -329,8 +331,10 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
       }
     }
     const double eta0 = ctx.x[6];
+    const std::int64_t steps_before = ctx.work.integrator_steps;
     auto run = engine::run_phase(spec, ctx.x, ctx.t_s, ctx.propulsion, ctx.settings, ctx.cancelled,
                                  nullptr);
+    if (ctx.on_work) ctx.on_work(WorkReport{0, 0, ctx.work.integrator_steps - steps_before});
     if (!run) return run.error();
     ctx.out.arcs.insert(ctx.out.arcs.end(), run->arcs.begin(), run->arcs.end());
     ctx.x = run->x;
@@ -390,7 +394,8 @@ std::vector<const GuidanceArc*> arcs_of(const GuidanceSet& set, Phase phase) {
 
 Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& start,
                                         double start_time_s, const Perturbation& p,
-                                        const CancelCheck& cancelled) {
+                                        const CancelCheck& cancelled,
+                                        const WorkObserver& on_work) {
   if (auto v = validate(set); !v.empty()) return invalid_arguments(std::move(v));
   if (auto v = validate(p); !v.empty()) return invalid_arguments(std::move(v));
   GuidedFlight out;
@@ -402,10 +407,13 @@ Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& 
                     engine::Propulsion{thrust, exhaust},
                     {},
                     cancelled,
+                    on_work,
+                    {},
                     out,
                     {},
                     engine::make_state(start.elements, start.mass_ratio),
                     start_time_s};
+  ctx.settings.work = &ctx.work;
   const GuidanceEvents& ev = set.events;
   auto fly = [&](const PhaseSpec& spec) -> Expected<bool> {
     return fly_phase(ctx, spec, arcs_of(set, spec.phase));
@@ -455,6 +463,7 @@ Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& 
       return r.error();
     }
   }
+  out.integrator_steps = ctx.work.integrator_steps;
   out.final_elements = engine::elements_of(ctx.x);
   out.final_mass_ratio = ctx.x[6];
   out.transfer_time_s = ctx.t_s - start_time_s;
@@ -490,7 +499,7 @@ Expected<TrackedReplay> tracked_replay(const TransferRequest& request, const Tra
   if (!set) return set.error();
   const Arc& first = plan.arcs.front();
   auto flight = fly_guidance_set(*set, perturbed_start(first.start, p), first.start_time_s, p,
-                                 control.cancelled);
+                                 control.cancelled, control.on_work);
   if (!flight) return flight.error();
   TrackedReplay out;
   out.fits = *std::move(fits);
@@ -517,12 +526,12 @@ bool lands(const Landing& l, const LandingTolerance& tol) {
 
 Expected<Landing> guided_landing(const TransferRequest& request, const TransferPlan& plan,
                                  const std::vector<ArcFit>& fits, const Perturbation& p,
-                                 const CancelCheck& cancelled) {
+                                 const FitControl& control) {
   auto set = guidance_set_from_fits(request, plan, fits);
   if (!set) return set.error();
   const Arc& first = plan.arcs.front();
-  auto flight =
-      fly_guidance_set(*set, perturbed_start(first.start, p), first.start_time_s, p, cancelled);
+  auto flight = fly_guidance_set(*set, perturbed_start(first.start, p), first.start_time_s, p,
+                                 control.cancelled, control.on_work);
   if (!flight) return flight.error();
   return landing_of(plan, *flight);
 }
@@ -532,7 +541,10 @@ Expected<std::vector<UplinkArc>> smallest_uplink(const TransferRequest& request,
                                                  const TransferFitOptions& base,
                                                  const LandingTolerance& tol, const Perturbation& p,
                                                  const FitControl& control) {
-  auto fits = fit_transfer(request, plan, base, control);
+  // The whole search is one request: its refits are held to what is left of the per-request
+  // budget after the base fits and the refits before them.
+  RequestLedger ledger(control);
+  auto fits = fit_transfer(request, plan, base, ledger.remaining());
   if (!fits) return fits.error();
   std::vector<UplinkArc> out;
   for (std::size_t j = 0; j < fits->size(); ++j) {
@@ -555,12 +567,17 @@ Expected<std::vector<UplinkArc>> smallest_uplink(const TransferRequest& request,
       FitOptions o;
       o.basis = arc.fit.basis;
       o.coefficients = count;
-      auto refit = fit_history(samples->t_s, samples->values, o, control);
+      auto refit = fit_history(samples->t_s, samples->values, o, ledger.remaining());
       if (!refit) return refit.error();
       std::vector<ArcFit> trial = *fits;
       trial[j].fit = *std::move(refit);
       ++u.flights;
-      return guided_landing(request, plan, trial, p, control.cancelled);
+      FitControl flight_control = control;
+      flight_control.on_work = [&](const WorkReport& report) {
+        u.flight_steps += report.replay_steps;
+        if (control.on_work) control.on_work(report);
+      };
+      return guided_landing(request, plan, trial, p, flight_control);
     };
     int lo = 0;  // index below which no count is known to land
     int hi = fourier ? (arc.fit.count() - 1) / 2 : arc.fit.count() - 1;

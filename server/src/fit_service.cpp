@@ -56,7 +56,7 @@ FitControl fit_control(const CancelCheck& cancelled, const FitBudget& budget,
 // The guidance set of the fits, its JSON when asked, and with a replay its tracked flight.
 std::optional<Error> add_guidance(const TransferRequest& request, FitResult& result,
                                   const Perturbation& perturbation, bool tracked, bool json,
-                                  const CancelCheck& cancelled) {
+                                  const FitControl& control) {
   if (!tracked && !json) return std::nullopt;
   auto set = guidance_set_from_fits(request, result.plan, result.fits);
   if (!set.ok()) return set.error();
@@ -64,17 +64,19 @@ std::optional<Error> add_guidance(const TransferRequest& request, FitResult& res
   if (!tracked) return std::nullopt;
   const Arc& first = result.plan.arcs.front();
   auto flight = fly_guidance_set(*set, perturbed_start(first.start, perturbation),
-                                 first.start_time_s, perturbation, cancelled);
+                                 first.start_time_s, perturbation, control.cancelled,
+                                 control.on_work);
   if (!flight.ok()) return flight.error();
   result.tracked = std::move(*flight);
   return std::nullopt;
 }
 
 // Plans, fits, (optionally) replays and searches for the smallest uplink; each stage sees the
-// stop signal through `cancelled` (the search through control.cancelled, the same signal, polled
-// between its flights and inside them). Every solve, the search's refits too, is counted by
-// `control` and held to its per-solve budgets; its flights' integrator steps are not counted
-// (core's smallest_uplink flies them with the stop signal only).
+// stop signal through `cancelled` (the fits and flights through control.cancelled, the same
+// signal, polled between solves and inside flights). The stages are one request of `control`:
+// every solve (the search's refits too) is held to the per-solve budgets and to what the stages
+// before it left of the per-request budget, and every solve and integrator step (the replays',
+// the tracked flight's, the search's flights') is counted.
 Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& request,
                                  const TransferFitOptions& options, Replay replay,
                                  const Perturbation& perturbation, bool guidance_json,
@@ -86,28 +88,29 @@ Expected<FitResult> plan_and_fit(const Planner& planner, const TransferRequest& 
   FitResult result;
   result.plan = std::move(*plan);
   if (cancelled()) return stopped;
+  RequestLedger ledger(control);
   if (replay == Replay::kYes) {
     ReplayOptions replay_options;
     replay_options.fits = options;
     replay_options.perturbation = perturbation;
-    auto replayed = replay_transfer(request, result.plan, replay_options, control);
+    auto replayed = replay_transfer(request, result.plan, replay_options, ledger.remaining());
     if (!replayed.ok()) return map_fit_error(replayed.error());
     result.fits = replayed->fits;
     result.replay = std::move(*replayed);
   } else {
-    auto fits = fit_transfer(result.plan, options, control);
+    auto fits = fit_transfer(result.plan, options, ledger.remaining());
     if (!fits.ok()) return map_fit_error(fits.error());
     result.fits = std::move(*fits);
   }
   if (auto e = add_guidance(request, result, perturbation, replay == Replay::kYes, guidance_json,
-                            cancelled)) {
+                            ledger.remaining())) {
     return map_fit_error(*e);
   }
   if (uplink == Uplink::kYes) {
     // Core refits the arcs at `options` itself (the upper end of each arc's search): its
     // smallest_uplink takes the fit options, not fits.
     auto arcs = smallest_uplink(request, result.plan, options, kSmallestUplinkLanding,
-                                perturbation, control);
+                                perturbation, ledger.remaining());
     if (!arcs.ok()) return map_fit_error(arcs.error());
     result.smallest_uplink = std::move(*arcs);
   }

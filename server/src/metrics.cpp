@@ -153,7 +153,7 @@ std::vector<prometheus::MetricFamily> ServiceCollectable::Collect() const {
                 MetricType::Counter, count(work_.cancel_polls_after_stop)),
       one_value("apsis_fit_solves_total", "Least-squares solves of the Fourier fitter.",
                 MetricType::Counter, count(work_.fit_solves)),
-      one_value("apsis_replay_steps_total", "Integrator steps of guidance replays.",
+      one_value("apsis_replay_steps_total", "Integrator steps of guidance replays and guided flights.",
                 MetricType::Counter, count(work_.replay_steps)),
   };
 }

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <string>
 
 #include "apsis/guidance_flight.hpp"
 #include "guidance_landing.hpp"
@@ -123,6 +125,48 @@ TEST(SmallestUplink, ACostBoundRefusesALandingByDetour) {
                          std::abs(free_cost.landing.transfer_time_relative_error) >= 0.05;
   }
   EXPECT_TRUE(any_detour_refused);
+}
+
+TEST(SmallestUplink, EveryFlightsStepsAndEveryRefitAreCounted) {
+  const UplinkCase& s = at_1_n_per_kg();
+  WorkReport total;
+  FitControl control;
+  control.on_work = [&](const WorkReport& r) {
+    total.solves += r.solves;
+    total.solve_work += r.solve_work;
+    total.replay_steps += r.replay_steps;
+  };
+  const auto uplink = smallest_uplink(s.request, s.plan, s.base, LandingTolerance{}, {}, control);
+  ASSERT_TRUE(uplink.ok()) << uplink.error().message;
+  std::int64_t steps = 0;
+  int flights = 0;
+  for (const UplinkArc& u : *uplink) {
+    EXPECT_GT(u.flight_steps, u.flights) << u.arc_index;  // a flight is many steps
+    steps += u.flight_steps;
+    flights += u.flights;
+  }
+  std::printf("%d flights, %lld steps, %lld solves\n", flights, static_cast<long long>(steps),
+              static_cast<long long>(total.solves));
+  EXPECT_EQ(total.replay_steps, steps);
+  // The base fits (one per arc) and one refit per flight.
+  EXPECT_EQ(total.solves, static_cast<std::int64_t>(uplink->size()) + flights);
+}
+
+TEST(SmallestUplink, RefitsAreHeldToWhatTheBaseFitsLeftOfTheRequestBudget) {
+  // A per-request budget the base fits fit in, with less than one more recircularization fit to
+  // spare: the search's first refit of that size is refused, naming the request budget.
+  const UplinkCase& s = at_1_n_per_kg();
+  std::int64_t base_work = 0;
+  FitControl measure;
+  measure.on_work = [&](const WorkReport& r) { base_work += r.solve_work; };
+  ASSERT_TRUE(fit_transfer(s.request, s.plan, s.base, measure).ok());
+  FitControl control;
+  control.budget.max_request_work = base_work + 1;
+  const auto uplink = smallest_uplink(s.request, s.plan, s.base, LandingTolerance{}, {}, control);
+  ASSERT_FALSE(uplink.ok());
+  EXPECT_EQ(uplink.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_NE(uplink.error().message.find("per-request budget"), std::string::npos)
+      << uplink.error().message;
 }
 
 }  // namespace

@@ -198,8 +198,8 @@ TEST(FitControlHistory, PerturbedReplayReportsOpenLoopAndTrackedLandingsAndTheGu
 }
 
 // The smallest-uplink search's upper count on every phase: the paper's plane-change count, small
-// enough that the search's refits and flights at 1 N/kg take seconds (core's uplink test finds 7
-// on the recircularization and 1 on the other phases at the tolerance).
+// enough that the search's refits and flights at 1 N/kg take seconds (core's uplink test finds 1
+// on every phase at the tolerance).
 constexpr int kUplinkBaseCount = kPaperPlaneChangeCoefficients;
 
 v1::FitControlHistoryRequest uplink_request() {
@@ -274,6 +274,37 @@ TEST(FitControlHistory, ClientCancelStopsTheSmallestUplinkSearch) {
   // Refits after the cancel: at most the one under way when it came (the search polls the stop
   // signal before each refit and flight).
   EXPECT_LE(work->fit_solves_after_stop.load(), 1);
+}
+
+TEST(FitControlHistory, SmallestUplinkFlightsAreCountedAndItsRefitsShareTheRequestBudget) {
+  // Counted: the fits alone fly nothing; the search's guided flights are integrator steps.
+  ServiceOptions counting;
+  const std::shared_ptr<WorkCounters> counted = counting.work;
+  TestServer c(std::move(counting));
+  v1::FitControlHistoryRequest fit_only = uplink_request();
+  fit_only.set_find_smallest_uplink(false);
+  v1::FitControlHistoryResponse fitted;
+  ASSERT_TRUE(call(c, fit_only, &fitted).ok());
+  EXPECT_EQ(counted->replay_steps.load(), 0);
+  const std::int64_t fit_work = counted->fit_work.load();
+  ASSERT_GT(fit_work, 0);
+  v1::FitControlHistoryResponse searched;
+  ASSERT_TRUE(call(c, uplink_request(), &searched).ok());
+  std::int64_t flights = 0;
+  for (const v1::UplinkArc& u : searched.smallest_uplink()) flights += u.guided_flights();
+  EXPECT_GT(counted->replay_steps.load(), flights);  // every flight is many steps
+
+  // Shared: a per-request budget the fits fit in, but not the search's own fits on top of them.
+  ServiceOptions options;
+  options.fit_budget.max_request_work = fit_work + 1;
+  TestServer t(std::move(options));
+  v1::FitControlHistoryResponse fits_within;
+  ASSERT_TRUE(call(t, fit_only, &fits_within).ok());
+  v1::FitControlHistoryResponse refused;
+  const grpc::Status status = call(t, uplink_request(), &refused);
+  EXPECT_FALSE(status.ok());
+  EXPECT_NE(status.error_message().find("per-request budget"), std::string::npos)
+      << status.error_message();
 }
 
 TEST(FitControlHistory, RejectsAPerturbationOutOfRangeNamingTheField) {

@@ -116,6 +116,24 @@ struct FitControl {
   WorkObserver on_work;
 };
 
+// One request made of several calls that take a FitControl (fits, refits, flights): each call
+// gets `control` with the per-request budget less the solve work the calls before it reported,
+// and everything reported is passed on to control.on_work. Not copyable: the controls it hands
+// out report to it.
+class RequestLedger {
+ public:
+  explicit RequestLedger(FitControl control);
+  RequestLedger(const RequestLedger&) = delete;
+  RequestLedger& operator=(const RequestLedger&) = delete;
+  // The control for the next call.
+  [[nodiscard]] FitControl remaining();
+  [[nodiscard]] std::int64_t solve_work_spent() const { return spent_; }
+
+ private:
+  FitControl control_;
+  std::int64_t spent_ = 0;
+};
+
 // The work and memory of one solve of `samples` × `coefficients`.
 std::int64_t fit_solve_work(std::int64_t samples, int coefficients);
 std::int64_t fit_solve_bytes(std::int64_t samples, int coefficients, LeastSquaresSolver solver);

@@ -56,6 +56,7 @@ struct GuidedFlight {
   double delta_v_mps = 0.0;  // c_true·ln(η0/η1) summed over the burns
   int fitted_burns = 0;
   int unfitted_burns = 0;
+  std::int64_t integrator_steps = 0;  // Dormand-Prince steps of the whole flight
   // Law evaluations (every right-hand side and event evaluation on fitted burns) by status.
   std::int64_t solved_evaluations = 0;
   std::int64_t saturated_evaluations = 0;
@@ -64,10 +65,12 @@ struct GuidedFlight {
 
 // Flies the set from `start` (plan time `start_time_s`) with the engine perturbed by `p` (its
 // thrust and Isp errors; the initial-state error is the caller's, see perturbed_start). The stop
-// signal is polled by the engine and between burns.
+// signal is polled by the engine and between burns; `on_work` receives the integrator steps of
+// every engine run as it ends (WorkReport::replay_steps), a stopped or failed flight's included.
 Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& start,
                                         double start_time_s, const Perturbation& p,
-                                        const CancelCheck& cancelled = {});
+                                        const CancelCheck& cancelled = {},
+                                        const WorkObserver& on_work = {});
 
 // Landing errors (flown − planned) of a flight.
 struct Landing {
@@ -121,6 +124,7 @@ struct UplinkArc {
   double compression_ratio = 0.0;  // samples / coefficients
   Landing landing;                 // of the flight at that count
   int flights = 0;                 // guided flights the search flew for this arc
+  std::int64_t flight_steps = 0;   // their integrator steps
 };
 
 // Per fitted arc, the fewest coefficients (same basis; Fourier counts odd) whose guided flight
@@ -129,16 +133,19 @@ struct UplinkArc {
 // flown at its count of `base`. The count is searched by
 // bisection over [1, base count] assuming that landing, once reached, stays reached as the count
 // grows (the brute-force scan of the test checks it on one arc); the count found is verified to
-// land. The stop signal is polled between flights.
+// land. The stop signal is polled between flights and inside them. The search is one request of
+// `control`: its refits are held to what the base fits and the refits before them left of the
+// per-request budget, and every flight's integrator steps go to control.on_work.
 Expected<std::vector<UplinkArc>> smallest_uplink(const TransferRequest& request,
                                                  const TransferPlan& plan,
                                                  const TransferFitOptions& base,
                                                  const LandingTolerance& tol, const Perturbation& p,
                                                  const FitControl& control = {});
 
-// The landing of the plan flown with `fits` (a helper of the search, public for its test).
+// The landing of the plan flown with `fits` (a helper of the search, public for its test); the
+// flight polls control.cancelled and reports its steps to control.on_work.
 Expected<Landing> guided_landing(const TransferRequest& request, const TransferPlan& plan,
                                  const std::vector<ArcFit>& fits, const Perturbation& p,
-                                 const CancelCheck& cancelled = {});
+                                 const FitControl& control = {});
 
 }  // namespace apsis
