@@ -78,7 +78,42 @@ ReferenceDirection reference_for(Phase phase) {
   }
 }
 
+// κ for an arc: kGuidanceRegularization, or more where the fit's own rate error would turn the
+// yaw (pitch) by more than kFitRateAngleErrorRad. The regularized solve turns the angle by at
+// most δ/(2κ) for a rate error δ relative to the lever (guidance_set.hpp), so κ ≥ δ/(2·bound).
+// δ: a fit whose values are within max_residual has its rate within ω·max_residual, ω the
+// highest angular frequency of the basis (Bernstein's inequality for a trigonometric
+// polynomial of K harmonics over the period P: ω = 2πK/P; Markov's for a polynomial of degree
+// n − 1 over the span T: ω = 2(n − 1)²/T), over the largest rate the thrust gives there: a_T·2/v
+// for e (along-track thrust, de/dt = 2 a_T cos ν / v at e → 0), a_T/v for i in degrees per
+// radian (normal thrust at the node, di/dt = a_T r cos u / h), v the circular speed at the arc's
+// start. At the paper's counts from 1e5 to 0.1 N/kg this leaves κ = 0.25 (δ ≤ 1e-5); at 0.01 N/kg
+// the 317-term fit of the 4-day first burn (max residual 7.7e-4 in e) raises it: there eq. 13
+// flown on the fit turned the yaw back and forth against the real e.
+double regularization_for(const ArcFit& f, const ArcState& start, double accel0_kmps2) {
+  const int n = f.fit.count();
+  const double span_s = f.fit.t1_s - f.fit.t0_s;
+  double omega = 0.0;
+  if (f.fit.basis == FitBasis::kFourier) {
+    omega = f.fit.period_s > 0.0 ? 2.0 * kPi * ((n - 1) / 2) / f.fit.period_s : 0.0;
+  } else if (span_s > 0.0) {
+    omega = 2.0 * (n - 1) * (n - 1) / span_s;
+  }
+  const double speed_kmps = std::sqrt(kMuEarthKm3PerS2 / start.elements.a_km);
+  const double accel_kmps2 = accel0_kmps2 / start.mass_ratio;
+  const double largest_rate = f.phase == Phase::kPlaneChange
+                                  ? accel_kmps2 / speed_kmps * kDegPerRad
+                                  : 2.0 * accel_kmps2 / speed_kmps;
+  const double relative_rate_error = omega * f.fit.max_residual / largest_rate;
+  return std::max(kGuidanceRegularization, relative_rate_error / (2.0 * kFitRateAngleErrorRad));
+}
+
 }  // namespace
+
+int plane_change_window_budget(int planned_windows, double eccentricity) {
+  const double off_apogee = (1.0 + eccentricity) / (1.0 - eccentricity);
+  return static_cast<int>(std::ceil(planned_windows * off_apogee)) + kMaxExtraPlaneChangeWindows;
+}
 
 Expected<GuidanceSet> guidance_set_from_fits(const TransferRequest& request,
                                              const TransferPlan& plan,
@@ -140,6 +175,7 @@ Expected<GuidanceSet> guidance_set_from_fits(const TransferRequest& request,
     if (f.fit.t1_s - f.fit.t0_s > orbital_period_s(start.elements.a_km)) {
       a.correction_fraction = 0.0;
     }
+    a.regularization = regularization_for(f, start, request.thrust_to_mass_n_per_kg / 1000.0);
     set.arcs.push_back(std::move(a));
   }
   if (auto v = validate(set); !v.empty()) return invalid_arguments(std::move(v));
@@ -280,6 +316,8 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
   int burns = 0;
   const ReferenceDirection fallback = reference_for(base.phase);
   WindowAim window{};
+  const int window_budget =
+      plane_change_window_budget(ev.plane_change_windows, eccentricity(engine::elements_of(ctx.x)));
   for (;;) {
     if (ctx.cancelled && ctx.cancelled()) {
       return Error{ErrorCode::kCancelled, "guided flight cancelled", {}};
@@ -347,16 +385,16 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
                  (base.end_after_burns && burns >= *base.end_after_burns);
     if (base.phase == Phase::kPlaneChange) {
       // The plane change ends when the pole has reached its final planned position, after the
-      // planned windows or up to kMaxExtraPlaneChangeWindows more (a thrust deficit, or an
-      // apogee moved off the node by the flown first burn, leaves the plane short).
+      // planned windows or up to the window budget (a thrust deficit, or an apogee moved off the
+      // node by the flown first burn, leaves the plane short).
       // Reached: within kPoleReachedDeg of the final pole (the window's own stop only says the
       // pole got there along the direction it was aimed; a turned apsides line leaves an error
       // across it, which an extra window aimed at it removes).
       const Equinoctial el = engine::elements_of(ctx.x);
       const double miss = std::hypot(el.p - ev.window_end_p.back(), el.q - ev.window_end_q.back());
       const bool reached = 2.0 * std::atan(miss) < kPoleReachedDeg * kRadPerDeg;
-      ended = firing && ((burns >= ev.plane_change_windows && reached) ||
-                         burns >= ev.plane_change_windows + kMaxExtraPlaneChangeWindows);
+      ended = firing &&
+              ((burns >= ev.plane_change_windows && reached) || burns >= window_budget);
     }
     if (ended) return true;
     firing = !firing;

@@ -25,8 +25,11 @@ constexpr double kLandSemiMajorAxisRelative = landing::kSemiMajorAxisRelative;
 constexpr int kSamplesPerArc = landing::kSamplesPerArc;
 // Tolerance mode of `apsis fit --max-residual 1e-4`.
 constexpr double kToleranceModeMaxResidual = 1e-4;
-// The lowest level does not fly: see LowestLevel.FirstBurnIsBeyondThePaperCount.
-constexpr double kUnflownLevelNPerKg = 0.01;
+// The lowest level: its first burn is a 4-day spiral (see LowestLevel).
+constexpr double kLowestLevelNPerKg = 0.01;
+// In tolerance mode that spiral needs more samples than kSamplesPerArc: at 1126 the best Fourier
+// fit reaches 2.3e-4 in e (1025 coefficients), at 4000 the search meets 1e-4 with 1409.
+constexpr int kLowestLevelToleranceSamplesPerArc = 4000;
 // Where an event on the anomaly is located: the engine brackets the crossing time to 1e-14
 // relative (about 1e-9 s at t ~ 1e5 s, i.e. 1e-13° of a 15-hour orbit); this bound, 1e-6°, is
 // that with the room of the elements' rounding (1e-16 relative of a, λ) to spare.
@@ -55,7 +58,7 @@ TransferFitOptions paper_counts() {
   return o;
 }
 
-TransferFitOptions tolerance_mode() {
+TransferFitOptions tolerance_mode(double level) {
   FitOptions f;
   f.basis = FitBasis::kFourier;
   f.max_residual = kToleranceModeMaxResidual;
@@ -63,7 +66,8 @@ TransferFitOptions tolerance_mode() {
   o.first_burn = f;
   o.plane_change = f;
   o.recircularization = f;
-  o.samples_per_arc = kSamplesPerArc;
+  o.samples_per_arc =
+      level == kLowestLevelNPerKg ? kLowestLevelToleranceSamplesPerArc : kSamplesPerArc;
   return o;
 }
 
@@ -99,14 +103,16 @@ class TrackedLanding : public ::testing::TestWithParam<double> {};
 TEST_P(TrackedLanding, PaperCountsLand) { expect_lands(GetParam(), paper_counts(), {}, "paper"); }
 
 TEST_P(TrackedLanding, ToleranceModeLands) {
-  expect_lands(GetParam(), tolerance_mode(), {}, "max-residual 1e-4");
+  expect_lands(GetParam(), tolerance_mode(GetParam()), {}, "max-residual 1e-4");
 }
 
 // With the errors of issue 12. At 0.1 N/kg the first burn (~10 revolutions, flown on the fitted
 // rate without the correction, see guidance_set_from_fits) ends at e 0.381 instead of 0.369 and
 // the plane change needs an extra window; the recircularization then starts where the plan's
 // did and holds the apogee (kEccentricityYawHoldingApogee). Before both, that level missed a by
-// −212 km (−0.50 %).
+// −212 km (−0.50 %). At 0.01 N/kg the spiral ends with its line of apsides turned ~140° off the
+// node, the windows fall near perigee and the plane change needs 8 windows for the planned 5
+// (plane_change_window_budget).
 class PerturbedLanding : public ::testing::TestWithParam<double> {};
 
 TEST_P(PerturbedLanding, PaperCountsLandWithEngineAndNavigationErrors) {
@@ -114,22 +120,37 @@ TEST_P(PerturbedLanding, PaperCountsLandWithEngineAndNavigationErrors) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Table1, PerturbedLanding,
-                         ::testing::Values(1e5, 1e4, 1e3, 1e2, 1e1, 1.0, 0.1));
+                         ::testing::Values(1e5, 1e4, 1e3, 1e2, 1e1, 1.0, 0.1, 0.01));
 
-TEST(LowestLevel, FirstBurnIsBeyondThePaperCount) {
-  // Why 0.01 N/kg is not flown: its first burn is a 4-day spiral (348514 s, tens of
-  // revolutions, e oscillating every revolution); the paper's 317 terms fit it only to ~7.7e-4
-  // in e, and eq. 13 flown on that fit turns the yaw back and forth against the real e (the
-  // integrator's steps collapse: > 320000 steps for part of the first burn against ~1800 for the
-  // whole transfer on the reference law). The fit residual is the check.
-  const TransferRequest request = request_at(kUnflownLevelNPerKg);
-  TransferFitOptions o = paper_counts();
-  o.plane_change.reset();
-  o.recircularization.reset();
-  const auto fits = fit_transfer(request, plan_at(kUnflownLevelNPerKg), o);
+TEST(LowestLevel, PaperCountFitsTheSpiralPoorlySoItsLawLeansOnTheReference) {
+  // The lowest level's first burn is a 4-day spiral (348514 s, tens of revolutions, e oscillating
+  // every revolution); the paper's 317 terms fit it only to ~7.7e-4 in e. Flown on eq. 13 with
+  // κ = 0.25 that fit turned the yaw back and forth against the real e (the integrator's steps
+  // collapsed: minutes per flight, and the first burn 13 % long). The set raises that arc's κ
+  // from the fit's own rate error (regularization_for), and only that arc's: every better fit
+  // keeps kGuidanceRegularization.
+  const TransferRequest request = request_at(kLowestLevelNPerKg);
+  const auto fits = fit_transfer(request, plan_at(kLowestLevelNPerKg), paper_counts());
   ASSERT_TRUE(fits.ok()) << fits.error().message;
-  ASSERT_EQ(fits->size(), 1u);
+  ASSERT_GT(fits->size(), 1u);
   EXPECT_GT(fits->front().fit.max_residual, kToleranceModeMaxResidual);
+  const auto set = guidance_set_from_fits(request, plan_at(kLowestLevelNPerKg), *fits);
+  ASSERT_TRUE(set.ok()) << set.error().message;
+  ASSERT_EQ(set->arcs.front().phase, Phase::kFirstBurn);
+  std::printf("0.01 N/kg first burn: max residual %.3g, kappa %.3g\n",
+              fits->front().fit.max_residual, set->arcs.front().regularization);
+  EXPECT_GT(set->arcs.front().regularization, kGuidanceRegularization);
+  for (std::size_t j = 1; j < set->arcs.size(); ++j) {
+    EXPECT_EQ(set->arcs[j].regularization, kGuidanceRegularization) << j;
+  }
+  for (double level : {1e5, 1.0, 0.1}) {
+    const TransferRequest r = request_at(level);
+    const auto f = fit_transfer(r, plan_at(level), paper_counts());
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    const auto g = guidance_set_from_fits(r, plan_at(level), *f);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    for (const GuidanceArc& a : g->arcs) EXPECT_EQ(a.regularization, kGuidanceRegularization);
+  }
 }
 
 TEST(OpenLoop, ReplayWithTheSameErrorsMissesWhereTheTrackedGuidanceLands) {
@@ -227,10 +248,7 @@ TEST(Perturbation, InitialStateErrorMovesPositionAndVelocityByTheStatedAmounts) 
 
 std::vector<double> paper_levels() {
   std::vector<double> out;
-  for (const auto& row : client::kPaperTable1) {
-    if (row.thrust_to_mass_n_per_kg != kUnflownLevelNPerKg)
-      out.push_back(row.thrust_to_mass_n_per_kg);
-  }
+  for (const auto& row : client::kPaperTable1) out.push_back(row.thrust_to_mass_n_per_kg);
   return out;
 }
 

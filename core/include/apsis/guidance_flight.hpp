@@ -33,17 +33,30 @@
 namespace apsis {
 
 // The guidance set of a plan and its fits (fit_transfer): per fitted arc its coefficients and law,
-// τ = kTrackingTimeFraction × the arc's planned duration; the events from the request and plan.
+// τ = kTrackingTimeFraction × the arc's planned duration, κ = kGuidanceRegularization or more
+// where the fit's own rate error would turn the angle by more than kFitRateAngleErrorRad; the
+// events from the request and plan.
 // kInvalidArgument when the plan is not the paper's strategy (no such phases to fly).
 // A plane-change window may run this much past its planned half-width before its guard stops it
 // (a window is cut where normal thrust still turns the plane efficiently: past ~1.1 the lever
-// cos(u) falls and further from apogee it changes sign); the plane change then flies up to
-// kMaxExtraPlaneChangeWindows more windows until the pole is reached.
+// cos(u) falls and further from apogee it changes sign); the plane change then flies more
+// windows until the pole is reached, at most plane_change_window_budget in all.
 inline constexpr double kWindowGuardFactor = 1.1;
 inline constexpr int kMaxExtraPlaneChangeWindows = 2;
+// The windows a plane change may fly: the planned n, each of which may fall as far off apogee as
+// perigee (the flown first burn ends with the line of apsides turned away from the node: at
+// 0.01 N/kg with issue 12's errors by ~140°, the 4-day spiral sets its apsides where e grew, late
+// in the burn), where normal thrust turns the pole by r/h, (1 − e)/(1 + e) of what it does at
+// apogee, so n·(1 + e)/(1 − e) windows, rounded up, plus kMaxExtraPlaneChangeWindows for a pole
+// error left across the aimed direction. `e`: where the plane change begins.
+int plane_change_window_budget(int planned_windows, double eccentricity);
 // The plane change is done when the pole is within this of its final planned position (a tenth of
 // the landing tolerance on i).
 inline constexpr double kPoleReachedDeg = 1e-3;
+// The angle error a fit's own rate error may cause on its arc (see regularization_for in
+// guidance_flight.cpp, which raises κ to hold it): 0.01 rad costs 5e-5 of the thrust along the
+// planned direction.
+inline constexpr double kFitRateAngleErrorRad = 0.01;
 Expected<GuidanceSet> guidance_set_from_fits(const TransferRequest& request,
                                              const TransferPlan& plan,
                                              const std::vector<ArcFit>& fits);

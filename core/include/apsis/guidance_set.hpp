@@ -33,7 +33,8 @@
 // solved by a safeguarded Newton descent from α_ref (kGuidanceSolverIterations steps at most; the
 // local minimizer in the reference's basin). Its sensitivity is bounded, |dα/dC| ≤ 1/(2κR), for
 // every C: a relative rate error δ turns the yaw by at most δ/(2κ) (κ = kGuidanceRegularization
-// = 0.25: 2δ instead of √(2δ), i.e. 2e-5 rad instead of 4.5e-3 rad for δ = 1e-5). Why 0.25: at a
+// = 0.25, the default; guidance_set_from_fits raises an arc's where its fit is poor: 2δ instead of
+// √(2δ), i.e. 2e-5 rad instead of 4.5e-3 rad for δ = 1e-5). Why 0.25: at a
 // reference on the extremum (apogee-holding thrust at apogee is exactly the extremum of de/dt)
 // J is convex at α_ref as long as the commanded rate is within κ²R of the extremal one; beyond,
 // J has two minima symmetric about α_ref and the chosen one would flip with the sign of a
