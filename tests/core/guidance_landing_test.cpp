@@ -153,24 +153,37 @@ TEST(LowestLevel, PaperCountFitsTheSpiralPoorlySoItsLawLeansOnTheReference) {
   }
 }
 
-TEST(OpenLoop, ReplayWithTheSameErrorsMissesWhereTheTrackedGuidanceLands) {
-  // The open-loop replay (guidance_replay.cpp: the plan's schedule in time, eqs. 13/17 without
-  // feedback) with the same errors at 1 N/kg, beside the tracked flight.
-  TransferRequest request = request_at(1.0);
-  request.history_step_s = 1.0;
+// The open-loop replay (guidance_replay.cpp: the plan's schedule in time, eqs. 13/17 without
+// feedback) with the same errors, beside the tracked flight, at the levels it can fly: its
+// schedule is the plan's history, which at 1e5 and 1e4 N/kg has no sample in the milliseconds of
+// the plane-change burn at any step the history cap allows; at 0.01 N/kg the replay of its
+// history takes too long for the test suite.
+constexpr double kOpenLoopHistorySamples = 100000;  // half the history cap
+
+class OpenLoop : public ::testing::TestWithParam<double> {};
+
+TEST_P(OpenLoop, ReplayWithTheSameErrorsMissesWhereTheTrackedGuidanceLands) {
+  const double level = GetParam();
+  TransferRequest request = request_at(level);
+  request.history_step_s =
+      std::max(1.0, plan_at(level).transfer_time_s / kOpenLoopHistorySamples);
   auto plan = plan_transfer(request);
   ASSERT_TRUE(plan.ok()) << plan.error().message;
   ReplayOptions open;
+  open.fits = paper_counts();  // fitted as the tracked flight's, the schedule from the history
   open.perturbation = issue_perturbation();
   const auto r = replay_transfer(request, *plan, open);
   ASSERT_TRUE(r.ok()) << r.error().message;
-  std::printf("open loop 1 N/kg with errors: da %+.4g km (%+.2e) de %+.2e di %+.2e deg dv %+.4g\n",
-              r->final_semi_major_axis_error_km, r->final_semi_major_axis_relative_error,
+  std::printf("%-10g open loop with errors      da %+.4g km (%+.2e) de %+.2e di %+.2e deg dv %+.4g\n",
+              level, r->final_semi_major_axis_error_km, r->final_semi_major_axis_relative_error,
               r->final_eccentricity_error, r->final_inclination_error_deg, r->delta_v_error_mps);
-  // A 2 % thrust deficit over fixed-time windows leaves ~2 % of the 28.5° plane change undone.
+  // A 2 % thrust deficit over fixed-time windows leaves ~2 % or more of the 28.5° plane change
+  // undone.
   EXPECT_GT(std::abs(r->final_inclination_error_deg), kLandInclinationDeg);
-  expect_lands(1.0, paper_counts(), issue_perturbation(), "tracked, same errors");
+  expect_lands(level, paper_counts(), issue_perturbation(), "tracked, same errors");
 }
+
+INSTANTIATE_TEST_SUITE_P(Table1, OpenLoop, ::testing::Values(1e3, 1e2, 1e1, 1.0, 0.1));
 
 TEST(HoldingApogee, RecircularizationOnEq13AloneMissesAWhereHoldingTheApogeeLands) {
   // The mechanism of the 0.1 N/kg perturbed landing: the same set and errors, the
