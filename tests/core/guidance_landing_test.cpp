@@ -87,10 +87,11 @@ void expect_lands(double level, const TransferFitOptions& fits, const Perturbati
   ASSERT_TRUE(r.ok()) << level << " N/kg " << label << ": " << r.error().message;
   const Landing& l = r->landing;
   std::printf(
-      "%-10g %-26s da %+.4g km (%+.2e) de %+.2e di %+.2e deg dv %+.4g m/s burns %d+%d "
-      "saturated %lld\n",
+      "%-10g %-26s da %+.4g km (%+.2e) de %+.2e di %+.2e deg dv %+.4g m/s dt %+.0f s "
+      "burns %d+%d saturated %lld\n",
       level, label, l.semi_major_axis_error_km, l.semi_major_axis_relative_error,
-      l.eccentricity_error, l.inclination_error_deg, l.delta_v_error_mps, r->flight.fitted_burns,
+      l.eccentricity_error, l.inclination_error_deg, l.delta_v_error_mps,
+      l.transfer_time_error_s, r->flight.fitted_burns,
       r->flight.unfitted_burns, static_cast<long long>(r->flight.saturated_evaluations));
   EXPECT_LT(std::abs(l.inclination_error_deg), kLandInclinationDeg) << level << " " << label;
   EXPECT_LT(std::abs(l.eccentricity_error), kLandEccentricity) << level << " " << label;
