@@ -127,7 +127,7 @@ TEST(LowestLevel, PaperCountFitsTheSpiralPoorlySoItsLawLeansOnTheReference) {
   // The lowest level's first burn is a 4-day spiral (348514 s, tens of revolutions, e oscillating
   // every revolution); the paper's 317 terms fit it only to ~7.7e-4 in e. Flown on eq. 13 with
   // κ = 0.25 that fit turned the yaw back and forth against the real e (the integrator's steps
-  // collapsed: minutes per flight, and the first burn 13 % long). The set raises that arc's κ
+  // collapsed: > 320000 steps for part of the first burn). The set raises that arc's κ
   // from the fit's own rate error (regularization_for), and only that arc's: every better fit
   // keeps kGuidanceRegularization.
   const TransferRequest request = request_at(kLowestLevelNPerKg);
