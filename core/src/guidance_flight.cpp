@@ -405,21 +405,6 @@ Expected<bool> fly_phase(FlightContext& ctx, const PhaseSpec& base,
 // the start event of a coast begun on its own crossing would wait a revolution.
 constexpr double kRecircularizationStartSlackRad = 1e-9;
 
-// Coasts until the eccentric anomaly from apogee rises through `anomaly_rad` (in (−π, π)).
-PhaseSpec coast_to_anomaly_phase(Phase phase, double anomaly_rad) {
-  PhaseSpec spec;
-  spec.phase = phase;
-  spec.fire_at_start = false;
-  spec.end = EventDetector{[anomaly_rad](const OrbitPoint& pt) {
-                             return std::sin(anomaly_from_apogee_rad(pt.el,
-                                                                     pt.eccentric_longitude_rad) -
-                                             anomaly_rad);
-                           },
-                           Crossing::kRising,
-                           {}};
-  return spec;
-}
-
 std::vector<const GuidanceArc*> arcs_of(const GuidanceSet& set, Phase phase) {
   std::vector<const GuidanceArc*> out;
   for (const GuidanceArc& a : set.arcs) {
@@ -481,7 +466,9 @@ Expected<GuidedFlight> fly_guidance_set(const GuidanceSet& set, const ArcState& 
     const OrbitPoint pt = engine::orbit_point(ctx.x, ctx.t_s);
     const double now_rad = anomaly_from_apogee_rad(pt.el, pt.eccentric_longitude_rad);
     if (now_rad < planned_start_rad - kRecircularizationStartSlackRad || now_rad > latest_start_rad) {
-      if (auto r = fly(coast_to_anomaly_phase(Phase::kRecircularization, planned_start_rad)); !r) {
+      if (auto r =
+              fly(engine::coast_to_anomaly_phase(Phase::kRecircularization, planned_start_rad));
+          !r) {
         return r.error();
       }
     }

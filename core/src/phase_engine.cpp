@@ -407,15 +407,18 @@ Expected<PhaseRun> fly(const Schedule& schedule, const Propulsion& propulsion,
   return flown;
 }
 
-PhaseSpec coast_to_apogee_phase(Phase phase) {
+PhaseSpec coast_to_apogee_phase(Phase phase) { return coast_to_anomaly_phase(phase, 0.0); }
+
+PhaseSpec coast_to_anomaly_phase(Phase phase, double anomaly_rad) {
   PhaseSpec spec;
   spec.phase = phase;
   spec.fire_at_start = false;
-  // The eccentric anomaly from apogee rises through zero at apogee (and jumps from π to −π at
-  // perigee, where the sine falls): sin of it rising through zero is the apogee passage.
-  spec.end = EventDetector{[](const OrbitPoint& pt) {
+  // The eccentric anomaly from apogee rises through `anomaly_rad` there (and jumps from π to −π
+  // at perigee, where the sine falls): sin of the difference rising through zero is the passage.
+  spec.end = EventDetector{[anomaly_rad](const OrbitPoint& pt) {
                              return std::sin(anomaly_from_apogee_rad(pt.el,
-                                                                     pt.eccentric_longitude_rad));
+                                                                     pt.eccentric_longitude_rad) -
+                                             anomaly_rad);
                            },
                            Crossing::kRising,
                            {}};

@@ -181,5 +181,8 @@ Expected<PhaseRun> fly(const Schedule& schedule, const Propulsion& propulsion,
 
 // A phase that coasts until the spacecraft reaches the osculating apogee.
 PhaseSpec coast_to_apogee_phase(Phase phase);
+// A phase that coasts until the eccentric anomaly from apogee rises through `anomaly_rad` (in
+// (−π, π); 0 is the apogee).
+PhaseSpec coast_to_anomaly_phase(Phase phase, double anomaly_rad);
 
 }  // namespace apsis::engine
