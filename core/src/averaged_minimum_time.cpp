@@ -29,13 +29,13 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
-#include <unsupported/Eigen/NonLinearOptimization>
 #include <utility>
 
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/sun.hpp"
 #include "format_number.hpp"
+#include "shooting.hpp"
 
 namespace apsis {
 
@@ -232,66 +232,27 @@ class Problem {
 // Shooting unknowns: λ_x(0) (5), τ_f, λ_η(0) (with shadow only).
 using Unknowns = Eigen::VectorXd;
 
-struct ShootingFunctor {
-  using Scalar = double;
-  Problem* problem;
-  bool with_mass_costate;
-  int values() const { return with_mass_costate ? 7 : 6; }
-  int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
-    out.resize(values());
-    const double mass_costate = with_mass_costate ? z[6] : 0.0;
-    const Problem::Flight flight = problem->fly(problem->initial_state(z.head<5>(), mass_costate), z[5]);
+using ShootingResult = shooting::Result;
+
+// Residuals: a/a_T − 1, h, k, p, q at τ_f, |λ_x(0)|² − 1 and, with shadow, λ_η(τ_f).
+ShootingResult shoot(Problem& problem, Eigen::VectorXd& z) {
+  const bool with_mass_costate = z.size() == 7;
+  auto residual = [&problem, with_mass_costate](const Eigen::VectorXd& x, Eigen::VectorXd& out) {
+    out.resize(x.size());
+    const double mass_costate = with_mass_costate ? x[6] : 0.0;
+    const Problem::Flight flight = problem.fly(problem.initial_state(x.head<5>(), mass_costate), x[5]);
     if (!flight.ok) {
       out.setConstant(kFailedResidual);
-      return 0;
+      return;
     }
     const State& y = flight.end;
     out[0] = y[0] - 1.0;
     out.segment<4>(1) = y.segment<4>(1);
-    out[5] = z.head<5>().squaredNorm() - 1.0;
+    out[5] = x.head<5>().squaredNorm() - 1.0;
     if (with_mass_costate) out[6] = y[11];
-    return 0;
-  }
-  // Forward differences with steps relative to max(1, |z_j|): the unknowns are O(1) by
-  // construction (unit costates, τ_f ~ Δv/V_T), and a component that sits at zero (λ_h, λ_k of a
-  // circular start) needs a step that is not relative to its own rounding noise.
-  int df(const Eigen::VectorXd& z, Eigen::MatrixXd& jac) const {
-    Eigen::VectorXd f0;
-    (*this)(z, f0);
-    jac.resize(values(), z.size());
-    for (Eigen::Index j = 0; j < z.size(); ++j) {
-      Eigen::VectorXd zp = z;
-      const double step = kJacobianStep * std::max(1.0, std::abs(z[j]));
-      zp[j] += step;
-      Eigen::VectorXd fp;
-      (*this)(zp, fp);
-      jac.col(j) = (fp - f0) / step;
-    }
-    return 0;
-  }
-};
-
-struct ShootingResult {
-  bool converged;
-  double residual;
-};
-
-ShootingResult shoot(Problem& problem, Unknowns& z) {
-  ShootingFunctor functor{&problem, z.size() == 7};
-  Eigen::HybridNonLinearSolver<ShootingFunctor> solver(functor);
-  solver.parameters.xtol = 1e-12;
-  solver.parameters.maxfev = kMaxTrajectoriesPerSolve;
-  // Stepped by hand to stop at the residual goal: the method's own test (the step below xtol)
-  // is not reached once integration noise dominates the residual, and it would then spend its
-  // whole budget there.
-  auto status = solver.solveInit(z);
-  double residual = solver.fvec.cwiseAbs().maxCoeff();
-  while (status == Eigen::HybridNonLinearSolverSpace::Running && !(residual < kShootingTol) &&
-         !problem.over_budget()) {
-    status = solver.solveOneStep(z);
-    residual = solver.fvec.cwiseAbs().maxCoeff();
-  }
-  return {residual < kShootingTol, residual};
+  };
+  return shooting::solve(residual, kJacobianStep, z, 1e-12, kMaxTrajectoriesPerSolve, kShootingTol,
+                         [&] { return problem.over_budget(); });
 }
 
 // Continuation of `z` in one homotopy parameter from its current value to 1.
@@ -478,17 +439,7 @@ AveragedPoint AveragedTrajectory::sample(std::size_t index) const {
 AveragedPoint AveragedTrajectory::at(double time_s) const {
   if (tau_.empty()) return {};
   const double tau = std::clamp(time_s / scales_.time_s, tau_.front(), tau_.back());
-  auto it = std::upper_bound(tau_.begin(), tau_.end(), tau);
-  if (it == tau_.end()) return point_of(states_.back(), tau_.back());
-  const auto hi = static_cast<std::size_t>(it - tau_.begin());
-  const std::size_t lo = hi - 1;
-  const double h = tau_[hi] - tau_[lo];
-  const double s = (tau - tau_[lo]) / h;
-  const double s2 = s * s;
-  const double s3 = s2 * s;
-  const State y = (2.0 * s3 - 3.0 * s2 + 1.0) * states_[lo] + (s3 - 2.0 * s2 + s) * h * rates_[lo] +
-                  (-2.0 * s3 + 3.0 * s2) * states_[hi] + (s3 - s2) * h * rates_[hi];
-  return point_of(y, tau);
+  return point_of(cubic_hermite(tau_, states_, rates_, tau), tau);
 }
 
 std::optional<Vector3> AveragedTrajectory::steering_rtn(const Equinoctial& osculating,

@@ -21,8 +21,9 @@
 //     optimises: at low thrust and a time limit equal to the paper's own time no apsidal plan
 //     fits, and this keeps the strategy never dearer than the paper's.
 //  3. The minimum-time spiral (solve_minimum_time), when it exists and when no candidate is
-//     already below the averaged many-revolution optimum (which the spiral cannot beat): at the
-//     lowest thrust it should be both faster and cheaper than the paper's.
+//     already well below the averaged many-revolution optimum: at low thrust it is both faster
+//     and cheaper than the paper's (measured, paper's orbits: 5570.5 against 6549.8 m/s at
+//     0.03 N/kg, 5988.2 against 6321.2 at 0.07; at 0.1 the paper's 5956.5 wins over 6272.2).
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -55,6 +56,9 @@ using engine::StateVector;
 // converged plan passes with margin; and the scale (relative) of the radius constraint.
 constexpr double kInclinationToleranceRad = 1e-3 * kRadPerDeg;
 constexpr double kSemiMajorAxisToleranceRel = 1e-4;
+// The least fraction of the averaged many-revolution optimum the minimum-time spiral is taken to
+// cost (the measured least is 0.982, above).
+constexpr double kSpiralUndercut = 0.95;
 // The apogee burns stop when the eccentricity along the initial apse line falls to this
 // fraction of the tolerance: the component across it (from the apse line turning during a
 // finite burn) then still fits within the tolerance.
@@ -507,9 +511,10 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
     if (within_time(req, c->flown.t_s)) candidates.push_back(std::move(*c));
   }
   if (cancelled) return cancelled_error();
-  // The minimum-time spiral thrusts all the way, so it costs at least about the many-revolution
-  // averaged optimum (finite thrust only adds to it); when a candidate is already cheaper than
-  // that, the spiral cannot win and is not solved.
+  // The minimum-time spiral thrusts all the way, so it costs about the many-revolution averaged
+  // optimum or more; its eccentric extremals between 0.01 and 0.1 N/kg undercut it by up to
+  // 1.8 % (5532.6 against 5636.5 m/s at 0.02 N/kg). When a candidate is already cheaper than
+  // kSpiralUndercut of the averaged optimum, the spiral cannot win and is not solved.
   auto averaged = averaged_minimum_time(req.initial_orbit, req.target_orbit);
   const double cheapest_mps =
       candidates.empty()
@@ -518,7 +523,7 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
                              [](const Candidate& a, const Candidate& b) {
                                return a.delta_v_mps < b.delta_v_mps;
                              })->delta_v_mps;
-  if (!averaged || averaged->delta_v_mps < cheapest_mps) {
+  if (!averaged || kSpiralUndercut * averaged->delta_v_mps < cheapest_mps) {
     if (auto c = from_solver(ctx, "minimum-time spiral", solve_minimum_time(ctx), cancelled)) {
       fastest_s = std::min(fastest_s, c->flown.t_s);
       if (within_time(req, c->flown.t_s)) candidates.push_back(std::move(*c));

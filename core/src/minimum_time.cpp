@@ -42,9 +42,11 @@
 #include <utility>
 #include <vector>
 
+#include "apsis/averaged_dynamics.hpp"
 #include "apsis/averaged_transfer.hpp"
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
+#include "apsis/indirect_minimum_time.hpp"
 #include "apsis/steering.hpp"
 #include "apsis/strategy.hpp"
 #include "format_number.hpp"
@@ -71,9 +73,10 @@ constexpr double kTailLogSpeedPerEccentricity = 40.0;
 // The cut-off pole is solved to this, in radians of inclination (1 % of
 // kTargetInclinationToleranceDeg).
 constexpr double kInclinationGoalRad = 1e-4 * kRadPerDeg;
-// A thrust acceleration above local gravity at the outer orbit cannot spiral: the orbit is
-// torn open within a revolution, and no thrust-all-the-way law ends on a circle.
-constexpr double kMaxThrustToGravity = 1.0;
+// A thrust acceleration this far above local gravity at the outer orbit cannot end on it: the
+// orbit is torn open within a revolution. Measured on the paper's orbits, the indirect
+// extremal's continuation reaches 0.32 N/kg (1.4 times gravity at GEO) and fails at 0.34.
+constexpr double kMaxThrustToGravity = 2.0;
 constexpr int kMaxShootingEvaluations = 60;
 // Powell stops at the first flight whose residual is within this fraction of the goals
 // (kInclinationGoalRad for the pole, and for e about the aim): inside, so the answer does not
@@ -372,6 +375,54 @@ Expected<std::optional<TailFlight>> solve_pitched_tail(TailProblem& problem,
   return best;
 }
 
+// Above kIndirectMinimumTimeAboveNPerKg: the indirect extremal (indirect_minimum_time.hpp),
+// flown by the engine with the thrust along its primer at the flight's own osculating state
+// and the solution's costates at the time since the phase began (a requested start coasts
+// there first).
+Expected<SolvedStrategy> solve_indirect(const StrategyContext& ctx) {
+  const TransferRequest& request = ctx.request;
+  IndirectMinimumTimeOptions options;
+  options.thrust_to_mass_n_per_kg = request.thrust_to_mass_n_per_kg;
+  options.specific_impulse_s = request.specific_impulse_s;
+  options.j2 = ctx.integrator.forces.j2;
+  auto solution = solve_indirect_minimum_time(request.initial_orbit, request.target_orbit, options,
+                                              ctx.cancelled);
+  if (!solution) {
+    if (solution.error().code != ErrorCode::kNotConverged) return solution.error();
+    return infeasible("no thrust-all-the-way extremal was found (" + solution.error().message + ")",
+                      request.thrust_to_mass_n_per_kg);
+  }
+  spdlog::debug("minimum time: indirect extremal, {:.2f} m/s in {:.1f} s after {} trajectories, "
+                "{} solves", solution->delta_v_mps, solution->time_s, solution->trajectories,
+                solution->continuation_steps);
+  const double duration_s = solution->time_s;
+  // Shared by every copy of the steering law (its costate history is thousands of samples).
+  const auto extremal = std::make_shared<const IndirectMinimumTime>(std::move(solution).value());
+  engine::PhaseFactory phase = [extremal, duration_s](const OrbitPoint& start) -> std::optional<PhaseSpec> {
+    const double t0_s = start.t_s;
+    PhaseSpec spec;
+    spec.phase = Phase::kSpiral;
+    spec.burn_kind = ArcKind::kSpiral;
+    spec.fire_at_start = true;
+    spec.steering = [extremal, t0_s](const OrbitPoint& pt) -> Vector3 {
+      const double true_longitude = true_longitude_rad(pt.el, pt.eccentric_longitude_rad);
+      const std::optional<Vector3> u = extremal->thrust_direction_rtn(pt.el, true_longitude, pt.t_s - t0_s);
+      // Bᵀλ vanishes nowhere on a minimum-time extremal (H = |Bᵀλ|/η + … > 0); along-track
+      // if it ever did.
+      return rtn_to_fgw(u.value_or(Vector3::UnitY()), true_longitude);
+    };
+    spec.end = EventDetector{[t0_s, duration_s](const OrbitPoint& pt) { return pt.t_s - t0_s - duration_s; },
+                             Crossing::kRising,
+                             {}};
+    return spec;
+  };
+  SolvedStrategy solved;
+  solved.schedule = engine::Schedule{ctx.start, {std::move(phase)}, 0.0};
+  return solved;
+}
+
+Expected<SolvedStrategy> solve_tail_steered(const StrategyContext& ctx, double thrust_to_gravity);
+
 }  // namespace
 
 Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
@@ -392,9 +443,35 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
   if (thrust_to_gravity >= kMaxThrustToGravity) {
     return infeasible("the thrust acceleration is " + format_number(thrust_to_gravity) +
                           " times gravity at the outer orbit, so the spacecraft cannot spiral "
-                          "(it needs thrust well below local gravity); use another strategy",
+                          "(it needs thrust below about local gravity); use another strategy",
                       request.thrust_to_mass_n_per_kg);
   }
+  if (request.thrust_to_mass_n_per_kg > kTailMinimumTimeToNPerKg) return solve_indirect(ctx);
+  if (request.thrust_to_mass_n_per_kg <= kIndirectMinimumTimeAboveNPerKg) return solve_tail_steered(ctx, thrust_to_gravity);
+  // Both: the faster that lands.
+  auto indirect = solve_indirect(ctx);
+  if (!indirect && indirect.error().code != ErrorCode::kInfeasible) return indirect.error();
+  auto tail = solve_tail_steered(ctx, thrust_to_gravity);
+  if (!tail && tail.error().code != ErrorCode::kInfeasible) return tail.error();
+  if (!indirect) return tail;
+  if (!tail) return indirect;
+  auto flown = ctx.fly(indirect->schedule);
+  if (!flown) return flown.error();
+  spdlog::debug("minimum time: indirect extremal {:.1f} s, tail-steered spiral {:.1f} s", flown->t_s, tail->flown->t_s);
+  if (flown->t_s < tail->flown->t_s) {
+    indirect->flown = std::move(flown).value();
+    return indirect;
+  }
+  return tail;
+}
+
+namespace {
+
+// Up to kTailMinimumTimeToNPerKg: the averaged optimum's yaw law, its last stretch solved.
+Expected<SolvedStrategy> solve_tail_steered(const StrategyContext& ctx, double thrust_to_gravity) {
+  const TransferRequest& request = ctx.request;
+  const double r1 = request.initial_orbit.radius_km;
+  const double r2 = request.target_orbit.radius_km;
 
   auto averaged = averaged_minimum_time(request.initial_orbit, request.target_orbit);
   if (!averaged) return averaged.error();
@@ -485,5 +562,7 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
   solved.flown = std::move(flown);
   return solved;
 }
+
+}  // namespace
 
 }  // namespace apsis

@@ -157,7 +157,11 @@ Fidelity resolved_fidelity(const TransferRequest& request) {
   if (request.fidelity != Fidelity::kAutomatic) return request.fidelity;
   const bool many_revolutions =
       initial_thrust_to_mass_n_per_kg(request) < kAutomaticAveragedThrustToMassNPerKg;
-  const bool averaged_only = request.earth_shadow || request.j2;
+  // J2 above the averaged model's range: the osculating flight has it (minimum time's indirect
+  // extremal is solved with it); the shadow it does not.
+  const bool averaged_only =
+      request.earth_shadow ||
+      (request.j2 && initial_thrust_to_mass_n_per_kg(request) <= kMaxAveragedThrustToMassNPerKg);
   if (request.strategy == Strategy::kMinimumTime &&
       (many_revolutions || averaged_only || request.initial_elliptical_orbit)) {
     return Fidelity::kAveraged;

@@ -23,6 +23,13 @@ TransferRequest minimum_time_request(double thrust_to_mass_n_per_kg) {
 // model by the short-period terms, of order a_T/(μ/r²) ≤ 0.8 % at 1e-3 N/kg (at GEO, end mass);
 // measured: −0.10 % at 1e-3 N/kg.
 constexpr double kWithinAveragedOptimum = 0.01;
+// The indirect extremal flown by the engine: the solver's own flight meets the target to its
+// shooting tolerance (1e-9); the engine's flight of it differs by integration error and the
+// costates' cubic interpolation between the solver's steps (~1e-8 in the direction), which a
+// few revolutions carry to ~1e-7 (measured: under 1e-8). These are 100 times that, and far
+// inside the planner's own acceptance (0.01°, e tolerance 0.01).
+constexpr double kIndirectLandingDeg = 1e-5;
+constexpr double kIndirectLandingRelative = 1e-5;
 // Where minimum time aims a pitched cut-off's e, as a fraction of the tolerance
 // (kEccentricityAim in minimum_time.cpp), plus the root's goal.
 constexpr double kPitchedEccentricityFraction = 0.9 + 1e-4;
@@ -69,13 +76,13 @@ TEST(MinimumTime, At1e2ThePitchBringsTheSpiralsEccentricityWithinTheTolerance) {
   EXPECT_LE(plan->final_orbit.eccentricity, kPitchedEccentricityFraction * 0.01);
 }
 
-// Around 0.01 N/kg, where the pitch's root and profile change with the level: levels from 3e-3
-// to 1.5e-2 N/kg within 1 % of the averaged optimum, with e within the tolerance. Measured
-// (paper's orbits): 2e-3 −0.10 %, 3e-3 −0.01 %, 5e-3 +0.04 %, 7e-3 −0.13 %, 8.5e-3 +0.46 %,
-// 0.012 −0.47 %, 0.015 −0.01 %, 0.02 +1.06 %; at 0.03 the pole is not solved, at 0.05 the
-// spiral's e (0.29) is beyond the pitch.
-TEST(MinimumTime, LevelsFrom3e3To15e3WithinOnePercent) {
-  for (const double level : {3e-3, 7e-3, 1.5e-2}) {
+// Below 0.01 N/kg, where the pitch's root and profile change with the level: levels from 3e-3
+// to 1e-2 N/kg within 1 % of the averaged optimum, with e within the tolerance. Measured on the
+// yaw law (paper's orbits): 2e-3 −0.10 %, 3e-3 −0.01 %, 5e-3 +0.04 %, 7e-3 −0.13 %, 8.5e-3
+// +0.46 %, 0.012 −0.47 %, 0.015 −0.01 %, 0.02 +1.06 %. Above 0.01 N/kg the indirect extremal
+// joins (MidThrust below), and is faster than the many-revolution optimum allows.
+TEST(MinimumTime, LevelsFrom3e3To1e2WithinOnePercent) {
+  for (const double level : {3e-3, 7e-3}) {
     SCOPED_TRACE(level);
     expect_near_averaged_optimum(minimum_time_request(level));
   }
@@ -92,14 +99,62 @@ TEST(MinimumTime, At1e2CoplanarAndLargePlaneChange) {
   expect_near_averaged_optimum(large);
 }
 
-// At 0.1 N/kg the spiral reaches GEO with e = 0.42, which no pitch of its last stretch removes.
-TEST(MinimumTime, At1e1TheAnswerIsInfeasibleNamingTheThrust) {
-  const auto plan = plan_transfer(minimum_time_request(0.1));
-  ASSERT_FALSE(plan.ok());
-  EXPECT_EQ(plan.error().code, ErrorCode::kInfeasible);
-  ASSERT_EQ(plan.error().violations.size(), 1u);
-  EXPECT_EQ(plan.error().violations[0].field, "thrust_to_mass_n_per_kg");
-  std::printf("0.1 N/kg: %s\n", plan.error().message.c_str());
+// Above 0.01 N/kg (core/src/indirect_minimum_time.cpp): the best extremal of the indirect
+// method's continuations, flown by the engine from its costates. It lands on the target (the
+// shooting's residuals are 1e-9), thrusts all the way, is faster than the paper's strategy, and
+// costs more than the impulsive optimum. Thrust over gravity at GEO: 0.13, 0.45 and 0.9.
+Expected<TransferPlan> expect_indirect_extremal(const TransferRequest& request) {
+  auto plan = plan_transfer(request);
+  if (!plan.ok()) {
+    ADD_FAILURE() << plan.error().message;
+    return plan;
+  }
+  for (const Arc& arc : plan->arcs) EXPECT_EQ(arc.kind, ArcKind::kSpiral);
+  EXPECT_NEAR(plan->final_orbit.inclination_deg, request.target_orbit.inclination_deg, kIndirectLandingDeg);
+  EXPECT_NEAR(plan->final_orbit.semi_major_axis_km / request.target_orbit.radius_km, 1.0, kIndirectLandingRelative);
+  EXPECT_LT(plan->final_orbit.eccentricity, kIndirectLandingRelative);
+  EXPECT_GT(plan->effective_delta_v.total_mps, plan->bounds->impulsive_optimum_mps);
+  TransferRequest paper_request = request;
+  paper_request.strategy = Strategy::kSpencerCulp;
+  const auto paper = plan_transfer(paper_request);
+  if (paper.ok()) {
+    EXPECT_LT(plan->transfer_time_s, paper->transfer_time_s);
+  }
+  std::printf("%g N/kg %g km/%g deg -> %g km/%g deg: %.1f m/s, %.2f h (paper's: %.2f h); landed "
+              "di %.1e deg, da/a %.1e, e %.1e\n",
+              request.thrust_to_mass_n_per_kg, request.initial_orbit.radius_km,
+              request.initial_orbit.inclination_deg, request.target_orbit.radius_km,
+              request.target_orbit.inclination_deg, plan->effective_delta_v.total_mps,
+              plan->transfer_time_s / 3600.0, paper.ok() ? paper->transfer_time_s / 3600.0 : 0.0,
+              plan->final_orbit.inclination_deg - request.target_orbit.inclination_deg,
+              plan->final_orbit.semi_major_axis_km / request.target_orbit.radius_km - 1.0,
+              plan->final_orbit.eccentricity);
+  return plan;
+}
+
+TEST(MinimumTime, MidThrustTheIndirectExtremalLandsFasterThanThePapersStrategy) {
+  for (const double level : {0.03, 0.1, 0.2}) {
+    SCOPED_TRACE(level);
+    expect_indirect_extremal(minimum_time_request(level));
+  }
+}
+
+// Two more orbit pairs at 0.1 N/kg: coplanar, and a 50° plane change.
+TEST(MinimumTime, MidThrustCoplanarAndLargePlaneChange) {
+  TransferRequest coplanar = minimum_time_request(0.1);
+  coplanar.initial_orbit.inclination_deg = 0.0;
+  expect_indirect_extremal(coplanar);
+  TransferRequest large = minimum_time_request(0.1);
+  large.initial_orbit.inclination_deg = 50.0;
+  expect_indirect_extremal(large);
+}
+
+// With J2 the extremal is solved with the same zonal term the engine flies (the solver's in
+// modified equinoctial elements, Betts' form; the engine's its own), so it lands as well.
+TEST(MinimumTime, MidThrustWithJ2Lands) {
+  TransferRequest request = minimum_time_request(0.1);
+  request.j2 = true;
+  expect_indirect_extremal(request);
 }
 
 TEST(MinimumTime, CoplanarIsTheDifferenceOfCircularSpeeds) {
@@ -120,8 +175,8 @@ TEST(MinimumTime, LargePlaneChangeOf41Degrees) {
 }
 
 TEST(MinimumTime, HighThrustIsInfeasibleNamingTheThrust) {
-  // At 1 N/kg the acceleration is 4.5 times gravity at GEO: no spiral, no thrust-all-the-way
-  // transfer ends on a circle.
+  // At 1 N/kg the acceleration is 4.5 times gravity at GEO (the refusal is at 2): no spiral, no
+  // thrust-all-the-way transfer ends on a circle.
   for (const double t : {1.0, 100.0}) {
     const auto plan = plan_transfer(minimum_time_request(t));
     ASSERT_FALSE(plan.ok());
@@ -167,6 +222,11 @@ TEST(MinimumTime, FlownAgainFromItsHistoryInCartesianCoordinates) {
 // The pitched tail at 0.01 N/kg (5 days, a 10 s history).
 TEST(MinimumTime, PitchedSpiralFlownAgainFromItsHistoryInCartesianCoordinates) {
   expect_flown_again(minimum_time_request(1e-2), 10.0);
+}
+
+// The indirect extremal at 0.1 N/kg (13 h, a 5 s history).
+TEST(MinimumTime, IndirectExtremalFlownAgainFromItsHistoryInCartesianCoordinates) {
+  expect_flown_again(minimum_time_request(0.1), 5.0);
 }
 
 }  // namespace

@@ -163,7 +163,8 @@ struct TransferRequest {
 // T/m0 of the request: thrust_n / initial_mass_kg when the thrust is given in newtons.
 double initial_thrust_to_mass_n_per_kg(const TransferRequest& request);
 // The fidelity plan_transfer flies the request at: kAveraged for minimum time below
-// kAutomaticAveragedThrustToMassNPerKg or from an elliptical start or with shadow or J2,
+// kAutomaticAveragedThrustToMassNPerKg or from an elliptical start or with shadow (or J2 up to
+// kMaxAveragedThrustToMassNPerKg),
 // kOsculating otherwise, unless the request names one.
 Fidelity resolved_fidelity(const TransferRequest& request);
 

@@ -1,0 +1,101 @@
+#pragma once
+
+// What the indirect solvers (averaged_minimum_time.cpp, indirect_minimum_time.cpp) share:
+// Powell's hybrid method (Eigen's HybridNonLinearSolver) on shooting residuals, with a
+// forward-difference Jacobian, stepped to a residual goal; and the cubic Hermite interpolation of
+// their solutions' samples.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <unsupported/Eigen/NonLinearOptimization>
+#include <vector>
+
+namespace apsis::shooting {
+
+// Forward differences with steps `relative_step`·max(1, |z_j|): the unknowns are O(1) by
+// construction (scaled costates and final times), and a component that sits at zero needs a
+// step that is not relative to its own rounding noise. `residual(z, out)` as Eigen's functors.
+template <class Residual>
+void forward_difference_jacobian(const Residual& residual, const Eigen::VectorXd& z, double relative_step,
+                                 Eigen::MatrixXd& jac) {
+  Eigen::VectorXd f0;
+  residual(z, f0);
+  jac.resize(f0.size(), z.size());
+  for (Eigen::Index j = 0; j < z.size(); ++j) {
+    Eigen::VectorXd zp = z;
+    const double step = relative_step * std::max(1.0, std::abs(z[j]));
+    zp[j] += step;
+    Eigen::VectorXd fp;
+    residual(zp, fp);
+    jac.col(j) = (fp - f0) / step;
+  }
+}
+
+// Eigen's functor for HybridNonLinearSolver over `residual(z, out)`, n unknowns and n residuals.
+template <class Residual>
+struct Functor {
+  using Scalar = double;
+  Residual residual;
+  int size;
+  double relative_step;
+  int values() const { return size; }
+  int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
+    residual(z, out);
+    return 0;
+  }
+  int df(const Eigen::VectorXd& z, Eigen::MatrixXd& jac) const {
+    forward_difference_jacobian(residual, z, relative_step, jac);
+    return 0;
+  }
+};
+
+struct Result {
+  bool converged = false;
+  double residual = 0.0;  // largest component at the last iterate
+};
+
+// Powell's method on `residual(z, out)` from `z` (updated in place), the Jacobian by forward
+// differences of `relative_step`, until every residual is below `goal`, the method
+// stops (step below `xtol`, `max_evaluations` spent) or `stop()` holds. Stepped by hand to stop
+// at the goal: the method's own test (the step below xtol) is not reached once integration
+// noise dominates the residual, and it would then spend its whole budget there.
+template <class Residual, class Stop>
+Result solve(const Residual& residual, double relative_step, Eigen::VectorXd& z, double xtol,
+             int max_evaluations, double goal, const Stop& stop) {
+  Functor<Residual> functor{residual, static_cast<int>(z.size()), relative_step};
+  Eigen::HybridNonLinearSolver<Functor<Residual>> solver(functor);
+  solver.parameters.xtol = xtol;
+  solver.parameters.maxfev = max_evaluations;
+  auto status = solver.solveInit(z);
+  double largest = solver.fvec.cwiseAbs().maxCoeff();
+  while (status == Eigen::HybridNonLinearSolverSpace::Running && !(largest < goal) && !stop()) {
+    status = solver.solveOneStep(z);
+    largest = solver.fvec.cwiseAbs().maxCoeff();
+  }
+  return {largest < goal, largest};
+}
+
+}  // namespace apsis::shooting
+
+namespace apsis {
+
+// The cubic Hermite interpolant at `t` of samples y_i with derivatives dy_i at increasing
+// times t_i (an integrator's steps), `t` clamped to [t_0, t_n]; `times` not empty.
+template <class Value>
+Value cubic_hermite(const std::vector<double>& times, const std::vector<Value>& values,
+                    const std::vector<Value>& rates, double t) {
+  const double tc = std::clamp(t, times.front(), times.back());
+  auto it = std::upper_bound(times.begin(), times.end(), tc);
+  if (it == times.end()) return values.back();
+  const auto hi = static_cast<std::size_t>(it - times.begin());
+  const std::size_t lo = hi - 1;
+  const double h = times[hi] - times[lo];
+  const double s = (tc - times[lo]) / h;
+  const double s2 = s * s;
+  const double s3 = s2 * s;
+  return (2.0 * s3 - 3.0 * s2 + 1.0) * values[lo] + (s3 - 2.0 * s2 + s) * h * rates[lo] +
+         (-2.0 * s3 + 3.0 * s2) * values[hi] + (s3 - s2) * h * rates[hi];
+}
+
+}  // namespace apsis
