@@ -49,8 +49,9 @@ using Ad = Eigen::AutoDiffScalar<Vec6>;
 using OdeState = std::array<double, 12>;
 
 // The ODE's tolerance on the O(1) scaled state. The Jacobian's steps (kJacobianStep) see its
-// noise as ~kOdeTol/kJacobianStep = 1e-4 of a column, which Powell's Broyden updates absorb.
-constexpr double kOdeTol = 1e-11;
+// noise as ~kOdeTol/kJacobianStep = 1e-3 of a column, which Powell's Broyden updates absorb.
+// Measured against 1e-11: the same extremals to the m/s at 0.015–0.2 N/kg, 35 % less work.
+constexpr double kOdeTol = 1e-10;
 constexpr double kJacobianStep = 1e-7;
 // Converged when every residual is below this: a and e within 1e-9, i within 1e-9 rad.
 constexpr double kShootingTol = 1e-9;

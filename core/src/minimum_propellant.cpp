@@ -59,6 +59,11 @@ constexpr double kSemiMajorAxisToleranceRel = 1e-4;
 // The least fraction of the averaged many-revolution optimum the minimum-time spiral is taken to
 // cost (the measured least is 0.982, above).
 constexpr double kSpiralUndercut = 0.95;
+// Above this thrust over gravity at the outer orbit the spiral is not solved: its Δv over the
+// averaged optimum grows with it (measured, paper's orbits: −1.2 % at 0.13, +6.2 % at 0.31,
+// +11.3 % at 0.45, +34 % at 0.9), and at 0.45 (0.1 N/kg) the paper's schedule is already the
+// cheaper (5956.5 against 6272.2 m/s), after seconds of the spiral's solve.
+constexpr double kSpiralCandidateMaxThrustToGravity = 0.35;
 // The apogee burns stop when the eccentricity along the initial apse line falls to this
 // fraction of the tolerance: the component across it (from the apse line turning during a
 // finite burn) then still fits within the tolerance.
@@ -523,7 +528,11 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
                              [](const Candidate& a, const Candidate& b) {
                                return a.delta_v_mps < b.delta_v_mps;
                              })->delta_v_mps;
-  if (!averaged || kSpiralUndercut * averaged->delta_v_mps < cheapest_mps) {
+  const double r_outer_km = std::max(req.initial_orbit.radius_km, req.target_orbit.radius_km);
+  const double thrust_to_gravity =
+      ctx.propulsion.thrust_to_mass_kmps2 / (kMuEarthKm3PerS2 / (r_outer_km * r_outer_km));
+  if ((!averaged || kSpiralUndercut * averaged->delta_v_mps < cheapest_mps) &&
+      thrust_to_gravity <= kSpiralCandidateMaxThrustToGravity) {
     if (auto c = from_solver(ctx, "minimum-time spiral", solve_minimum_time(ctx), cancelled)) {
       fastest_s = std::min(fastest_s, c->flown.t_s);
       if (within_time(req, c->flown.t_s)) candidates.push_back(std::move(*c));

@@ -24,10 +24,10 @@ TransferRequest minimum_time_request(double thrust_to_mass_n_per_kg) {
 // measured: −0.10 % at 1e-3 N/kg.
 constexpr double kWithinAveragedOptimum = 0.01;
 // The indirect extremal flown by the engine: the solver's own flight meets the target to its
-// shooting tolerance (1e-9); the engine's flight of it differs by integration error and the
-// costates' cubic interpolation between the solver's steps (~1e-8 in the direction), which a
-// few revolutions carry to ~1e-7 (measured: under 1e-8). These are 100 times that, and far
-// inside the planner's own acceptance (0.01°, e tolerance 0.01).
+// shooting tolerance (1e-9); the engine's flight of it differs by the two integrations' errors
+// (the solver's at 1e-10) and the costates' cubic interpolation between the solver's steps.
+// Measured: up to 2.1e-6° and 1.7e-7 in a/a_T and e (0.1 N/kg). These bounds are 5 times
+// that, and far inside the planner's own acceptance (0.01°, e tolerance 0.01).
 constexpr double kIndirectLandingDeg = 1e-5;
 constexpr double kIndirectLandingRelative = 1e-5;
 // Where minimum time aims a pitched cut-off's e, as a fraction of the tolerance

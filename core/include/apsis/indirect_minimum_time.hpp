@@ -35,10 +35,11 @@ inline constexpr double kTailMinimumTimeToNPerKg = 2e-2;
 // Each ends on an extremal (or fails), and the fastest is the answer. Many-revolution
 // minimum time has many extremals, their Δv apart by O(T/m0 over gravity); which one a
 // continuation ends on depends on where it began. Measured (paper's orbits, Isp 1000 s), the
-// extremals reached at 0.1 N/kg from 1e-2, 5e-3 and 2.5e-3 N/kg: 7345, 6272 and 6584 m/s; at
-// 0.015 N/kg from 1e-2 and from the level itself: 5748 and 5547 m/s. (From 60° the shooting
-// converges from 5e-3 N/kg, not from 1e-2.)
-inline constexpr std::array<double, 4> kIndirectContinuationStartsNPerKg = {1e-2, 5e-3, 2.5e-3, 2e-2};
+// extremals reached at 0.1 N/kg from 1e-2 and 5e-3 N/kg: 7345 and 6272 m/s; at 0.015 N/kg from
+// 1e-2 and from the level itself: 5748 and 5547 m/s. A start at 2.5e-3 N/kg found no better
+// extremal at 0.02–0.15 N/kg (three orbit pairs) and 0.2 % better from 60° at 0.05, for
+// 30 % more work. (From 60° the shooting converges from 5e-3 N/kg, not from 1e-2.)
+inline constexpr std::array<double, 3> kIndirectContinuationStartsNPerKg = {1e-2, 5e-3, 2e-2};
 
 struct IndirectMinimumTimeOptions {
   double thrust_to_mass_n_per_kg = 0.0;
