@@ -18,9 +18,10 @@
 // 0 and the plane's rows and unknowns drop. Fixing λ_p, not |λ| = 1, keeps the solver off the
 // λ → −λ flip (measured: with the norm as a residual it wandered there coplanar at 0.03 N/kg).
 //
-// Continuation: at kIndirectContinuationStartsNPerKg from the circular averaged optimum
-// (tan β = k cos u: λ_a = 1/(2a), λ_i = ∓k, λ_f = λ_g = λ_L = 0), then up in ln(T/m0) by
-// steps that double on success and halve on failure, each from a secant prediction.
+// Continuation: from the circular averaged optimum (tan β = k cos u: λ_a = 1/(2a), λ_i = ∓k,
+// λ_f = λ_g = λ_L = 0) at the requested level and at each of kIndirectContinuationStartsNPerKg
+// below it, then up in ln(T/m0) by steps that double on success and halve on failure, each
+// from a secant or a co-rotating prediction (ContinuationPoint); the fastest extremal wins.
 #include "apsis/indirect_minimum_time.hpp"
 
 #include <algorithm>
@@ -32,7 +33,6 @@
 #include <Eigen/Geometry>
 #include <unsupported/Eigen/AutoDiff>
 
-#include "apsis/averaged_dynamics.hpp"
 #include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "format_number.hpp"
@@ -56,9 +56,10 @@ constexpr double kJacobianStep = 1e-7;
 // Converged when every residual is below this: a and e within 1e-9, i within 1e-9 rad.
 constexpr double kShootingTol = 1e-9;
 constexpr int kMaxEvaluationsPerSolve = 80;
-// Continuation in ln(T/m0): first step, smallest, growth after a success.
-constexpr double kFirstLogStep = std::log(2.0);
-constexpr double kMinLogStep = std::log(2.0) / 64.0;
+// Continuation in ln(T/m0): first step (a doubling), smallest, growth after a success.
+constexpr double kLn2 = 0.69314718055994531;
+constexpr double kFirstLogStep = kLn2;
+constexpr double kMinLogStep = kLn2 / 64.0;
 constexpr double kLogStepGrowth = 2.0;
 // A trial costate that takes the orbit where the elements fail (p ≤ 0, or w = r/p... → 0: the
 // radius beyond kMaxRadiusRatio target radii) has left their domain: the flight stops, the
