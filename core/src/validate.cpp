@@ -138,13 +138,18 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
                                " N/kg (fewer revolutions than that are not a many-revolution transfer)");
   }
   const double ratio = initial_thrust_to_mass_n_per_kg(request);
-  // (Out of range altogether is validate_spacecraft's violation.)
-  if (request.strategy != Strategy::kMinimumTime && ratio >= kMinThrustToMassNPerKg &&
-      ratio < kMinPaperThrustToMassNPerKg) {
+  // (Out of range altogether is validate_spacecraft's violation.) Minimum propellant there is
+  // the averaged many-revolution spiral when the planner chooses the fidelity (to an
+  // equatorial target, resolved_fidelity).
+  const bool averaged_minimum_propellant =
+      request.strategy == Strategy::kMinimumPropellant && averaged;
+  if (request.strategy != Strategy::kMinimumTime && !averaged_minimum_propellant &&
+      ratio >= kMinThrustToMassNPerKg && ratio < kMinPaperThrustToMassNPerKg) {
     check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg",
                "below " + format_number(kMinPaperThrustToMassNPerKg) +
-                   " N/kg only STRATEGY_MINIMUM_TIME is planned (the other strategies fly every "
-                   "revolution: over the 20,000 of the revolution budget)");
+                   " N/kg only STRATEGY_MINIMUM_TIME, and STRATEGY_MINIMUM_PROPELLANT to an "
+                   "equatorial target with the fidelity the planner's, are planned (the other "
+                   "strategies fly every revolution: over the 20,000 of the revolution budget)");
   }
 }
 

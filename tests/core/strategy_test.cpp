@@ -8,7 +8,9 @@
 #include <limits>
 #include <set>
 #include <string>
+#include <utility>
 
+#include "apsis/bounds.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/strategy.hpp"
 #include "apsis/transfer.hpp"
@@ -206,6 +208,39 @@ TEST(Strategies, ThePaperStrategyFliesDownTo1e4NPerKg) {
       EXPECT_EQ(cheapest->strategy, Strategy::kMinimumPropellant);
     }
     previous_dv = dv;
+  }
+}
+
+// Issue 9: below kMinPaperThrustToMassNPerKg (down to 1e-5 N/kg), minimum propellant to an
+// equatorial target is the averaged many-revolution spiral (the averaged optimum, whose Δv does
+// not depend on the thrust level); the paper's strategy is refused naming the thrust, and so is
+// minimum propellant to an inclined target (no averaged family there).
+TEST(Strategies, MinimumPropellantBelow1e4NPerKgIsTheAveragedSpiral) {
+  TransferRequest r;
+  r.thrust_to_mass_n_per_kg = 1e-5;
+  r.strategy = Strategy::kMinimumPropellant;
+  const auto plan = plan_transfer(r);
+  ASSERT_TRUE(plan.ok()) << plan.error().message;
+  EXPECT_EQ(plan->fidelity, Fidelity::kAveraged);
+  EXPECT_EQ(plan->strategy, Strategy::kMinimumPropellant);
+  const auto averaged = averaged_minimum_time(r.initial_orbit, r.target_orbit);
+  ASSERT_TRUE(averaged.ok());
+  std::printf("1e-5 N/kg minimum propellant: %.1f m/s over %.0f d (averaged optimum %.1f m/s)\n",
+              plan->effective_delta_v.total_mps, plan->transfer_time_s / 86400.0, averaged->delta_v_mps);
+  // The averaged solver's own shooting tolerance (1e-8 of V_T) and the Isp's mass loss leave
+  // the optimum's Δv unchanged to well under 1 m/s.
+  EXPECT_NEAR(plan->effective_delta_v.total_mps, averaged->delta_v_mps, 1.0);
+
+  for (const auto& [strategy, inclination_deg] :
+       {std::pair{Strategy::kSpencerCulp, 0.0}, std::pair{Strategy::kMinimumPropellant, 5.0}}) {
+    TransferRequest refused = r;
+    refused.strategy = strategy;
+    refused.target_orbit.inclination_deg = inclination_deg;
+    const auto error = plan_transfer(refused);
+    ASSERT_FALSE(error.ok());
+    EXPECT_EQ(error.error().code, ErrorCode::kInvalidArgument);
+    ASSERT_FALSE(error.error().violations.empty());
+    EXPECT_EQ(error.error().violations[0].field, "thrust_to_mass_n_per_kg") << error.error().message;
   }
 }
 
