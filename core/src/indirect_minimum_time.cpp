@@ -61,12 +61,17 @@ constexpr double kLn2 = 0.69314718055994531;
 constexpr double kFirstLogStep = kLn2;
 constexpr double kMinLogStep = kLn2 / 64.0;
 constexpr double kLogStepGrowth = 2.0;
-// A trial costate that takes the orbit where the elements fail (p ≤ 0, or w = r/p... → 0: the
-// radius beyond kMaxRadiusRatio target radii) has left their domain: the flight stops, the
-// residual is capped. Trial orbits may pass through the Earth (a point mass to the dynamics:
-// cutting them off would give Powell's method a flat residual to step on); the solution's own
-// perigee is checked on its final flight.
+// A trial costate that takes the orbit where the elements fail has left their domain: the
+// flight stops, the residual is capped. That is p below kMinSemilatusRatio target radii (an
+// orbit nearly rectilinear through the centre: measured, a coplanar trial at 0.2 N/kg reached
+// p = 1e-9 with e → 1 and took 4 million steps), w = p/r → 0 (the radius beyond
+// kMaxRadiusRatio target radii), or more than kMaxStepsPerTrajectory steps (the longest
+// trajectory of a solve at 0.01 N/kg takes 2253). Trial orbits may pass through the Earth (a
+// point mass to the dynamics: cutting them off there would give Powell's method a flat residual
+// to step on); the solution's own perigee is checked on its final flight.
+constexpr double kMinSemilatusRatio = 1e-2;
 constexpr double kMaxRadiusRatio = 100.0;
+constexpr long kMaxStepsPerTrajectory = 100000;
 constexpr double kFailedResidual = 10.0;
 constexpr int kCancelPollSteps = 64;
 
@@ -251,7 +256,7 @@ class Problem {
     auto stepper = odeint::make_dense_output(kOdeTol, kOdeTol, odeint::runge_kutta_dopri5<OdeState>());
     auto f = [this](const OdeState& s, OdeState& ds, double t) { rhs(s, ds, t); };
     stepper.initialize(y, 0.0, 1e-4 * tau_f);
-    while (stepper.current_time() < tau_f) {
+    for (long steps = 1; stepper.current_time() < tau_f; ++steps) {
       stepper.do_step(f);
       if (cancelled_ && ++steps_since_poll_ >= kCancelPollSteps) {
         steps_since_poll_ = 0;
@@ -260,7 +265,8 @@ class Problem {
       const OdeState& s = stepper.current_state();
       const double w = 1.0 + s[1] * std::cos(s[5]) + s[2] * std::sin(s[5]);
       const bool in_domain = std::all_of(s.begin(), s.end(), [](double v) { return std::isfinite(v); }) &&
-                             s[0] > 0.0 && w * kMaxRadiusRatio > s[0];
+                             s[0] > kMinSemilatusRatio && w * kMaxRadiusRatio > s[0] &&
+                             steps < kMaxStepsPerTrajectory;
       if (!in_domain || stopped_) return {s, false};
       if (stepper.current_time() >= tau_f) {
         stepper.calc_state(tau_f, y);

@@ -1,4 +1,8 @@
-// STRATEGY_MINIMUM_TIME: thrust all the way, steered by the averaged optimum (averaged.cpp).
+// STRATEGY_MINIMUM_TIME: thrust all the way. Up to 0.01 N/kg from a circular start, steered by
+// the averaged optimum (averaged.cpp), as below; above 0.02 N/kg, the indirect extremal on the
+// osculating equations (indirect_minimum_time.hpp, solve_indirect); in between, both, the
+// faster flown. From an elliptical start or below kMinOsculatingThrustToMassNPerKg, the
+// averaged model's own steering (averaged_transfer.hpp).
 //
 // One thrusting phase, Phase::kSpiral / ArcKind::kSpiral: in-plane thrust along the flight
 // direction (against it when lowering), yaw out of the plane β = atan(σ k(V) cos u) with k from
@@ -443,7 +447,8 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
   if (thrust_to_gravity >= kMaxThrustToGravity) {
     return infeasible("the thrust acceleration is " + format_number(thrust_to_gravity) +
                           " times gravity at the outer orbit, so the spacecraft cannot spiral "
-                          "(it needs thrust below about local gravity); use another strategy",
+                          "onto it (it needs thrust below about twice local gravity); use another "
+                          "strategy",
                       request.thrust_to_mass_n_per_kg);
   }
   if (request.thrust_to_mass_n_per_kg > kTailMinimumTimeToNPerKg) return solve_indirect(ctx);
