@@ -185,7 +185,6 @@ class Problem {
     const double re = kEarthEquatorialRadiusKm / a_t_;
     level_.j2_coefficient = options_.j2 * re * re;
   }
-  [[nodiscard]] const Level& level() const { return level_; }
   [[nodiscard]] bool planar() const { return planar_; }
   [[nodiscard]] double a_target() const { return a_t_; }
   [[nodiscard]] double v_target() const { return v_t_; }
@@ -215,7 +214,8 @@ class Problem {
     const Eigen::Matrix<Ad, 3, 1> primer = b.transpose() * lambda.cast<Ad>();
     const Ad primer_norm = primer.norm();
     const double eta = mass_ratio(tau);
-    Ad hamiltonian = primer_norm / eta + lambda(5) * kepler_rate(x) / level_.epsilon;
+    const Ad longitude_rate = kepler_rate(x);
+    Ad hamiltonian = primer_norm / eta + lambda(5) * longitude_rate / level_.epsilon;
     Eigen::Matrix<Ad, 3, 1> j2;
     if (level_.j2_coefficient != 0.0) {
       j2 = j2_acceleration_rtn(x, level_.j2_coefficient) / level_.epsilon;
@@ -234,7 +234,7 @@ class Problem {
       dy[i] = rate;
       dy[6 + i] = -hamiltonian.derivatives()(i);
     }
-    dy[5] += kepler_rate(Mee<double>(Eigen::Map<const Vec6>(y.data()))) / level_.epsilon;
+    dy[5] += longitude_rate.value() / level_.epsilon;
   }
 
   struct Flight {
