@@ -8,7 +8,9 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <unsupported/Eigen/NonLinearOptimization>
+#include <utility>
 #include <vector>
 
 namespace apsis::shooting {
@@ -32,20 +34,65 @@ void forward_difference_jacobian(const Residual& residual, const Eigen::VectorXd
   }
 }
 
-// Eigen's functor for HybridNonLinearSolver over `residual(z, out)`, n unknowns and n residuals.
-template <class Residual>
+// The residuals already computed in one solve, by their unknowns (exact equality). Powell's
+// method asks for some again: the Jacobian's base point is the iterate it has just evaluated,
+// and after two unsuccessful steps it recomputes the Jacobian at the same iterate and retries
+// the same steps. Measured on the averaged GTO → GEO solve: 11 of its 50 trajectories were
+// repeats. The residual must be a function of z alone within a solve.
+class ResidualMemo {
+ public:
+  const Eigen::VectorXd* find(const Eigen::VectorXd& z) const {
+    for (const auto& [known_z, known_f] : entries_) {
+      if (known_z.size() == z.size() && known_z == z) return &known_f;
+    }
+    return nullptr;
+  }
+  void add(const Eigen::VectorXd& z, const Eigen::VectorXd& f) {
+    if (entries_.size() == kCapacity) entries_.erase(entries_.begin());
+    entries_.emplace_back(z, f);
+  }
+
+ private:
+  // A Jacobian's n + 1 points and the steps tried from it, for the n ≤ 8 unknowns here.
+  static constexpr std::size_t kCapacity = 24;
+  std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> entries_;
+};
+
+// Eigen's functor for HybridNonLinearSolver over `residual(z, out)`, n unknowns and n residuals,
+// each distinct z evaluated once. It ends the solve (a negative return, Eigen's "user asked") at
+// the first iterate within `goal`, kept in `reached`, and when `stop()` holds: Eigen's
+// solveOneStep tries several steps between Jacobians, and would otherwise go on past the goal
+// (measured: four more trajectories per averaged solve, to residuals of 1e-14).
+template <class Residual, class Stop>
 struct Functor {
   using Scalar = double;
   Residual residual;
   int size;
   double relative_step;
+  ResidualMemo* memo;
+  double goal;
+  const Stop* stop;
+  std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>>* reached;
   int values() const { return size; }
-  int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
+  void evaluate(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
+    if (const Eigen::VectorXd* known = memo->find(z)) {
+      out = *known;
+      return;
+    }
     residual(z, out);
-    return 0;
+    memo->add(z, out);
+  }
+  int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
+    evaluate(z, out);
+    if (out.cwiseAbs().maxCoeff() < goal) {
+      *reached = std::pair{z, out};
+      return -1;
+    }
+    return (*stop)() ? -1 : 0;
   }
   int df(const Eigen::VectorXd& z, Eigen::MatrixXd& jac) const {
-    forward_difference_jacobian(residual, z, relative_step, jac);
+    forward_difference_jacobian([this](const Eigen::VectorXd& x, Eigen::VectorXd& out) { evaluate(x, out); }, z,
+                                relative_step, jac);
     return 0;
   }
 };
@@ -57,23 +104,25 @@ struct Result {
 
 // Powell's method on `residual(z, out)` from `z` (updated in place), the Jacobian by forward
 // differences of `relative_step`, until every residual is below `goal`, the method
-// stops (step below `xtol`, `max_evaluations` spent) or `stop()` holds. Stepped by hand to stop
-// at the goal: the method's own test (the step below xtol) is not reached once integration
+// stops (step below `xtol`, `max_evaluations` spent) or `stop()` holds. Stopped at the goal by
+// the functor: the method's own test (the step below xtol) is not reached once integration
 // noise dominates the residual, and it would then spend its whole budget there.
 template <class Residual, class Stop>
 Result solve(const Residual& residual, double relative_step, Eigen::VectorXd& z, double xtol,
              int max_evaluations, double goal, const Stop& stop) {
-  Functor<Residual> functor{residual, static_cast<int>(z.size()), relative_step};
-  Eigen::HybridNonLinearSolver<Functor<Residual>> solver(functor);
+  ResidualMemo memo;
+  std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>> reached;
+  Functor<Residual, Stop> functor{residual, static_cast<int>(z.size()), relative_step, &memo, goal, &stop, &reached};
+  Eigen::HybridNonLinearSolver<Functor<Residual, Stop>> solver(functor);
   solver.parameters.xtol = xtol;
   solver.parameters.maxfev = max_evaluations;
   auto status = solver.solveInit(z);
-  double largest = solver.fvec.cwiseAbs().maxCoeff();
-  while (status == Eigen::HybridNonLinearSolverSpace::Running && !(largest < goal) && !stop()) {
-    status = solver.solveOneStep(z);
-    largest = solver.fvec.cwiseAbs().maxCoeff();
+  while (status == Eigen::HybridNonLinearSolverSpace::Running) status = solver.solveOneStep(z);
+  if (reached) {
+    z = reached->first;
+    return {true, reached->second.cwiseAbs().maxCoeff()};
   }
-  return {largest < goal, largest};
+  return {false, solver.fvec.cwiseAbs().maxCoeff()};
 }
 
 }  // namespace apsis::shooting
