@@ -71,8 +71,8 @@ constexpr double kLatestTailSpeedFraction = 0.85;
 constexpr double kEarliestTailSpeedFraction = 0.15;
 // Within those, the tail spans ln(V_tail/V_2) = kTailLogSpeedPerEccentricity · e_forced, the
 // pitch's "authority" ∫dv/V. Measured at 0.01 N/kg, 7000 km → 26000 km coplanar, profile p = 1:
-// 9 gives +0.97 % over the averaged optimum, 20 and 40 +0.74 % (the earliest start); at
-// 1e-3 N/kg the paper's orbits start at 0.71 with it, where only the pole needs solving.
+// 9 gives +0.97 % over the averaged optimum, 20 and 40 +0.74 % (the earliest start). Where no
+// pitch is needed (the forced e within the aim), the tail starts at the latest.
 constexpr double kTailLogSpeedPerEccentricity = 40.0;
 // The cut-off pole is solved to this, in radians of inclination (1 % of
 // kTargetInclinationToleranceDeg).
@@ -227,8 +227,15 @@ Error not_spiralling(const Error& error, double thrust_to_mass_n_per_kg) {
                     thrust_to_mass_n_per_kg);
 }
 
-// Where the tail starts, as a fraction of the speed change (the constants above).
-double tail_start_speed_fraction(double v1_kmps, double v2_kmps, double forced_eccentricity) {
+// Where the tail starts, as a fraction of the speed change (the constants above). Where the
+// forced e is already within the aim, the tail only places the pole and starts at the latest:
+// measured at 1e-3 N/kg on the paper's orbits (forced e 0.0089), 0.85 instead of the pitch's
+// 0.71 gives 5630.75 m/s instead of 5631.29, in 11 tail flights of ~790 steps instead of 14 of
+// ~1600 (18,772 integrator steps instead of 33,128); from 0.001° to 10° of plane change it
+// costs 0.07 to 0.17 m/s more.
+double tail_start_speed_fraction(double v1_kmps, double v2_kmps, double forced_eccentricity,
+                                 double aim_eccentricity) {
+  if (forced_eccentricity <= aim_eccentricity) return kLatestTailSpeedFraction;
   const double v_tail = v2_kmps * std::exp(std::copysign(
                                       kTailLogSpeedPerEccentricity * forced_eccentricity,
                                       v1_kmps - v2_kmps));
@@ -494,8 +501,9 @@ Expected<SolvedStrategy> solve_tail_steered(const StrategyContext& ctx, double t
   const double v1 = std::sqrt(kMuEarthKm3PerS2 / r1);
   const double v2 = std::sqrt(kMuEarthKm3PerS2 / r2);
   const double forced_eccentricity = 2.0 * thrust_to_gravity;
+  const double aim = kEccentricityAim * request.final_eccentricity_tolerance;
   const double v_tail =
-      v1 + tail_start_speed_fraction(v1, v2, forced_eccentricity) * (v2 - v1);
+      v1 + tail_start_speed_fraction(v1, v2, forced_eccentricity, aim) * (v2 - v1);
   const double r_tail = kMuEarthKm3PerS2 / (v_tail * v_tail);
   const LawData law{std::move(averaged).value(), i2 < i1 ? -1.0 : 1.0, r2 >= r1 ? 1.0 : -1.0,
                     r_tail, TailSteering{}};
@@ -520,7 +528,6 @@ Expected<SolvedStrategy> solve_tail_steered(const StrategyContext& ctx, double t
   TailFlight best = std::move(pole_root).value();
 
   // Stage 2, where the spiral's own e is beyond the tolerance.
-  const double aim = kEccentricityAim * request.final_eccentricity_tolerance;
   const double spiral_eccentricity = best.eccentricity();
   if (spiral_eccentricity > request.final_eccentricity_tolerance) {
     if (spiral_eccentricity - aim > kMaxPitchedEccentricityChange) {
