@@ -16,7 +16,7 @@ apsis_add_test(apsis_core_time_scales_test SOURCES time_scales_test.cpp LIBS aps
 apsis_add_test(apsis_core_frames_test SOURCES frames_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_averaged_dynamics_test SOURCES averaged_dynamics_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_averaged_minimum_time_test SOURCES averaged_minimum_time_test.cpp LIBS apsis::core Boost::boost nlopt)
-apsis_add_test(apsis_core_averaged_transfer_test SOURCES averaged_transfer_test.cpp LIBS apsis::core)
+apsis_add_test(apsis_core_averaged_transfer_test SOURCES averaged_transfer_test.cpp LIBS apsis::core nlopt)
 apsis_add_test(apsis_core_ccsds_test SOURCES ccsds_test.cpp ccsds_reader.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_ocm_reflight_test SOURCES ocm_reflight_test.cpp ccsds_reader.cpp LIBS apsis::core Boost::boost)
 apsis_add_test(apsis_core_guidance_landing_test SOURCES guidance_landing_test.cpp LIBS apsis::core)

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlopt.hpp>
+
 #include "apsis/averaged_transfer.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
@@ -222,8 +224,103 @@ TEST(AveragedTransfer, HistorySamplesInAnEclipseAreNotThrusting) {
 // The averaged model against the full osculating propagation of the same steering (u* = Bᵀλ/|Bᵀλ|
 // with the averaged costates at the same time, the osculating elements in B), flown until the
 // semi-major axis reaches the target's: Δv and transfer time agree within 0.5 % (the issue's
-// figure). The flight is open loop, so its final e and i are printed, not required here.
+// figure). The flight is open loop: it reaches the target's a with some e and i left (from GTO
+// e ≈ 0.006, whose removal costs 0.5 % of the transfer), which the averaged plan has removed.
+// So the flight's Δv is compared completed by the least Δv that removes what it left
+// (residual_delta_v_mps), and its time by that Δv at its final thrust acceleration.
 constexpr double kFidelityAgreementRel = 5e-3;
+
+// The least low-thrust Δv that removes a small eccentricity vector (k, h) and pole (q, p) from a
+// near-circular orbit of speed V at constant a, over many revolutions; a derivation of its own,
+// independent of the planner. Near e = i = 0 the Gauss equations in the true longitude L are
+//   dk/dt = (a_r sin L + 2 a_t cos L)/V,  dh/dt = (2 a_t sin L − a_r cos L)/V,
+//   dq/dt = a_n cos L/(2V),               dp/dt = a_n sin L/(2V),
+// with coefficients that do not depend on the elements. The set of revolution-averaged rates
+// per unit thrust acceleration, ⟨B u⟩ over unit u(L), is convex and symmetric with support
+// function σ(λ) = ⟨|Bᵀλ|⟩, and the least Δv that moves the elements by d is its gauge,
+// max over λ of λ·d / σ(λ) (the problem is linear and time-invariant: a constant λ). In e
+// alone that is V e/⟨√(1 + 3 cos² L)⟩ = 0.6485 V e; in i alone (π/2) V Δi (Edelbaum's); both
+// are checked below. The maximum over λ by NLopt's Nelder–Mead; the average by the trapezoid
+// rule on kResidualQuadratureNodes, exponentially convergent for this periodic integrand where
+// |Bᵀλ| has no zero, and to π²/(3N²) where it does (kinks of |cos L| at the zeros, for a
+// normal-only λ: i alone).
+constexpr int kResidualQuadratureNodes = 720;
+
+double residual_delta_v_mps(const Equinoctial& el, double speed_mps) {
+  constexpr int kNodes = kResidualQuadratureNodes;
+  const Eigen::Vector4d d(el.k, el.h, el.q, el.p);
+  if (!(d.norm() > 0.0)) return 0.0;
+  auto support = [](const Eigen::Vector4d& l) {
+    double sum = 0.0;
+    for (int j = 0; j < kNodes; ++j) {
+      const double L = 2.0 * kPi * j / kNodes;
+      const double c = std::cos(L);
+      const double sn = std::sin(L);
+      const double radial = l(0) * sn - l(1) * c;
+      const double along = 2.0 * (l(0) * c + l(1) * sn);
+      const double normal = 0.5 * (l(2) * c + l(3) * sn);
+      sum += std::sqrt(radial * radial + along * along + normal * normal);
+    }
+    return sum / kNodes;
+  };
+  auto ratio = [&](const std::vector<double>& x, std::vector<double>&, void*) {
+    const Eigen::Vector4d l(x[0], x[1], x[2], x[3]);
+    const double s = support(l);
+    return s > 0.0 ? std::abs(l.dot(d)) / s : 0.0;
+  };
+  struct Objective {
+    decltype(ratio)* f;
+  } objective{&ratio};
+  double best = 0.0;
+  const Eigen::Vector4d unit = d.normalized();
+  for (const Eigen::Vector4d& start : {Eigen::Vector4d(unit), Eigen::Vector4d(unit(0), unit(1), 0.0, 0.0),
+                                       Eigen::Vector4d(0.0, 0.0, unit(2), unit(3))}) {
+    if (!(start.norm() > 0.0)) continue;
+    nlopt::opt opt(nlopt::LN_NELDERMEAD, 4);
+    opt.set_max_objective(
+        [](const std::vector<double>& x, std::vector<double>& g, void* data) {
+          return (*static_cast<Objective*>(data)->f)(x, g, nullptr);
+        },
+        &objective);
+    opt.set_xtol_rel(1e-10);
+    opt.set_maxeval(4000);
+    opt.set_initial_step(0.1);
+    std::vector<double> x{start(0), start(1), start(2), start(3)};
+    double value = 0.0;
+    try {
+      opt.optimize(x, value);
+    } catch (const nlopt::roundoff_limited&) {
+      // the best point so far stands
+    }
+    best = std::max(best, value);
+  }
+  return speed_mps * best;
+}
+
+// The oracle's limits: e alone, i alone (a 0.01 rad pole, p = tan(i/2)), to the maximization's
+// precision, and in i alone the trapezoid's error at the kinks, π²/(3N²) (6.3e-6).
+TEST(ResidualDeltaV, ReducesToTheClosedFormsForEccentricityAndInclinationAlone) {
+  constexpr double kSpeedMps = 3074.7;
+  constexpr double kOracleRel = 1e-6;
+  constexpr double kKinkQuadratureRel =
+      kPi * kPi / (3.0 * kResidualQuadratureNodes * kResidualQuadratureNodes);
+  // ⟨√(1 + 3 cos² L)⟩ = (2/π) · 2 E(3/4), E the complete elliptic integral of the second kind.
+  const double mean_norm = 4.0 / kPi * std::comp_ellint_2(std::sqrt(0.75));
+  const Equinoctial e_only{kGeoRadiusKm, 0.006 * std::sin(1.0), 0.006 * std::cos(1.0), 0.0, 0.0, 0.0};
+  EXPECT_NEAR(residual_delta_v_mps(e_only, kSpeedMps), kSpeedMps * 0.006 / mean_norm,
+              kOracleRel * kSpeedMps * 0.006);
+  const double i_rad = 0.01;
+  const Equinoctial i_only{kGeoRadiusKm, 0.0, 0.0, std::tan(i_rad / 2.0) * std::sin(2.0),
+                           std::tan(i_rad / 2.0) * std::cos(2.0), 0.0};
+  const double edelbaum_mps = 0.5 * kPi * kSpeedMps * 2.0 * std::tan(i_rad / 2.0);
+  EXPECT_NEAR(residual_delta_v_mps(i_only, kSpeedMps), edelbaum_mps,
+              (kOracleRel + kKinkQuadratureRel) * edelbaum_mps);
+  // Together they cost less than apart and more than either.
+  const Equinoctial both{kGeoRadiusKm, e_only.h, e_only.k, i_only.p, i_only.q, 0.0};
+  const double together = residual_delta_v_mps(both, kSpeedMps);
+  EXPECT_LT(together, residual_delta_v_mps(e_only, kSpeedMps) + residual_delta_v_mps(i_only, kSpeedMps));
+  EXPECT_GT(together, std::max(residual_delta_v_mps(e_only, kSpeedMps), residual_delta_v_mps(i_only, kSpeedMps)));
+}
 
 // The osculating flight of an averaged plan's steering, with the request's J2 (full) and shadow
 // (engine::fire_outside_shadow, in the schedule).
@@ -245,16 +342,23 @@ void expect_fidelities_agree(const TransferRequest& request, double agreement_re
                                       request.specific_impulse_s * kStandardGravityMps2 / 1000.0};
   auto flown = osculating_flight(request, *averaged);
   ASSERT_TRUE(flown.ok()) << flown.error().message;
-  const double dv_mps = propulsion.delta_v_mps(1.0, flown->x[6]);
-  const OrbitSummary end = summarize(engine::elements_of(flown->x));
-  std::printf("T/m0 %.0e: averaged %.2f m/s %.4f d; osculating %.2f m/s %.4f d (%+.3f %%, %+.3f %%), %zu arcs, "
-              "final e %.2e i %.4f deg a %.1f km\n",
-              request.thrust_to_mass_n_per_kg, averaged->delta_v_mps, averaged->time_s / 86400.0, dv_mps,
-              flown->t_s / 86400.0, (dv_mps / averaged->delta_v_mps - 1.0) * 100.0,
-              (flown->t_s / averaged->time_s - 1.0) * 100.0, flown->arcs.size(), end.eccentricity,
-              end.inclination_deg, end.semi_major_axis_km);
+  const double flown_dv_mps = propulsion.delta_v_mps(1.0, flown->x[6]);
+  const Equinoctial end_elements = engine::elements_of(flown->x);
+  const OrbitSummary end = summarize(end_elements);
+  // Completed: what the flight left, at the target's circular speed and its final acceleration.
+  const double residual_mps =
+      residual_delta_v_mps(end_elements, 1000.0 * std::sqrt(kMuEarthKm3PerS2 / request.target_orbit.radius_km));
+  const double final_accel_mps2 = request.thrust_to_mass_n_per_kg / flown->x[6];
+  const double dv_mps = flown_dv_mps + residual_mps;
+  const double time_s = flown->t_s + residual_mps / final_accel_mps2;
+  std::printf("T/m0 %.0e: averaged %.2f m/s %.4f d; osculating %.2f m/s %.4f d, final e %.2e i %.4f deg a %.1f km, "
+              "%zu arcs; completed by %.2f m/s: %.2f m/s %.4f d (%+.3f %%, %+.3f %%)\n",
+              request.thrust_to_mass_n_per_kg, averaged->delta_v_mps, averaged->time_s / 86400.0, flown_dv_mps,
+              flown->t_s / 86400.0, end.eccentricity, end.inclination_deg, end.semi_major_axis_km,
+              flown->arcs.size(), residual_mps, dv_mps, time_s / 86400.0,
+              (dv_mps / averaged->delta_v_mps - 1.0) * 100.0, (time_s / averaged->time_s - 1.0) * 100.0);
   EXPECT_NEAR(dv_mps, averaged->delta_v_mps, agreement_rel * averaged->delta_v_mps);
-  EXPECT_NEAR(flown->t_s, averaged->time_s, agreement_rel * averaged->time_s);
+  EXPECT_NEAR(time_s, averaged->time_s, agreement_rel * averaged->time_s);
 }
 
 TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringAgreesFromLeo) {
@@ -268,32 +372,32 @@ TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringAgreesFromLeo) {
   }
 }
 
-// From a GTO (e = 0.73) the averaged model drops larger short-period terms: at 1e-4 N/kg the
-// open-loop osculating flight reaches the target's semi-major axis 0.55 % sooner and cheaper
-// than the averaged plan (measured), over the 0.5 %; this bounds it at 1 % so that a
-// regression shows. At 1e-3 N/kg (33 revolutions) the disagreement is 6 %: not a
-// many-revolution transfer.
-constexpr double kGtoFidelityAgreementRel = 1e-2;
+// From a GTO (e = 0.73) the open-loop flight reaches the target's semi-major axis sooner and
+// with more left to do than from LEO (measured at 1e-4 N/kg: 0.55 % sooner and cheaper, e 0.0058
+// left, whose removal costs 11.65 m/s; completed, −0.02 %; at 1e-3 N/kg, 33 revolutions: 5.9 %
+// sooner with e 0.062 left, completed −0.2 %, the residual's linearization good to O(e²) of its
+// 124 m/s). At 1e-4 N/kg the open-loop pace is within kOpenLoopPaceRel of the plan's.
+constexpr double kOpenLoopPaceRel = 1e-2;
 
 TEST(AveragedTransfer, OsculatingFlightOfTheSameSteeringFromGto) {
-  expect_fidelities_agree(electric(gto(6.0), 1e-4), kGtoFidelityAgreementRel);
+  for (const double level : {1e-3, 1e-4}) expect_fidelities_agree(electric(gto(6.0), level), kFidelityAgreementRel);
 }
 
 // The same with the Earth's shadow and J2 in both models, from the GTO's perigee (250 km),
 // where J2's short-period terms are largest: secular J2 and each revolution's lit fraction in
 // the averaged model, which starts from the mean orbit of the request's osculating one
 // (averaged_start_orbit_of); the full J2 acceleration and the engine stopped at each shadow
-// entry in the osculating flight. They agree as without J2 and shadow (the open-loop gap of
-// this start, −0.55 %), within kGtoFidelityAgreementRel. Taking the request's elements as mean
-// ones instead measured +5.2 % in Δv with J2 alone: the two models then started on orbits
-// 0.4 % apart in a. Beside Δv and time:
-// - the eclipse time to kEclipseFidelityAgreementRel: the flights' pace differs by up to
-//   kGtoFidelityAgreementRel, and the eclipse seasons fall where the orbit is at each date;
+// entry in the osculating flight. They agree as without J2 and shadow, within
+// kFidelityAgreementRel once completed. Taking the request's elements as mean ones instead
+// measured +5.2 % in Δv with J2 alone: the two models then started on orbits 0.4 % apart in a.
+// Beside Δv and time:
+// - the eclipse time to kEclipseFidelityAgreementRel: the open-loop flight's pace differs by up
+//   to kOpenLoopPaceRel, and the eclipse seasons fall where the orbit is at each date;
 // - the node at mid-transfer (the target is equatorial, where the node is not defined), to the
 //   same fraction of the regression accumulated by then, doubled: the pace, plus the O(J2)
 //   difference of the secular rate of mean and osculating elements (J2Osculating tests).
-constexpr double kEclipseFidelityAgreementRel = 2.0 * kGtoFidelityAgreementRel;
-constexpr double kNodeFidelityAgreementRel = 2.0 * kGtoFidelityAgreementRel;
+constexpr double kEclipseFidelityAgreementRel = 2.0 * kOpenLoopPaceRel;
+constexpr double kNodeFidelityAgreementRel = 2.0 * kOpenLoopPaceRel;
 
 // The mean start orbit against Brouwer's first-order short-period term of a (Brouwer 1959,
 // a' − a'' = a'' γ2 {(3 cos² i − 1)[(a/r)³ − (1 − e²)^(−3/2)] + 3 sin² i (a/r)³ cos 2(ω + ν)},
@@ -328,7 +432,7 @@ TEST(AveragedTransfer, MeanStartOrbitUnderJ2IsBrouwersShortPeriodTerm) {
 TEST(AveragedTransfer, OsculatingFlightWithJ2FromGtoPerigeeStartsOnTheSameOrbit) {
   TransferRequest r = electric(gto(6.0), 1e-4);
   r.j2 = true;
-  expect_fidelities_agree(r, kGtoFidelityAgreementRel);
+  expect_fidelities_agree(r, kFidelityAgreementRel);
 }
 
 TEST(AveragedTransfer, OsculatingFlightWithShadowAndJ2AgreesFromGto) {
@@ -336,7 +440,7 @@ TEST(AveragedTransfer, OsculatingFlightWithShadowAndJ2AgreesFromGto) {
   r.epoch_days_since_j2000_tt = 6368.5;  // 2017-06-08
   r.earth_shadow = true;
   r.j2 = true;
-  expect_fidelities_agree(r, kGtoFidelityAgreementRel);
+  expect_fidelities_agree(r, kFidelityAgreementRel);
   auto averaged = solve_averaged(r, {});
   ASSERT_TRUE(averaged.ok()) << averaged.error().message;
   const engine::Schedule schedule = averaged_steering_schedule(r, *averaged);
