@@ -426,6 +426,7 @@ AveragedPoint AveragedTrajectory::point_of(const State& y, double tau) const {
   pt.mass_ratio = y[5];
   pt.costates = y.segment<5>(6);
   pt.costates(0) /= scales_.target_radius_km;
+  pt.mass_costate = y[11];
   pt.delta_v_mps = 1000.0 * y[12] * scales_.speed_kmps;
   pt.eclipse_time_s = y[13] * scales_.time_s;
   pt.revolutions = y[14];

@@ -206,7 +206,16 @@ WarmStarts& warm_starts() {
 
 }  // namespace
 
-Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled) {
+Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled,
+                                          std::optional<Eigen::VectorXd> warm_start) {
+  const auto start = averaged_start_orbit_of(request);
+  if (!start) return start.error();
+  return solve_averaged_from(request, *start, cancelled, std::move(warm_start));
+}
+
+Expected<AveragedTransfer> solve_averaged_from(const TransferRequest& request, const EllipticalStartOrbit& start,
+                                               const CancelCheck& cancelled,
+                                               std::optional<Eigen::VectorXd> warm_start) {
   AveragedTransferOptions options;
   options.target_radius_km = request.target_orbit.radius_km;
   options.thrust_to_mass_n_per_kg = initial_thrust_to_mass_n_per_kg(request);
@@ -214,14 +223,12 @@ Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const 
   options.earth_shadow = request.earth_shadow;
   options.epoch_days_since_j2000_tt = request.epoch_days_since_j2000_tt.value_or(0.0);
   options.j2 = request.j2;
-  const auto start = averaged_start_orbit_of(request);
-  if (!start) return start.error();
-  const WarmStarts::Key key = WarmStarts::key_of(request, *start);
-  options.warm_start = warm_starts().find(key);
-  auto solution = solve_averaged_minimum_time(*start, options, cancelled);
+  const WarmStarts::Key key = WarmStarts::key_of(request, start);
+  options.warm_start = warm_start ? std::move(warm_start) : warm_starts().find(key);
+  auto solution = solve_averaged_minimum_time(start, options, cancelled);
   if (!solution) return solution;
   warm_starts().store(key, solution->shooting_unknowns);
-  solution->start_mean_longitude_rad = equinoctial_of(*start).lambda_rad;
+  solution->start_mean_longitude_rad = equinoctial_of(start).lambda_rad;
   return solution;
 }
 
@@ -457,8 +464,14 @@ bool for_each_averaged_sample(const AveragedTransfer& solution, const std::vecto
   return sink(sample_at(solution.time_s));
 }
 
-engine::Schedule averaged_steering_schedule(const TransferRequest& request,
-                                            const AveragedTransfer& solution) {
+namespace {
+
+// A phase steered by an averaged solution begun at t0_s: u* = Bᵀλ/|Bᵀλ| at the osculating
+// state, λ the solution's costates at t − t0_s; engine off in the request's shadow. It ends at
+// `end_time_s` when given, else where the semi-major axis reaches the target's on the averaged
+// path's last approach to it.
+engine::PhaseFactory steering_phase(const TransferRequest& request, const AveragedTransfer& solution,
+                                    double t0_s, std::optional<double> end_time_s) {
   // Shared by every copy of the steering law and of the end detector.
   const auto trajectory = std::make_shared<const AveragedTrajectory>(solution.trajectory);
   const double duration_s = solution.time_s;
@@ -471,27 +484,166 @@ engine::Schedule averaged_steering_schedule(const TransferRequest& request,
   spec.phase = Phase::kSpiral;
   spec.burn_kind = ArcKind::kSpiral;
   spec.fire_at_start = true;
-  spec.steering = [trajectory, approach](const engine::OrbitPoint& pt) -> Vector3 {
+  spec.steering = [trajectory, approach, t0_s](const engine::OrbitPoint& pt) -> Vector3 {
     const double true_longitude = true_longitude_rad(pt.el, pt.eccentric_longitude_rad);
     const LocalFrame frame = local_frame_fgw(true_longitude);
-    const std::optional<Vector3> u = trajectory->steering_rtn(pt.el, pt.t_s);
+    const std::optional<Vector3> u = trajectory->steering_rtn(pt.el, pt.t_s - t0_s);
     // Degenerate costates (Bᵀλ = 0) only at isolated points: along-track meanwhile.
     if (!u) return approach * frame.transverse;
     return (*u)[0] * frame.radial + (*u)[1] * frame.transverse + (*u)[2] * frame.normal;
   };
-  const double armed_from_s = kEndArmedFraction * duration_s;
-  spec.end = engine::EventDetector{
-      [approach, a_target_km](const engine::OrbitPoint& pt) { return approach * (pt.el.a_km - a_target_km); },
-      engine::Crossing::kRising,
-      [armed_from_s](const engine::OrbitPoint& pt) { return pt.t_s >= armed_from_s; }};
+  if (end_time_s) {
+    const double end_s = *end_time_s;
+    spec.end = engine::EventDetector{[end_s](const engine::OrbitPoint& pt) { return pt.t_s - end_s; },
+                                     engine::Crossing::kRising,
+                                     {}};
+  } else {
+    const double armed_from_s = t0_s + kEndArmedFraction * duration_s;
+    spec.end = engine::EventDetector{
+        [approach, a_target_km](const engine::OrbitPoint& pt) { return approach * (pt.el.a_km - a_target_km); },
+        engine::Crossing::kRising,
+        [armed_from_s](const engine::OrbitPoint& pt) { return pt.t_s >= armed_from_s; }};
+  }
+  const std::optional<engine::EarthShadow> shadow = earth_shadow_of(request);
+  return [spec, shadow](const engine::OrbitPoint& start) {
+    return shadow ? engine::fire_outside_shadow(spec, *shadow, start) : spec;
+  };
+}
 
+// The flight's mean state over one revolution [t_a, t_b] (samples between, the ends given): the
+// slow elements and the mass ratio by the trapezoidal rule, at the window's middle. The
+// short-period terms (the thrust's forced response and J2's) are periodic over the revolution
+// and average out; the secular drift, linear over it, averages to its value at the middle.
+struct MeanState {
+  Equinoctial elements;  // λ not kept (0)
+  double mass_ratio = 1.0;
+  double t_s = 0.0;
+};
+
+MeanState revolution_mean(const engine::StateVector& x_a, double t_a_s, const std::vector<HistorySample>& inside,
+                          const engine::StateVector& x_b, double t_b_s) {
+  struct Point {
+    double t_s;
+    Equinoctial el;
+    double mass_ratio;
+  };
+  std::vector<Point> points{{t_a_s, engine::elements_of(x_a), x_a[6]}};
+  for (const HistorySample& s : inside) {
+    if (s.t_s > t_a_s && s.t_s < t_b_s) points.push_back({s.t_s, s.elements, s.mass_ratio});
+  }
+  points.push_back({t_b_s, engine::elements_of(x_b), x_b[6]});
+  MeanState mean;
+  mean.elements = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  mean.mass_ratio = 0.0;
+  const double window_s = t_b_s - t_a_s;
+  for (std::size_t i = 0; i + 1 < points.size(); ++i) {
+    const double w = 0.5 * (points[i + 1].t_s - points[i].t_s) / window_s;
+    for (const Point* pt : {&points[i], &points[i + 1]}) {
+      mean.elements.a_km += w * pt->el.a_km;
+      mean.elements.h += w * pt->el.h;
+      mean.elements.k += w * pt->el.k;
+      mean.elements.p += w * pt->el.p;
+      mean.elements.q += w * pt->el.q;
+      mean.mass_ratio += w * pt->mass_ratio;
+    }
+  }
+  mean.t_s = 0.5 * (t_a_s + t_b_s);
+  return mean;
+}
+
+// The request re-posed from the flight's mean state: that orbit as the start, the thrust-to-mass
+// of the mass left, the epoch moved on.
+TransferRequest replanned_request(const TransferRequest& request, const MeanState& mean) {
+  TransferRequest next = request;
+  next.initial_elliptical_orbit = elliptical_orbit_of(mean.elements);
+  next.initial_argument_of_latitude_deg.reset();
+  next.thrust_to_mass_n_per_kg = initial_thrust_to_mass_n_per_kg(request) / mean.mass_ratio;
+  next.thrust_n.reset();
+  next.initial_mass_kg.reset();
+  if (next.epoch_days_since_j2000_tt) *next.epoch_days_since_j2000_tt += mean.t_s / kSecondsPerDay;
+  return next;
+}
+
+// Samples per revolution for its mean: the trapezoid's error on the short-period terms is
+// (2π/N)²/12 of their second harmonic's amplitude at worst, 5e-5 of ~1e-3 in e.
+constexpr int kMeanSamplesPerRevolution = 256;
+
+// The shooting unknowns of the same optimum re-posed at `elapsed_s` into `solution` for
+// `next` (averaged_minimum_time.cpp's scaling): the costates there, normalized (their scale is
+// free), the time left in next's τ = t f/V_T, and with shadow the mass costate on the same
+// scale, times the mass ratio there (it is conjugate to the mass ratio from the new start).
+Eigen::VectorXd unknowns_at(const TransferRequest& next, const AveragedTransfer& solution, double elapsed_s) {
+  const AveragedPoint pt = solution.trajectory.at(elapsed_s);
+  SlowVector lambda = pt.costates;
+  lambda(0) *= next.target_orbit.radius_km;
+  const double norm = lambda.norm();
+  const double speed_kmps = std::sqrt(kMuEarthKm3PerS2 / next.target_orbit.radius_km);
+  Eigen::VectorXd z(next.earth_shadow ? 7 : 6);
+  z.head<5>() = lambda / norm;
+  z[5] = (solution.time_s - elapsed_s) * next.thrust_to_mass_n_per_kg * 1e-3 / speed_kmps;
+  if (next.earth_shadow) z[6] = pt.mass_costate * pt.mass_ratio / norm;
+  return z;
+}
+
+}  // namespace
+
+engine::Schedule averaged_steering_schedule(const TransferRequest& request,
+                                            const AveragedTransfer& solution) {
   engine::Schedule schedule;
   schedule.start = start_state_of(request);
-  const std::optional<engine::EarthShadow> shadow = earth_shadow_of(request);
-  schedule.phases.push_back([spec, shadow](const engine::OrbitPoint& start) {
-    return shadow ? engine::fire_outside_shadow(spec, *shadow, start) : spec;
-  });
+  schedule.phases.push_back(steering_phase(request, solution, 0.0, std::nullopt));
   return schedule;
+}
+
+Expected<ReplannedFlight> replanned_averaged_flight(const TransferRequest& request,
+                                                    const engine::Propulsion& propulsion,
+                                                    const engine::IntegratorSettings& settings,
+                                                    const CancelCheck& cancelled) {
+  auto solution = solve_averaged(request, cancelled);
+  if (!solution) return solution.error();
+  const double longest_segment_s = solution->time_s / kReplanSegments;
+  ReplannedFlight out;
+  out.schedule.start = start_state_of(request);
+  out.flown.x = out.schedule.start;
+  double solution_start_s = 0.0;  // when the current solution's start state is the flight's
+  auto fly_to = [&](std::optional<double> end_time_s, engine::HistoryRecorder* recorder) -> std::optional<Error> {
+    engine::PhaseFactory phase = steering_phase(request, *solution, solution_start_s, end_time_s);
+    auto run = engine::fly(engine::Schedule{out.flown.x, {phase}, out.flown.t_s}, propulsion, settings, cancelled,
+                           recorder);
+    if (!run) return run.error();
+    out.schedule.phases.push_back(std::move(phase));
+    out.flown.arcs.insert(out.flown.arcs.end(), run->arcs.begin(), run->arcs.end());
+    out.flown.x = run->x;
+    out.flown.t_s = run->t_s;
+    return std::nullopt;
+  };
+  for (int segment = 0;; ++segment) {
+    const double remaining_s = solution_start_s + solution->time_s - out.flown.t_s;
+    if (segment + 1 >= kMaxReplanSegments || remaining_s <= kLastSegmentFraction * longest_segment_s) {
+      if (auto failed = fly_to(solution_start_s + solution->time_s, nullptr)) return *failed;
+      return out;
+    }
+    // The segment, its last revolution sampled for the mean state.
+    const double window_start_s =
+        out.flown.t_s + longest_segment_s - orbital_period_s(engine::elements_of(out.flown.x).a_km);
+    if (window_start_s > out.flown.t_s) {
+      if (auto failed = fly_to(window_start_s, nullptr)) return *failed;
+    }
+    const engine::StateVector x_a = out.flown.x;
+    const double t_a_s = out.flown.t_s;
+    const double window_s = orbital_period_s(engine::elements_of(x_a).a_km);
+    std::vector<HistorySample> samples;
+    engine::HistoryRecorder recorder(window_s / kMeanSamplesPerRevolution, samples);
+    if (auto failed = fly_to(t_a_s + window_s, &recorder)) return *failed;
+    const MeanState mean = revolution_mean(x_a, t_a_s, samples, out.flown.x, out.flown.t_s);
+    const TransferRequest next = replanned_request(request, mean);
+    auto replanned = solve_averaged_from(next, *next.initial_elliptical_orbit, cancelled,
+                                         unknowns_at(next, *solution, mean.t_s - solution_start_s));
+    if (!replanned) return replanned.error();
+    solution = std::move(replanned);
+    solution_start_s = mean.t_s;
+    ++out.replans;
+  }
 }
 
 }  // namespace apsis

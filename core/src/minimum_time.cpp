@@ -2,7 +2,7 @@
 // the averaged optimum (averaged.cpp), as below; above 0.02 N/kg, the indirect extremal on the
 // osculating equations (indirect_minimum_time.hpp, solve_indirect); in between, both, the
 // faster flown. From an elliptical start or below kMinOsculatingThrustToMassNPerKg, the
-// averaged model's own steering (averaged_transfer.hpp).
+// averaged model's own steering, re-planned along the way (replanned_averaged_flight).
 //
 // One thrusting phase, Phase::kSpiral / ArcKind::kSpiral: in-plane thrust along the flight
 // direction (against it when lowering), yaw out of the plane β = atan(σ k(V) cos u) with k from
@@ -442,9 +442,10 @@ Expected<SolvedStrategy> solve_minimum_time(const StrategyContext& ctx) {
   // flight follows the averaged optimum's own steering (averaged_transfer.hpp).
   if (request.initial_elliptical_orbit ||
       request.thrust_to_mass_n_per_kg < kMinOsculatingThrustToMassNPerKg) {
-    auto averaged = solve_averaged(request, ctx.cancelled);
-    if (!averaged) return averaged.error();
-    return SolvedStrategy{averaged_steering_schedule(request, *averaged), std::nullopt, {}};
+    auto guided = replanned_averaged_flight(request, ctx.propulsion, ctx.integrator, ctx.cancelled);
+    if (!guided) return guided.error();
+    spdlog::debug("minimum time: the averaged optimum flown osculating, re-planned {} times", guided->replans);
+    return SolvedStrategy{std::move(guided->schedule), std::move(guided->flown), {}};
   }
   const double r1 = request.initial_orbit.radius_km;
   const double r2 = request.target_orbit.radius_km;

@@ -475,6 +475,49 @@ TEST(AveragedTransfer, OsculatingFlightWithShadowAndJ2AgreesFromGto) {
   EXPECT_NEAR(osculating_drift_deg, averaged_drift_deg, kNodeFidelityAgreementRel * std::abs(averaged_drift_deg));
 }
 
+// FIDELITY_OSCULATING from an elliptical start: the osculating flight guided by re-planning
+// (replanned_averaged_flight) lands where the open-loop one does not (e 0.0058 from the GTO at
+// 1e-4 N/kg): e within the 1e-3, i within 0.01°. Its a is osculating, cut off at the
+// optimum's time, so it is off the target's by at most the short-period oscillation of a under
+// the circularizing thrust, whose along-track part is modulated once per revolution at up to
+// the full acceleration f: da/dt = (2/n) f cos(nt) oscillates by 2f/n² (44 km at GEO at
+// 1.16e-4 N/kg). Each re-plan solves the averaged optimum again from the flight's mean state:
+// the time the flight takes is the first solution's to kReplannedTimeRel, the averaged model's
+// error accumulated along the way.
+constexpr double kReplannedTimeRel = 1e-3;
+
+void expect_replanned_flight_lands(TransferRequest request) {
+  auto averaged = solve_averaged(request, {});
+  ASSERT_TRUE(averaged.ok()) << averaged.error().message;
+  request.fidelity = Fidelity::kOsculating;
+  const TransferPlan plan = plan_or_fail(request);
+  EXPECT_EQ(plan.fidelity, Fidelity::kOsculating);
+  const double f_final_kmps2 = request.thrust_to_mass_n_per_kg * 1e-3 / plan.final_mass_ratio;
+  const double n_target = mean_motion_rad_per_s(request.target_orbit.radius_km);
+  const double oscillation_km = 2.0 * f_final_kmps2 / (n_target * n_target);
+  std::printf("osculating, re-planned: %.2f m/s %.4f d, e %.2e i %.5f deg a %.1f km (±%.1f); averaged %.2f m/s %.4f d\n",
+              plan.effective_delta_v.total_mps, plan.transfer_time_s / 86400.0, plan.final_orbit.eccentricity,
+              plan.final_orbit.inclination_deg, plan.final_orbit.semi_major_axis_km, oscillation_km,
+              averaged->delta_v_mps, averaged->time_s / 86400.0);
+  EXPECT_LT(plan.final_orbit.eccentricity, kLandingEccentricity);
+  EXPECT_LT(plan.final_orbit.inclination_deg, kLandingInclinationDeg);
+  EXPECT_NEAR(plan.final_orbit.semi_major_axis_km, request.target_orbit.radius_km, oscillation_km);
+  EXPECT_NEAR(plan.transfer_time_s, averaged->time_s, kReplannedTimeRel * averaged->time_s);
+}
+
+TEST(AveragedTransfer, ReplannedOsculatingFlightLandsFromGto) {
+  expect_replanned_flight_lands(electric(gto(6.0), 1e-4));
+  expect_replanned_flight_lands(electric(gto(27.0), 1e-4));
+}
+
+TEST(AveragedTransfer, ReplannedOsculatingFlightWithShadowAndJ2LandsFromGto) {
+  TransferRequest r = electric(gto(6.0), 1.5e-4);
+  r.epoch_days_since_j2000_tt = 6368.5;  // 2017-06-08
+  r.earth_shadow = true;
+  r.j2 = true;
+  expect_replanned_flight_lands(r);
+}
+
 TEST(AveragedTransfer, BadInputNamesTheField) {
   auto field_of = [](const TransferRequest& r) -> std::string {
     const auto violations = validate(r);

@@ -57,6 +57,7 @@ struct AveragedPoint {
   Equinoctial elements;        // slow elements; lambda_rad is not tracked (0)
   double mass_ratio = 1.0;     // m/m0
   SlowVector costates = SlowVector::Zero();  // conjugate to (a km, h, k, p, q); scale arbitrary
+  double mass_costate = 0.0;   // conjugate to m/m0, on the costates' scale
   double delta_v_mps = 0.0;    // ∫ f dt so far
   double eclipse_time_s = 0.0;
   double revolutions = 0.0;    // ∫ n dt / 2π

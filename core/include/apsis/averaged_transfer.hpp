@@ -2,8 +2,8 @@
 
 // Minimum-time transfers through the orbit-averaged model (averaged_minimum_time.hpp), as
 // plan_transfer answers them: FIDELITY_AVERAGED, and the osculating flight of the same optimal
-// steering (FIDELITY_OSCULATING from an elliptical start or below
-// kMinOsculatingThrustToMassNPerKg).
+// steering, re-planned along the way (FIDELITY_OSCULATING from an elliptical start or below
+// kMinOsculatingThrustToMassNPerKg: replanned_averaged_flight).
 
 #include "apsis/averaged_minimum_time.hpp"
 #include "apsis/phase_engine.hpp"
@@ -27,7 +27,13 @@ engine::StateVector start_state_of(const TransferRequest& request);
 // An error only if that coast fails (kCancelled never: it is not polled, one revolution).
 Expected<EllipticalStartOrbit> averaged_start_orbit_of(const TransferRequest& request);
 
-Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled);
+// `warm_start`: shooting unknowns to try first (else those of a recent solve of the same start).
+Expected<AveragedTransfer> solve_averaged(const TransferRequest& request, const CancelCheck& cancelled,
+                                          std::optional<Eigen::VectorXd> warm_start = std::nullopt);
+// The same from `start` as the averaged model's (mean) orbit, as it is.
+Expected<AveragedTransfer> solve_averaged_from(const TransferRequest& request, const EllipticalStartOrbit& start,
+                                               const CancelCheck& cancelled,
+                                               std::optional<Eigen::VectorXd> warm_start = std::nullopt);
 
 // The plan of an averaged solution: one spiral arc, the slow elements as its history. With the
 // Earth's shadow, the spiral is cut by an eclipse arc (ArcKind::kEclipse) on every revolution
@@ -58,5 +64,26 @@ Error history_too_long(std::int64_t samples, std::int64_t max_samples);
 // reaches the target's on the averaged path's last approach to it.
 engine::Schedule averaged_steering_schedule(const TransferRequest& request,
                                             const AveragedTransfer& solution);
+
+// The osculating flight guided by re-planning, as an operator flies an electric orbit raising:
+// the averaged optimum is solved from the start and flown for 1/kReplanSegments of its
+// duration, then solved again from the flight's mean state over its last revolution (the
+// osculating elements averaged over it: the thrust's forced response and J2's short-period
+// terms removed; its mass, its date), from the last solution's costates there, and so on; a
+// solution with at most kLastSegmentFraction segments left is flown to the target's semi-major
+// axis. The open-loop flight of the first solution (averaged_steering_schedule) drifts off the
+// optimum's schedule: from a GTO at 1e-4 N/kg it arrives with e = 0.0058.
+inline constexpr int kReplanSegments = 16;
+inline constexpr double kLastSegmentFraction = 1.5;
+inline constexpr int kMaxReplanSegments = 4 * kReplanSegments;
+struct ReplannedFlight {
+  engine::Schedule schedule;  // one phase per segment, each steered by its own solution
+  engine::PhaseRun flown;     // the schedule flown from the request's start
+  int replans = 0;
+};
+Expected<ReplannedFlight> replanned_averaged_flight(const TransferRequest& request,
+                                                    const engine::Propulsion& propulsion,
+                                                    const engine::IntegratorSettings& settings,
+                                                    const CancelCheck& cancelled);
 
 }  // namespace apsis
