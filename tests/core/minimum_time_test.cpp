@@ -229,5 +229,20 @@ TEST(MinimumTime, IndirectExtremalFlownAgainFromItsHistoryInCartesianCoordinates
   expect_flown_again(minimum_time_request(0.1), 5.0);
 }
 
+// The re-planned osculating flight from the GTO (FIDELITY_OSCULATING: one phase per segment,
+// each steered by its own averaged solution) at 1e-4 N/kg: 237 days, a 120 s history (170,000
+// samples; at the perigee the radius turns 0.18 rad in a step, which the cubic follows to ~1e-6).
+TEST(MinimumTime, ReplannedFlightFromGtoFlownAgainFromItsHistoryInCartesianCoordinates) {
+  TransferRequest request;
+  request.strategy = Strategy::kMinimumTime;
+  request.fidelity = Fidelity::kOsculating;
+  request.initial_elliptical_orbit =
+      EllipticalStartOrbit{kEarthEquatorialRadiusKm + 250.0, kEarthEquatorialRadiusKm + 35786.0, 6.0, 0.0, 180.0, 0.0};
+  request.target_orbit = {42164.0, 0.0};
+  request.thrust_to_mass_n_per_kg = 1e-4;
+  request.specific_impulse_s = 1500.0;
+  expect_flown_again(request, 120.0);
+}
+
 }  // namespace
 }  // namespace apsis
