@@ -639,7 +639,11 @@ Expected<ReplannedFlight> replanned_averaged_flight(const TransferRequest& reque
     const TransferRequest next = replanned_request(request, mean);
     auto replanned = solve_averaged_from(next, *next.initial_elliptical_orbit, cancelled,
                                          unknowns_at(next, *solution, mean.t_s - solution_start_s));
-    if (!replanned) return replanned.error();
+    // A re-plan that does not converge leaves the flight on the plan it has, as an operator would.
+    if (!replanned) {
+      if (replanned.error().code != ErrorCode::kNotConverged) return replanned.error();
+      continue;
+    }
     solution = std::move(replanned);
     solution_start_s = mean.t_s;
     ++out.replans;
