@@ -223,11 +223,13 @@ Expected<AveragedTransfer> solve_averaged_from(const TransferRequest& request, c
   options.earth_shadow = request.earth_shadow;
   options.epoch_days_since_j2000_tt = request.epoch_days_since_j2000_tt.value_or(0.0);
   options.j2 = request.j2;
+  // A caller's warm start (a re-plan's) is for a start nobody asks for again: not cached.
   const WarmStarts::Key key = WarmStarts::key_of(request, start);
-  options.warm_start = warm_start ? std::move(warm_start) : warm_starts().find(key);
+  const bool cached = !warm_start;
+  options.warm_start = cached ? warm_starts().find(key) : std::move(warm_start);
   auto solution = solve_averaged_minimum_time(start, options, cancelled);
   if (!solution) return solution;
-  warm_starts().store(key, solution->shooting_unknowns);
+  if (cached) warm_starts().store(key, solution->shooting_unknowns);
   solution->start_mean_longitude_rad = equinoctial_of(start).lambda_rad;
   return solution;
 }
