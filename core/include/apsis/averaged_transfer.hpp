@@ -70,8 +70,10 @@ engine::Schedule averaged_steering_schedule(const TransferRequest& request,
 // duration, then solved again from the flight's mean state over its last revolution (the
 // osculating elements averaged over it: the thrust's forced response and J2's short-period
 // terms removed; its mass, its date), from the last solution's costates there, and so on; a
-// solution with at most kLastSegmentFraction segments left is flown to the target's semi-major
-// axis. The open-loop flight of the first solution (averaged_steering_schedule) drifts off the
+// solution with at most kLastSegmentFraction segments left is flown to its end time (its mean
+// orbit is then the target's; the osculating a is off by the short-period oscillation, up to
+// 2f/n²; a cut-off on the osculating a instead fell up to a day early, e 0.0058 left). The
+// open-loop flight of the first solution (averaged_steering_schedule) drifts off the
 // optimum's schedule: from a GTO at 1e-4 N/kg it arrives with e = 0.0058.
 inline constexpr int kReplanSegments = 16;
 inline constexpr double kLastSegmentFraction = 1.5;
