@@ -72,7 +72,7 @@ engine::Schedule averaged_steering_schedule(const TransferRequest& request,
 // terms removed; its mass, its date), from the last solution's costates there, and so on; a
 // solution with at most kLastSegmentFraction segments left is flown to its end time (its mean
 // orbit is then the target's; the osculating a is off by the short-period oscillation, up to
-// 2f/n²; a cut-off on the osculating a instead fell up to a day early, e 0.0058 left). The
+// 2f/n²; measured, a cut-off where the osculating a reaches the target's left e 0.0058). The
 // open-loop flight of the first solution (averaged_steering_schedule) drifts off the
 // optimum's schedule: from a GTO at 1e-4 N/kg it arrives with e = 0.0058.
 inline constexpr int kReplanSegments = 16;
