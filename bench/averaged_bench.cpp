@@ -1,7 +1,7 @@
 // Time per averaged indirect minimum-time solve (solve_averaged_minimum_time) on one core, with
-// Δv, transfer time and averaged right-hand sides evaluated as counters. Cases: LEO 7000 km /
-// 28.5° → GEO at 1e-4 N/kg (two-body), GTO 250 × 35786 km / 6° → GEO at 1.5e-4 N/kg two-body,
-// and with shadow (epoch 2017-06-08) and J2. Goal (issue 9): under 100 ms each.
+// Δv, transfer time, averaged right-hand sides evaluated and trajectories flown as counters.
+// Cases: LEO 7000 km / 28.5° → GEO at 1e-4 N/kg (two-body), GTO 250 × 35786 km / 6° → GEO at
+// 1.5e-4 N/kg two-body, and with shadow (epoch 2017-06-08) and J2. Goal (issue 9): under 100 ms each.
 // And a 64-level electric sweep through plan_transfer (BM_ElectricSweep64Levels). The other
 // strategies at 1e-4 N/kg: strategy_bench.
 // Run: build/bench/apsis_averaged_bench
@@ -41,6 +41,7 @@ void BM_AveragedMinimumTime(benchmark::State& state) {
   double delta_v_mps = 0.0;
   double time_days = 0.0;
   double rhs = 0.0;
+  double trajectories = 0.0;
   for (auto _ : state) {
     auto result = apsis::solve_averaged_minimum_time(c.start, options);
     if (!result) {
@@ -50,11 +51,13 @@ void BM_AveragedMinimumTime(benchmark::State& state) {
     delta_v_mps = result->delta_v_mps;
     time_days = result->time_s / 86400.0;
     rhs = static_cast<double>(result->rhs_evaluations);
+    trajectories = result->trajectories;
     benchmark::DoNotOptimize(result);
   }
   state.counters["delta_v_mps"] = delta_v_mps;
   state.counters["transfer_time_d"] = time_days;
   state.counters["rhs_evaluations"] = rhs;
+  state.counters["trajectories"] = trajectories;
 }
 BENCHMARK(BM_AveragedMinimumTime)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 

@@ -93,6 +93,7 @@ class Problem {
   }
 
   void set_homotopy(const Homotopy& h) { homotopy_ = h; }
+  [[nodiscard]] const Homotopy& homotopy() const { return homotopy_; }
   [[nodiscard]] bool shadow_active() const { return options_.earth_shadow && homotopy_.shadow_scale > 0.0; }
   [[nodiscard]] double t_ref() const { return t_ref_; }
   [[nodiscard]] double a_target() const { return a_target_; }
@@ -235,30 +236,54 @@ using Unknowns = Eigen::VectorXd;
 using ShootingResult = shooting::Result;
 
 // Residuals: a/a_T − 1, h, k, p, q at τ_f, |λ_x(0)|² − 1 and, with shadow, λ_η(τ_f).
-ShootingResult shoot(Problem& problem, Eigen::VectorXd& z) {
-  const bool with_mass_costate = z.size() == 7;
-  auto residual = [&problem, with_mass_costate](const Eigen::VectorXd& x, Eigen::VectorXd& out) {
-    out.resize(x.size());
-    const double mass_costate = with_mass_costate ? x[6] : 0.0;
-    const Problem::Flight flight = problem.fly(problem.initial_state(x.head<5>(), mass_costate), x[5]);
-    if (!flight.ok) {
-      out.setConstant(kFailedResidual);
-      return;
-    }
-    const State& y = flight.end;
-    out[0] = y[0] - 1.0;
-    out.segment<4>(1) = y.segment<4>(1);
-    out[5] = x.head<5>().squaredNorm() - 1.0;
-    if (with_mass_costate) out[6] = y[11];
-  };
-  return shooting::solve(residual, kJacobianStep, z, 1e-12, kMaxTrajectoriesPerSolve, kShootingTol,
-                         [&] { return problem.over_budget(); });
+void shooting_residual(Problem& problem, const Eigen::VectorXd& x, Eigen::VectorXd& out) {
+  const bool with_mass_costate = x.size() == 7;
+  out.resize(x.size());
+  const double mass_costate = with_mass_costate ? x[6] : 0.0;
+  const Problem::Flight flight = problem.fly(problem.initial_state(x.head<5>(), mass_costate), x[5]);
+  if (!flight.ok) {
+    out.setConstant(kFailedResidual);
+    return;
+  }
+  const State& y = flight.end;
+  out[0] = y[0] - 1.0;
+  out.segment<4>(1) = y.segment<4>(1);
+  out[5] = x.head<5>().squaredNorm() - 1.0;
+  if (with_mass_costate) out[6] = y[11];
 }
 
-// Continuation of `z` in one homotopy parameter from its current value to 1.
+ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
+                     std::optional<Eigen::MatrixXd> first_jacobian = std::nullopt) {
+  auto residual = [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) {
+    shooting_residual(problem, x, out);
+  };
+  return shooting::solve(residual, kJacobianStep, z, 1e-12, kMaxTrajectoriesPerSolve, kShootingTol,
+                         [&] { return problem.over_budget(); }, std::move(first_jacobian));
+}
+
+// The shooting Jacobian at z (7 unknowns) of the same problem without the shadow, for a shadow
+// solve's first step: its trajectories are ~15 times cheaper than the shadow's, whose steps
+// shrink at the eclipse seasons' edges (see the header), and the shadow moves it by about the
+// eclipse fraction, which Powell's Broyden updates absorb. Measured on the bench's GTO with
+// shadow and J2: 45,512 right-hand sides instead of 64,886, the same Δv.
+Eigen::MatrixXd shadowless_jacobian(Problem& problem, const Unknowns& z) {
+  const Homotopy homotopy = problem.homotopy();
+  Homotopy shadowless = homotopy;
+  shadowless.shadow_scale = 0.0;
+  problem.set_homotopy(shadowless);
+  Eigen::MatrixXd jacobian;
+  shooting::forward_difference_jacobian(
+      [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) { shooting_residual(problem, x, out); }, z,
+      kJacobianStep, jacobian);
+  problem.set_homotopy(homotopy);
+  return jacobian;
+}
+
+// Continuation of `z` in one homotopy parameter from its current value to 1; the first shot
+// starts from `first_jacobian` when given (shooting::solve).
 template <class Set>
 bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& set, int& steps,
-                     double& last_residual) {
+                     double& last_residual, std::optional<Eigen::MatrixXd> first_jacobian = std::nullopt) {
   double s = 0.0;
   double step = kFirstStep;
   Unknowns z_prev = z;
@@ -270,7 +295,8 @@ bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& se
     if (have_prev) trial += (z - z_prev) * ((s_next - s) / (s - s_prev));
     set(homotopy, s_next);
     problem.set_homotopy(homotopy);
-    const ShootingResult result = shoot(problem, trial);
+    const ShootingResult result = shoot(problem, trial, std::move(first_jacobian));
+    first_jacobian.reset();
     ++steps;
     last_residual = result.residual;
     if (problem.over_budget()) return false;
@@ -457,6 +483,7 @@ bool shoot_from_warm_start(Problem& problem, const Eigen::VectorXd& warm, bool w
   if (warm.size() != (with_shadow ? 7 : 6) || !warm.allFinite()) return false;
   problem.set_homotopy({1.0, 1.0, 1.0});
   z = warm;
+  if (with_shadow) return shoot(problem, z, shadowless_jacobian(problem, z)).converged;
   return shoot(problem, z).converged;
 }
 
@@ -523,7 +550,7 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
     z7 << z, mass_costate;
     z = z7;
     if (!continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.shadow_scale = s; }, steps,
-                         residual)) {
+                         residual, shadowless_jacobian(problem, z))) {
       return not_converged(problem, "in the continuation on the shadow radius (reached " +
                                format_number(homotopy.shadow_scale) + " of the Earth's)",
                            residual);

@@ -73,6 +73,8 @@ struct Functor {
   double goal;
   const Stop* stop;
   std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>>* reached;
+  // Used for the method's first Jacobian instead of differences, then cleared.
+  std::optional<Eigen::MatrixXd>* first_jacobian;
   int values() const { return size; }
   void evaluate(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
     if (const Eigen::VectorXd* known = memo->find(z)) {
@@ -91,6 +93,11 @@ struct Functor {
     return (*stop)() ? -1 : 0;
   }
   int df(const Eigen::VectorXd& z, Eigen::MatrixXd& jac) const {
+    if (*first_jacobian) {
+      jac = std::move(**first_jacobian);
+      first_jacobian->reset();
+      return 0;
+    }
     forward_difference_jacobian([this](const Eigen::VectorXd& x, Eigen::VectorXd& out) { evaluate(x, out); }, z,
                                 relative_step, jac);
     return 0;
@@ -107,12 +114,17 @@ struct Result {
 // stops (step below `xtol`, `max_evaluations` spent) or `stop()` holds. Stopped at the goal by
 // the functor: the method's own test (the step below xtol) is not reached once integration
 // noise dominates the residual, and it would then spend its whole budget there.
+// `first_jacobian`: the Jacobian at (or near) z from elsewhere, for the method's first step
+// instead of z.size() differenced residuals; Powell's method then updates it by Broyden steps,
+// and differences again only where those steps fail.
 template <class Residual, class Stop>
 Result solve(const Residual& residual, double relative_step, Eigen::VectorXd& z, double xtol,
-             int max_evaluations, double goal, const Stop& stop) {
+             int max_evaluations, double goal, const Stop& stop,
+             std::optional<Eigen::MatrixXd> first_jacobian = std::nullopt) {
   ResidualMemo memo;
   std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>> reached;
-  Functor<Residual, Stop> functor{residual, static_cast<int>(z.size()), relative_step, &memo, goal, &stop, &reached};
+  Functor<Residual, Stop> functor{residual, static_cast<int>(z.size()), relative_step, &memo, goal, &stop, &reached,
+                                  &first_jacobian};
   Eigen::HybridNonLinearSolver<Functor<Residual, Stop>> solver(functor);
   solver.parameters.xtol = xtol;
   solver.parameters.maxfev = max_evaluations;
