@@ -360,21 +360,38 @@ Expected<std::optional<TailFlight>> solve_pitched_tail(TailProblem& problem,
   const double aim_goal = kInclinationGoalRad;
   std::optional<TailFlight> best;
   std::optional<Error> stop;
+  auto lands = [&](const TailFlight& tail) {
+    return tail.pole_miss_rad <= kInclinationGoalRad &&
+           problem.residual(tail.run.x).tail<2>().norm() <= aim_goal;
+  };
   auto cut_off_time = [&](double exponent) {
     if (stop) return std::numeric_limits<double>::infinity();
     // From the fastest root so far: its c, d are near the next one's, as p moves little.
     TailSteering start = best ? best->steering : pole_root.steering;
     start.pitch_exponent = exponent;
     auto tail = solve_tail_root(problem, unknowns, rows, start, kPitchStepTolerance);
+    if (best && tail && !lands(*tail)) {
+      // The four equations have several roots, and from the fastest one so far Powell's method
+      // can miss every one (a perturbation at rounding level decides: measured at 0.01 N/kg on
+      // the paper's orbits, a trial at p = −0.47 that did not converge in 60 flights sent
+      // Brent's search away from p ≈ −1.06, for 5668 m/s instead of 5645). Again from the pole
+      // root, unpitched, where the first trial started.
+      TailSteering unpitched = pole_root.steering;
+      unpitched.pitch_exponent = exponent;
+      tail = solve_tail_root(problem, unknowns, rows, unpitched, kPitchStepTolerance);
+    }
+    if (tail) {
+      spdlog::debug("minimum time: pitch exponent {:.4f}: cut-off {:.1f} s, pole miss {:.3g} rad, "
+                    "e miss {:.3g}, after {} flights of the tail",
+                    exponent, tail->run.t_s, tail->pole_miss_rad,
+                    problem.residual(tail->run.x).tail<2>().norm(), problem.flights);
+    }
     if (!tail) {
       // A trial that runs out of budget is a failed trial; a cancel stops the search.
       if (tail.error().code != ErrorCode::kBudgetExceeded) stop = tail.error();
       return std::numeric_limits<double>::infinity();
     }
-    const Eigen::Vector4d r = problem.residual(tail->run.x);
-    if (tail->pole_miss_rad > kInclinationGoalRad || r.tail<2>().norm() > aim_goal) {
-      return std::numeric_limits<double>::infinity();
-    }
+    if (!lands(*tail)) return std::numeric_limits<double>::infinity();
     const double t = tail->run.t_s;
     if (!best || t < best->run.t_s) best = std::move(tail).value();
     return t;

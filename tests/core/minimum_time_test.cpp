@@ -76,6 +76,27 @@ TEST(MinimumTime, At1e2ThePitchBringsTheSpiralsEccentricityWithinTheTolerance) {
   EXPECT_LE(plan->final_orbit.eccentricity, kPitchedEccentricityFraction * 0.01);
 }
 
+// The tail's four equations have several roots at one pitch exponent, minutes of cut-off time
+// apart, and Brent's search over the exponent must not hang on which one Powell's method finds
+// by chance. Before a trial that misses from the fastest root was tried again from the pole root,
+// moving the start radius by 1e-11 to 1e-9 of itself (70 nm to 7 µm) gave 5668 and 5718 m/s
+// (+1.45 % over the averaged optimum) instead of 5645. The same extremal differs only by what the
+// tail solve leaves: the pole and e within 8.7e-7 rad of their goals, worth 2 × 3.1 km/s × 8.7e-7
+// = 0.005 m/s at GEO, so this bound is 20 times that, and far below the 23 m/s between roots.
+constexpr double kSameExtremalMps = 0.1;
+TEST(MinimumTime, At1e2TheAnswerDoesNotHangOnRounding) {
+  const auto reference = plan_transfer(minimum_time_request(1e-2));
+  ASSERT_TRUE(reference.ok()) << reference.error().message;
+  for (const double relative : {1e-11, 1e-10, 1e-9}) {
+    SCOPED_TRACE(relative);
+    TransferRequest moved = minimum_time_request(1e-2);
+    moved.initial_orbit.radius_km *= 1.0 + relative;
+    const auto plan = expect_near_averaged_optimum(moved);
+    ASSERT_TRUE(plan.ok());
+    EXPECT_NEAR(plan->effective_delta_v.total_mps, reference->effective_delta_v.total_mps, kSameExtremalMps);
+  }
+}
+
 // Below 0.01 N/kg, where the pitch's root and profile change with the level: levels from 3e-3
 // to 1e-2 N/kg within 1 % of the averaged optimum, with e within the tolerance. Measured on the
 // yaw law (paper's orbits): 2e-3 −0.10 %, 3e-3 −0.01 %, 5e-3 +0.04 %, 7e-3 −0.13 %, 8.5e-3
