@@ -14,7 +14,8 @@
 // q at τ_f, |λ_x(0)|² − 1 (the costates are defined up to a positive scale, and the free final
 // time's transversality H(τ_f) = λ0 > 0 then holds for some scale), and λ_η(τ_f) = 0 (the
 // final mass is free). Without shadow λ_η does not act on anything; λ_η(0) = −λ_η(τ_f)|_{λ_η(0)=0}
-// is set after convergence so the reported costates satisfy the transversality condition.
+// is set after convergence so the reported costates satisfy the transversality condition. The
+// answer is sampled from the shooting's last flight, its converged one, not flown again.
 //
 // Continuation: the circular start of the same semi-major axis and inclination is solved from
 // the exact circular averaged optimum (averaged.cpp: tan β = k cos u maps to λ_a = 1/(2 a k),
@@ -28,6 +29,7 @@
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <utility>
 
@@ -94,6 +96,12 @@ class Problem {
 
   void set_homotopy(const Homotopy& h) { homotopy_ = h; }
   [[nodiscard]] const Homotopy& homotopy() const { return homotopy_; }
+  // Whether two homotopies give the same right-hand side: the scale of a force not modelled is
+  // moot, and the eccentricity's acts only through the initial state.
+  [[nodiscard]] bool same_dynamics(const Homotopy& a, const Homotopy& b) const {
+    return (!options_.j2 || a.j2_scale == b.j2_scale) &&
+           (!options_.earth_shadow || a.shadow_scale == b.shadow_scale);
+  }
   [[nodiscard]] bool shadow_active() const { return options_.earth_shadow && homotopy_.shadow_scale > 0.0; }
   [[nodiscard]] double t_ref() const { return t_ref_; }
   [[nodiscard]] double a_target() const { return a_target_; }
@@ -208,9 +216,31 @@ class Problem {
     }
     return {to_state(stepper.current_state()), !domain_error_};
   }
+  // The states at every step of the last flight flown by `fly(y0, tau_f)`, the start and end
+  // included: the shooting's last flight is its converged one, which `finish` then need not fly
+  // again to sample it.
+  struct Samples {
+    Homotopy homotopy;
+    State y0 = State::Zero();
+    double tau_f = 0.0;
+    bool ok = false;
+    std::vector<double> tau;
+    std::vector<State> states;
+  };
   Flight fly(const State& y0, double tau_f) {
-    return fly(y0, tau_f, [](double, const State&) {});
+    last_.homotopy = homotopy_;
+    last_.y0 = y0;
+    last_.tau_f = tau_f;
+    last_.tau.clear();
+    last_.states.clear();
+    const Flight flight = fly(y0, tau_f, [this](double t, const State& y) {
+      last_.tau.push_back(t);
+      last_.states.push_back(y);
+    });
+    last_.ok = flight.ok;
+    return flight;
   }
+  [[nodiscard]] const Samples& last_flight() const { return last_; }
   [[nodiscard]] int trajectories() const { return trajectories_; }
 
  private:
@@ -228,6 +258,7 @@ class Problem {
   bool domain_error_ = false;
   long rhs_evaluations_ = 0;
   int trajectories_ = 0;
+  Samples last_;
 };
 
 // Shooting unknowns: λ_x(0) (5), τ_f, λ_η(0) (with shadow only).
@@ -253,7 +284,7 @@ void shooting_residual(Problem& problem, const Eigen::VectorXd& x, Eigen::Vector
 }
 
 ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
-                     std::optional<Eigen::MatrixXd> first_jacobian = std::nullopt) {
+                     std::function<Eigen::MatrixXd()> first_jacobian = nullptr) {
   auto residual = [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) {
     shooting_residual(problem, x, out);
   };
@@ -266,24 +297,26 @@ ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
 // shrink at the eclipse seasons' edges (see the header), and the shadow moves it by about the
 // eclipse fraction, which Powell's Broyden updates absorb. Measured on the bench's GTO with
 // shadow and J2: 45,512 right-hand sides instead of 64,886, the same Δv.
-Eigen::MatrixXd shadowless_jacobian(Problem& problem, const Unknowns& z) {
-  const Homotopy homotopy = problem.homotopy();
-  Homotopy shadowless = homotopy;
-  shadowless.shadow_scale = 0.0;
-  problem.set_homotopy(shadowless);
-  Eigen::MatrixXd jacobian;
-  shooting::forward_difference_jacobian(
-      [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) { shooting_residual(problem, x, out); }, z,
-      kJacobianStep, jacobian);
-  problem.set_homotopy(homotopy);
-  return jacobian;
+std::function<Eigen::MatrixXd()> shadowless_jacobian(Problem& problem, const Unknowns& z) {
+  return [&problem, z] {
+    const Homotopy homotopy = problem.homotopy();
+    Homotopy shadowless = homotopy;
+    shadowless.shadow_scale = 0.0;
+    problem.set_homotopy(shadowless);
+    Eigen::MatrixXd jacobian;
+    shooting::forward_difference_jacobian(
+        [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) { shooting_residual(problem, x, out); }, z,
+        kJacobianStep, jacobian);
+    problem.set_homotopy(homotopy);
+    return jacobian;
+  };
 }
 
 // Continuation of `z` in one homotopy parameter from its current value to 1; the first shot
 // starts from `first_jacobian` when given (shooting::solve).
 template <class Set>
 bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& set, int& steps,
-                     double& last_residual, std::optional<Eigen::MatrixXd> first_jacobian = std::nullopt) {
+                     double& last_residual, std::function<Eigen::MatrixXd()> first_jacobian = nullptr) {
   double s = 0.0;
   double step = kFirstStep;
   Unknowns z_prev = z;
@@ -295,8 +328,7 @@ bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& se
     if (have_prev) trial += (z - z_prev) * ((s_next - s) / (s - s_prev));
     set(homotopy, s_next);
     problem.set_homotopy(homotopy);
-    const ShootingResult result = shoot(problem, trial, std::move(first_jacobian));
-    first_jacobian.reset();
+    const ShootingResult result = shoot(problem, trial, std::exchange(first_jacobian, nullptr));
     ++steps;
     last_residual = result.residual;
     if (problem.over_budget()) return false;
@@ -400,23 +432,46 @@ Expected<Unknowns> circular_guess(const Problem& problem, const EllipticalStartO
   return z;
 }
 
-// The solution, flown once more with samples at every step.
-Expected<AveragedTransfer> finish(Problem& problem, const Unknowns& z, double mass_costate, int steps) {
+// The flight of the current problem from y0 to τ_f, `sample(τ, y)` at every step's end: the
+// last one flown when it is that flight (the shooting's last flight is its converged one), else
+// flown now. Without the shadow λ_η acts on nothing (its own rate is the primer's), so a flight
+// from another λ_η(0) is this one with λ_η moved by a constant. False when it left the domain.
+template <class Sample>
+bool fly_or_reuse(Problem& problem, const State& y0, double tau_f, Sample&& sample) {
+  const Problem::Samples& last = problem.last_flight();
+  State shift = State::Zero();
+  if (!problem.shadow_active()) shift[11] = y0[11] - last.y0[11];
+  if (problem.same_dynamics(last.homotopy, problem.homotopy()) && last.ok && last.tau_f == tau_f &&
+      last.y0 + shift == y0) {
+    for (std::size_t j = 0; j < last.tau.size(); ++j) sample(last.tau[j], last.states[j] + shift);
+    return true;
+  }
+  return problem.fly(y0, tau_f, sample).ok;
+}
+
+// The solution sampled at every step. Without the shadow (6 unknowns) λ_η(0) is the one that
+// makes λ_η(τ_f) = 0, the free final mass's transversality condition.
+Expected<AveragedTransfer> finish(Problem& problem, const Unknowns& z, int steps) {
+  const bool with_mass_costate = z.size() == 7;
   std::vector<double> tau;
   std::vector<State> states;
-  std::vector<State> rates;
-  const State y0 = problem.initial_state(z.head<5>(), mass_costate);
-  const Problem::Flight flight = problem.fly(y0, z[5], [&](double t, const State& y) {
-    State dy;
-    problem(y, dy, t);
-    tau.push_back(t);
-    states.push_back(y);
-    rates.push_back(dy);
-  });
-  if (!flight.ok) return not_converged(problem, "on the final flight (left the physical domain)", kFailedResidual);
+  const State y0 = problem.initial_state(z.head<5>(), with_mass_costate ? z[6] : 0.0);
+  if (!fly_or_reuse(problem, y0, z[5], [&](double t, const State& y) {
+        tau.push_back(t);
+        states.push_back(y);
+      })) {
+    return not_converged(problem, "on the final flight (left the physical domain)", kFailedResidual);
+  }
+  if (!with_mass_costate) {
+    const double shift = -states.back()[11];
+    for (State& y : states) y[11] += shift;
+  }
+  const double mass_costate = states.front()[11];
+  std::vector<State> rates(states.size());
+  for (std::size_t j = 0; j < states.size(); ++j) problem(states[j], rates[j], tau[j]);
 
   AveragedTransfer out;
-  const State& end = flight.end;
+  const State& end = states.back();
   out.time_s = z[5] * problem.t_ref();
   out.final_mass_ratio = end[5];
   const std::optional<double> c = problem.exhaust_kmps();
@@ -496,7 +551,7 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
   Problem problem(start, options, cancelled);
   Unknowns z;
   if (options.warm_start && shoot_from_warm_start(problem, *options.warm_start, options.earth_shadow, z)) {
-    return finish(problem, z, options.earth_shadow ? z[6] : 0.0, 1);
+    return finish(problem, z, 1);
   }
   if (problem.stopped()) return over_budget(problem);
   Homotopy homotopy;
@@ -539,15 +594,15 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
   }
   homotopy.j2_scale = 1.0;
 
-  // λ_η(0) that makes λ_η(τ_f) = 0 on the current (shadowless) solution.
-  auto mass_costate_guess = [&]() {
-    const Problem::Flight flight = problem.fly(problem.initial_state(z.head<5>(), 0.0), z[5]);
-    return -flight.end[11];
-  };
-  double mass_costate = mass_costate_guess();
   if (options.earth_shadow) {
+    // λ_η(0) that makes λ_η(τ_f) = 0 on the shadowless solution.
+    double lambda_eta_end = 0.0;
+    if (!fly_or_reuse(problem, problem.initial_state(z.head<5>(), 0.0), z[5],
+                      [&](double, const State& y) { lambda_eta_end = y[11]; })) {
+      return not_converged(problem, "on the shadowless solution's flight", kFailedResidual);
+    }
     Unknowns z7(7);
-    z7 << z, mass_costate;
+    z7 << z, -lambda_eta_end;
     z = z7;
     if (!continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.shadow_scale = s; }, steps,
                          residual, shadowless_jacobian(problem, z))) {
@@ -555,12 +610,11 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
                                format_number(homotopy.shadow_scale) + " of the Earth's)",
                            residual);
     }
-    mass_costate = z[6];
   }
   homotopy.shadow_scale = 1.0;
   problem.set_homotopy(homotopy);
 
-  return finish(problem, z, mass_costate, steps);
+  return finish(problem, z, steps);
 }
 
 }  // namespace apsis

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <optional>
 #include <unsupported/Eigen/NonLinearOptimization>
 #include <utility>
@@ -73,8 +74,8 @@ struct Functor {
   double goal;
   const Stop* stop;
   std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>>* reached;
-  // Used for the method's first Jacobian instead of differences, then cleared.
-  std::optional<Eigen::MatrixXd>* first_jacobian;
+  // Gives the method's first Jacobian instead of differences, then is cleared.
+  std::function<Eigen::MatrixXd()>* first_jacobian;
   int values() const { return size; }
   void evaluate(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
     if (const Eigen::VectorXd* known = memo->find(z)) {
@@ -94,8 +95,8 @@ struct Functor {
   }
   int df(const Eigen::VectorXd& z, Eigen::MatrixXd& jac) const {
     if (*first_jacobian) {
-      jac = std::move(**first_jacobian);
-      first_jacobian->reset();
+      jac = (*first_jacobian)();
+      *first_jacobian = nullptr;
       return 0;
     }
     forward_difference_jacobian([this](const Eigen::VectorXd& x, Eigen::VectorXd& out) { evaluate(x, out); }, z,
@@ -114,13 +115,14 @@ struct Result {
 // stops (step below `xtol`, `max_evaluations` spent) or `stop()` holds. Stopped at the goal by
 // the functor: the method's own test (the step below xtol) is not reached once integration
 // noise dominates the residual, and it would then spend its whole budget there.
-// `first_jacobian`: the Jacobian at (or near) z from elsewhere, for the method's first step
-// instead of z.size() differenced residuals; Powell's method then updates it by Broyden steps,
-// and differences again only where those steps fail.
+// `first_jacobian`: gives the Jacobian at (or near) z from elsewhere, for the method's first
+// step instead of z.size() differenced residuals, called only if z itself misses the goal;
+// Powell's method then updates it by Broyden steps, and differences again only where those
+// steps fail.
 template <class Residual, class Stop>
 Result solve(const Residual& residual, double relative_step, Eigen::VectorXd& z, double xtol,
              int max_evaluations, double goal, const Stop& stop,
-             std::optional<Eigen::MatrixXd> first_jacobian = std::nullopt) {
+             std::function<Eigen::MatrixXd()> first_jacobian = nullptr) {
   ResidualMemo memo;
   std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>> reached;
   Functor<Residual, Stop> functor{residual, static_cast<int>(z.size()), relative_step, &memo, goal, &stop, &reached,

@@ -262,6 +262,32 @@ TEST(AveragedMinimumTime, ShadowAndJ2) {
               both.final_raan_deg);
 }
 
+// A warm start from a solved transfer's own unknowns is within the shooting's goal at once: one
+// trajectory, sampled for the answer rather than flown again (solve and finish share it), so
+// the same transfer to the last bit. Without the shadow it was shot with λ_η(0) = 0 and the
+// answer's λ_η is moved to its transversality value, λ_η(τ_f) = 0; with it λ_η(τ_f) is a
+// residual, within the shooting goal (1e-8).
+TEST(AveragedMinimumTime, WarmStartFromItsOwnUnknownsFliesOnce) {
+  constexpr double kShootingGoal = 1e-8;
+  for (const bool shadow_and_j2 : {false, true}) {
+    SCOPED_TRACE(shadow_and_j2);
+    AveragedTransferOptions options;
+    options.epoch_days_since_j2000_tt = days_since_j2000(2017, 6, 8, 0, 0, 0.0);
+    options.earth_shadow = shadow_and_j2;
+    options.j2 = shadow_and_j2;
+    const AveragedTransfer cold = solve_or_fail(gto(6.0), options);
+    options.warm_start = cold.shooting_unknowns;
+    const AveragedTransfer warm = solve_or_fail(gto(6.0), options);
+    EXPECT_EQ(warm.trajectories, 1);
+    EXPECT_EQ(warm.delta_v_mps, cold.delta_v_mps);
+    EXPECT_EQ(warm.time_s, cold.time_s);
+    for (const AveragedTransfer* t : {&cold, &warm}) {
+      const AveragedPoint end = t->trajectory.at(t->time_s);
+      EXPECT_LT(std::abs(end.mass_costate), kShootingGoal);
+    }
+  }
+}
+
 TEST(AveragedMinimumTime, BadInputNamesTheField) {
   AveragedTransferOptions options;
   auto field_of = [&](const EllipticalStartOrbit& start, const AveragedTransferOptions& o) {
