@@ -60,6 +60,13 @@ constexpr double kJacobianStep = 1e-6;
 // Converged when every residual is below this: a within 1e-8 relative, e and i within 1e-8 rad,
 // far inside the 0.05 % / 1e-3 / 0.01° the transfer is checked against.
 constexpr double kShootingTol = 1e-8;
+// With the shadow the residuals carry more integration noise (the steps collapse at every
+// eclipse season's edge, see the header), and Powell's iterates stall above kShootingTol:
+// measured from the GTO at 1e-4 N/kg, 2017-06-08, shadow only, at 1.55e-8 for 43 trajectories,
+// after which the continuation halved its step and solved again (317,145 right-hand sides,
+// 4.4 s; with this goal 38,408, 0.47 s, and the same Δv to 1e-3 m/s). Twice that stall: a
+// within 1.3 m, e within 3e-8 and i within 2e-6°, still four orders inside the target checks.
+constexpr double kShadowShootingTol = 3e-8;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure
 // only halves it), smallest step, growth after a success.
@@ -288,7 +295,8 @@ ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
   auto residual = [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) {
     shooting_residual(problem, x, out);
   };
-  return shooting::solve(residual, kJacobianStep, z, 1e-12, kMaxTrajectoriesPerSolve, kShootingTol,
+  const double goal = problem.shadow_active() ? kShadowShootingTol : kShootingTol;
+  return shooting::solve(residual, kJacobianStep, z, 1e-12, kMaxTrajectoriesPerSolve, goal,
                          [&] { return problem.over_budget(); }, std::move(first_jacobian));
 }
 

@@ -266,9 +266,9 @@ TEST(AveragedMinimumTime, ShadowAndJ2) {
 // trajectory, sampled for the answer rather than flown again (solve and finish share it), so
 // the same transfer to the last bit. Without the shadow it was shot with λ_η(0) = 0 and the
 // answer's λ_η is moved to its transversality value, λ_η(τ_f) = 0; with it λ_η(τ_f) is a
-// residual, within the shooting goal (1e-8).
+// residual, within the shadow's shooting goal (kShadowShootingTol, 3e-8).
 TEST(AveragedMinimumTime, WarmStartFromItsOwnUnknownsFliesOnce) {
-  constexpr double kShootingGoal = 1e-8;
+  constexpr double kShootingGoal = 3e-8;
   for (const bool shadow_and_j2 : {false, true}) {
     SCOPED_TRACE(shadow_and_j2);
     AveragedTransferOptions options;
@@ -286,6 +286,20 @@ TEST(AveragedMinimumTime, WarmStartFromItsOwnUnknownsFliesOnce) {
       EXPECT_LT(std::abs(end.mass_costate), kShootingGoal);
     }
   }
+}
+
+// The shadow's shooting goal sits above its residuals' integration noise (kShadowShootingTol in
+// averaged_minimum_time.cpp): with the two-body goal this solve stalled at 1.55e-8, the
+// continuation halved its step and solved again, 317,145 right-hand sides; measured with it
+// 38,408. Work counted, not time: the bound is 2.6 times the measured, a third of the stall's.
+TEST(AveragedMinimumTime, ShadowSolveDoesNotStallAtItsNoiseFloor) {
+  constexpr long kMaxRhsEvaluations = 100'000;
+  AveragedTransferOptions options;
+  options.earth_shadow = true;
+  options.epoch_days_since_j2000_tt = days_since_j2000(2017, 6, 8, 0, 0, 0.0);
+  const AveragedTransfer t = solve_or_fail(gto(6.0), options);
+  expect_on_target(t, kGeoRadiusKm);
+  EXPECT_LT(t.rhs_evaluations, kMaxRhsEvaluations);
 }
 
 TEST(AveragedMinimumTime, BadInputNamesTheField) {
