@@ -14,7 +14,7 @@
 // Cost (bench/averaged_bench.cpp): two-body solves take 1e3–1.5e4 averaged right-hand sides
 // (6–75 ms). With the shadow the exact lit fraction has a square-root onset at every eclipse
 // season's start and end, where the integrator's steps shrink to ~1e-6 of a day: the bench's GTO
-// at 1.5e-4 N/kg with shadow and J2 (162 days) takes 41,736 right-hand sides, 0.46 s, the
+// at 1.5e-4 N/kg with shadow and J2 (162 days) takes 38,229 right-hand sides, 0.41 s, the
 // shadow's first Jacobian differenced on the shadowless problem.
 
 #include <Eigen/Core>
