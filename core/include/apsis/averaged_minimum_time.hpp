@@ -42,7 +42,7 @@ struct AveragedTransferOptions {
   bool j2 = false;
   int quadrature_nodes = kDefaultQuadratureNodes;
   // Work budget in averaged right-hand sides (~10 µs each); beyond it the solve stops with
-  // kBudgetExceeded. Two-body solves take ~1e3–1.5e4, with shadow ~1e5 per year of transfer.
+  // kBudgetExceeded. Two-body solves take ~1e3–1.5e4, with shadow ~4e4 from a GTO (bench).
   long max_rhs_evaluations = 2'000'000;
   // The shooting unknowns of a solved transfer (AveragedTransfer::shooting_unknowns) to start
   // from instead of the continuation from the circular optimum. Without shadow and J2 the
