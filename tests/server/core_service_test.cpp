@@ -60,8 +60,11 @@ TEST(RealPlanner, HistoryIsSampledAtTheRequestedStep) {
 }
 
 TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
-  // The slowest valid input, 1e-3 N/kg (thousands of revolutions), at the most levels a sweep
-  // may have: seconds of work for the 2 workers; the deadline is 300 ms. Promptness is counted
+  // The slowest valid input of the default strategy, 1e-4 N/kg (13,309 revolutions, 0.2 s a
+  // level in Release), at the most levels a sweep may have: minutes of work for the 2 workers;
+  // the deadline is 300 ms, inside every worker's first or second level. At 1e-3 N/kg (26 ms a
+  // level) the deadline could fall, under ThreadSanitizer, between a level's last poll and the
+  // next level, where nothing is cancelled (seen once in CI). Promptness is counted
   // in work, not wall time: the workers check the deadline at every poll of the stop signal,
   // which core's phase engine makes every 16 integrator steps (a few microseconds each: the
   // whole eight-level sweep is 13 ms), so a level that polls once after the deadline and
@@ -83,7 +86,7 @@ TEST(RealPlanner, LowThrustSweepStopsEveryComputationPromptlyAtTheDeadline) {
   TestServer t(std::move(options));
   v1::SweepThrustLevelsRequest request;
   for (int i = 0; i < kMaxThrustLevelsPerSweep; ++i) {
-    request.add_thrust_to_mass_n_per_kg(kMinOsculatingThrustToMassNPerKg);
+    request.add_thrust_to_mass_n_per_kg(kMinPaperThrustToMassNPerKg);
   }
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + milliseconds(300));
