@@ -578,10 +578,17 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
                            residual);
   };
   // The circular optimum is exact for the circular start, so the continuation first starts from
-  // it unshot (saving a Jacobian); only if that fails is the circular start shot first.
+  // it unshot (saving a Jacobian), with J2 already on: J2 moves the solution by less than the
+  // eccentricity's continuation does, and a stage of its own costs a Jacobian and its steps
+  // (measured on the bench's GTO with shadow and J2: 53 trajectories instead of 62, 35,237
+  // right-hand sides instead of 38,229, the same Δv). Only if that fails is the circular
+  // start shot first, two-body, and J2 then continued on its own.
+  if (options.j2) homotopy.j2_scale = 1.0;
+  problem.set_homotopy(homotopy);
   bool reached = e_start > 0.0 && eccentricity_continuation();
   if (!reached) {
     homotopy.eccentricity_scale = 0.0;
+    homotopy.j2_scale = 0.0;
     problem.set_homotopy(homotopy);
     z = guess_z;
     const ShootingResult circular = shoot(problem, z);
@@ -595,7 +602,7 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
   }
   homotopy.eccentricity_scale = 1.0;
   problem.set_homotopy(homotopy);
-  if (options.j2 && !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.j2_scale = s; },
+  if (options.j2 && homotopy.j2_scale < 1.0 && !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.j2_scale = s; },
                                      steps, residual)) {
     return not_converged(problem, "in the continuation on J2 (reached " + format_number(homotopy.j2_scale) + " of it)",
                          residual);
