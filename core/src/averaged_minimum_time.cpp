@@ -19,8 +19,9 @@
 //
 // Continuation: the circular start of the same semi-major axis and inclination is solved from
 // the exact circular averaged optimum (averaged.cpp: tan β = k cos u maps to λ_a = 1/(2 a k),
-// λ_i = −1, λ_h = λ_k = 0), then the eccentricity is raised to the requested one, then J2 is
-// scaled in, then the shadow cylinder's radius is grown from zero (arcs appear continuously).
+// λ_i = −1, λ_h = λ_k = 0), then the eccentricity is raised to the requested one with J2 on
+// (or, if that fails, two-body and J2 scaled in after), then the shadow cylinder's radius is
+// grown from zero (arcs appear continuously).
 // Each step starts from a secant prediction of the last two solutions and halves on failure.
 #include "apsis/averaged_minimum_time.hpp"
 
