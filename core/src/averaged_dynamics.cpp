@@ -15,6 +15,9 @@
 #include <cmath>
 #include <complex>
 #include <mutex>
+#include <type_traits>
+#include <boost/math/tools/toms748_solve.hpp>
+#include <optional>
 #include <unsupported/Eigen/AutoDiff>
 
 namespace apsis {
@@ -115,10 +118,10 @@ std::array<T, 5> j2_rates(const Slow<T>& s, double j2) {
   return {T(0.0), s.k * varpi_rate, -s.h * varpi_rate, s.q * raan_rate, -s.p * raan_rate};
 }
 
-// Shadow function S = R² − |r_⊥|² (positive inside the cylinder) and D = r·ŝ at F.
+// Squared distance from the shadow's axis ρ² = r² − D² and D = r·ŝ at F (D < 0 behind the
+// Earth). Both are polynomials of degree 2 and 1 in (cos F, sin F).
 template <class T, class F>
-std::pair<T, T> shadow_terms(const Slow<T>& s, const F& f_ecc, const Vector3& sun,
-                             double radius_km) {
+std::pair<T, T> axis_terms(const Slow<T>& s, const F& f_ecc, const Vector3& sun) {
   const T scale = 1.0 / (1.0 + s.p * s.p + s.q * s.q);
   const T sun_f = scale * ((1.0 - s.p * s.p + s.q * s.q) * sun.x() + 2.0 * s.p * s.q * sun.y() -
                            2.0 * s.p * sun.z());
@@ -126,7 +129,43 @@ std::pair<T, T> shadow_terms(const Slow<T>& s, const F& f_ecc, const Vector3& su
                            2.0 * s.q * sun.z());
   NodeTerms<T> t = node_terms(s, f_ecc);
   const T d = t.x * sun_f + t.y * sun_g;
-  return {radius_km * radius_km - t.r * t.r + d * d, d};
+  return {t.r * t.r - d * d, d};
+}
+
+// A shadow boundary behind the Earth: the surface at distance R − slope·D from the axis (D < 0):
+// slope 0 the cylinder, and the penumbra's and umbra's cones (shadow_cones).
+// S = (R − slope·D)² − ρ² is positive inside it and, since R − slope·D is affine in
+// (cos F, sin F), a trigonometric polynomial of degree 2 in F.
+struct ShadowSurface {
+  double radius_km;
+  double slope;
+};
+
+// The cones of the lines tangent to the Sun and the Earth (the Sun at kAstronomicalUnitKm along
+// the shadow's axis): crossing between them, the penumbra's, sin α_p = sin α + R/AU; not
+// crossing, the umbra's, sin α_u = sin α − R/AU (α the Sun's angular radius, R the Earth's). The
+// tangent points are at D = ∓R sin α_{p,u}, so at D the cones' radii are R/cos α_p − D tan α_p
+// and R/cos α_u + D tan α_u. R/AU = 4.3e-5 rad moves the middle of the penumbra out from the
+// cylinder by |D|·R/AU (1.8 km at GEO), which lengthens an eclipse by ~2e-4.
+struct ShadowCones {
+  ShadowSurface penumbra;
+  ShadowSurface umbra;
+};
+
+ShadowCones shadow_cones(const AveragingOptions& options) {
+  const double parallax = options.shadow_radius_km / kAstronomicalUnitKm;
+  const double sin_alpha = std::sin(options.sun_angular_radius_rad);
+  const double alpha_p = std::asin(sin_alpha + parallax);
+  const double alpha_u = std::asin(std::max(0.0, sin_alpha - parallax));
+  return {{options.shadow_radius_km / std::cos(alpha_p), std::tan(alpha_p)},
+          {options.shadow_radius_km / std::cos(alpha_u), -std::tan(alpha_u)}};
+}
+
+template <class T, class F>
+std::pair<T, T> shadow_terms(const Slow<T>& s, const F& f_ecc, const Vector3& sun, const ShadowSurface& surface) {
+  const auto [rho2, d] = axis_terms(s, f_ecc, sun);
+  const T boundary = surface.radius_km - surface.slope * d;
+  return {boundary * boundary - rho2, d};
 }
 
 // Gauss–Legendre rules on [−1, 1], computed once per node count (Newton on P_n from the
@@ -171,23 +210,72 @@ const Rule& gauss_legendre(int n) {
 }
 
 
-// Roots in [0, 2π) of S(F) = c0 + a1 cos F + b1 sin F + a2 cos 2F + b2 sin 2F. With z = e^{iF},
-// z² S is a quartic in z; its roots on the unit circle are the real roots. Each is polished by
-// Newton on S itself, so a root's accuracy does not depend on the eigenvalue solver's.
-template <class Fn>
-std::vector<double> trig_quadratic_roots(const Fn& s_of) {
-  constexpr int kSamples = 8;  // exact DFT of a degree-2 trigonometric polynomial
-  std::array<double, kSamples> v{};
-  for (int j = 0; j < kSamples; ++j) v[j] = s_of(kTwoPi * j / kSamples);
+// S(F) = c0 + a1 cos F + b1 sin F + a2 cos 2F + b2 sin 2F.
+struct TrigQuadratic {
   double c0 = 0.0;
-  std::array<double, 3> ac{}, bc{};
-  for (int j = 0; j < kSamples; ++j) {
-    c0 += v[j] / kSamples;
-    for (int m = 1; m <= 2; ++m) {
-      ac[m] += 2.0 * v[j] * std::cos(m * kTwoPi * j / kSamples) / kSamples;
-      bc[m] += 2.0 * v[j] * std::sin(m * kTwoPi * j / kSamples) / kSamples;
-    }
+  std::array<double, 3> ac{}, bc{};  // [1], [2] used
+  // Adds u², u = u0 + uc cos F + us sin F.
+  void add_square(double u0, double uc, double us, double sign) {
+    c0 += sign * (u0 * u0 + 0.5 * (uc * uc + us * us));
+    ac[1] += sign * 2.0 * u0 * uc;
+    bc[1] += sign * 2.0 * u0 * us;
+    ac[2] += sign * 0.5 * (uc * uc - us * us);
+    bc[2] += sign * uc * us;
   }
+  [[nodiscard]] double operator()(double f) const {
+    const double c = std::cos(f);
+    const double s = std::sin(f);
+    return c0 + ac[1] * c + bc[1] * s + ac[2] * (c * c - s * s) + bc[2] * 2.0 * s * c;
+  }
+  [[nodiscard]] double slope(double f) const {
+    const double c = std::cos(f);
+    const double s = std::sin(f);
+    return -ac[1] * s + bc[1] * c - 4.0 * ac[2] * s * c + 2.0 * bc[2] * (c * c - s * s);
+  }
+  [[nodiscard]] double curvature(double f) const {
+    const double c = std::cos(f);
+    const double s = std::sin(f);
+    return -ac[1] * c - bc[1] * s - 4.0 * ac[2] * (c * c - s * s) - 8.0 * bc[2] * s * c;
+  }
+};
+
+// r = r0 + rc cos F + rs sin F and D = r·ŝ = d0 + dc cos F + ds sin F: x and y of node_terms
+// are affine in (cos F, sin F), and r = a(1 − k cos F − h sin F).
+template <class T>
+struct AxisCoefficients {
+  T r0, rc, rs;
+  T d0, dc, ds;
+};
+
+template <class T>
+AxisCoefficients<T> axis_coefficients(const Slow<T>& s, const Vector3& sun) {
+  using std::sqrt;
+  const T scale = 1.0 / (1.0 + s.p * s.p + s.q * s.q);
+  const T sun_f = scale * ((1.0 - s.p * s.p + s.q * s.q) * sun.x() + 2.0 * s.p * s.q * sun.y() - 2.0 * s.p * sun.z());
+  const T sun_g = scale * (2.0 * s.p * s.q * sun.x() + (1.0 + s.p * s.p - s.q * s.q) * sun.y() + 2.0 * s.q * sun.z());
+  const T beta = 1.0 / (1.0 + sqrt(1.0 - s.h * s.h - s.k * s.k));
+  return {s.a, -s.a * s.k, -s.a * s.h, -s.a * (s.k * sun_f + s.h * sun_g),
+          s.a * ((1.0 - s.h * s.h * beta) * sun_f + s.h * s.k * beta * sun_g),
+          s.a * (s.h * s.k * beta * sun_f + (1.0 - s.k * s.k * beta) * sun_g)};
+}
+
+// S of a shadow surface in closed form: S = (R − slope·D)² − r² + D².
+TrigQuadratic shadow_polynomial(const Slow<double>& s, const Vector3& sun, const ShadowSurface& surface) {
+  const AxisCoefficients<double> c = axis_coefficients(s, sun);
+  TrigQuadratic out;
+  out.add_square(surface.radius_km - surface.slope * c.d0, -surface.slope * c.dc, -surface.slope * c.ds, 1.0);
+  out.add_square(c.r0, c.rc, c.rs, -1.0);
+  out.add_square(c.d0, c.dc, c.ds, 1.0);
+  return out;
+}
+
+// Roots in [0, 2π) of S. With z = e^{iF}, z² S is a quartic in z; its roots on the unit circle
+// are the real roots. Each is polished by Newton on S itself, so a root's accuracy does not
+// depend on the eigenvalue solver's.
+std::vector<double> trig_quadratic_roots(const TrigQuadratic& poly) {
+  const double c0 = poly.c0;
+  const std::array<double, 3>& ac = poly.ac;
+  const std::array<double, 3>& bc = poly.bc;
   using C = std::complex<double>;
   const double scale = std::abs(c0) + std::hypot(ac[1], bc[1]) + std::hypot(ac[2], bc[2]);
   std::vector<double> guesses;
@@ -251,62 +339,105 @@ std::vector<double> trig_quadratic_roots(const Fn& s_of) {
   return roots;
 }
 
-// Firing arcs with endpoints of type T (the shadow boundaries depend on the elements).
-template <class T>
-struct Arc {
-  T begin, end;
-};
-
-// Boundary F_b as a function of the elements: dF_b/dx = −S_x / S_F.
-Ad boundary(const Slow<Ad>& s, double f_b, const Vector3& sun, double radius_km) {
-  using D = Eigen::Matrix<double, 5, 1>;
-  const Ad s_x = shadow_terms(s, f_b, sun, radius_km).first;
-  const Slow<Ad> fixed{Ad(s.a.value(), D::Zero()), Ad(s.h.value(), D::Zero()),
-                       Ad(s.k.value(), D::Zero()), Ad(s.p.value(), D::Zero()),
-                       Ad(s.q.value(), D::Zero())};
-  const Ad s_f = shadow_terms(fixed, Ad(f_b, D::Unit(0)), sun, radius_km).first;
-  return Ad(f_b, -s_x.derivatives() / s_f.derivatives()(0));
-}
-
-double boundary(const Slow<double>& /*s*/, double f_b, const Vector3& /*sun*/,
-                double /*radius_km*/) {
-  return f_b;
-}
-
-std::vector<LongitudeArc> shadow_arcs_of(const Slow<double>& s, const Vector3& sun,
-                                         double radius_km) {
-  const std::vector<double> roots = trig_quadratic_roots(
-      [&](double f) { return shadow_terms(s, f, sun, radius_km).first; });
+// The arcs of the orbit inside `surface` behind the Earth (D < 0, and R − slope·D > 0: short of
+// the umbra's apex), entry to exit, sorted by entry in [0, 2π).
+std::vector<LongitudeArc> arcs_inside(const Slow<double>& s, const Vector3& sun, const ShadowSurface& surface) {
+  const std::vector<double> roots = trig_quadratic_roots(shadow_polynomial(s, sun, surface));
   std::vector<LongitudeArc> arcs;
-  if (roots.size() < 2) return arcs;  // never crosses the cylinder (perigee above it: outside)
+  if (roots.size() < 2) return arcs;  // never crosses the surface (perigee above it: outside)
   for (std::size_t i = 0; i < roots.size(); ++i) {
     const double begin = roots[i];
     const double end = i + 1 < roots.size() ? roots[i + 1] : roots.front() + kTwoPi;
-    const auto [inside, d] = shadow_terms(s, 0.5 * (begin + end), sun, radius_km);
-    if (inside > 0.0 && d < 0.0) arcs.push_back({begin, end});
+    const auto [inside, d] = shadow_terms(s, 0.5 * (begin + end), sun, surface);
+    if (inside > 0.0 && d < 0.0 && surface.radius_km - surface.slope * d > 0.0) arcs.push_back({begin, end});
   }
   return arcs;
 }
 
+// Fraction of the Sun's disk seen at F in the penumbra, the Earth's limb taken as a straight
+// edge across the disk (the Earth's apparent radius is 17 times the Sun's at GEO, and hundreds
+// of times near a GTO's perigee): x = (ρ − ρ_u)/(ρ_p − ρ_u) ∈ [0, 1] is where the edge crosses the disk's
+// diameter, and the lit segment's area fraction is ν = (acos s − s√(1 − s²))/π with s = 1 − 2x,
+// dν/dx = (8/π)√(x(1 − x)). ν is 0 at the umbra's surface and 1 at the penumbra's, so the thrust
+// is continuous across both, and the lit fraction has no square-root onset at an eclipse
+// season's edge (see AveragingOptions).
 template <class T>
-std::vector<Arc<T>> firing_arcs(const Slow<T>& s, const AveragingOptions& options) {
-  const Slow<double> v{value_of(s.a), value_of(s.h), value_of(s.k), value_of(s.p), value_of(s.q)};
-  const std::vector<LongitudeArc> shadow =
-      shadow_arcs_of(v, options.sun_direction, options.shadow_radius_km);
-  if (shadow.empty()) return {Arc<T>{T(0.0), T(kTwoPi)}};
-  std::vector<Arc<T>> lit;
-  for (std::size_t i = 0; i < shadow.size(); ++i) {
-    const LongitudeArc& next = shadow[(i + 1) % shadow.size()];
-    const double wrap = i + 1 < shadow.size() ? 0.0 : kTwoPi;
-    const double exit_rad = shadow[i].end_rad;
-    const double entry_rad = next.begin_rad + wrap;
-    if (entry_rad <= exit_rad) continue;
-    // The exit may lie past 2π (arc wrapped); the boundary derivative is the same at F ± 2π.
-    T begin = boundary(s, exit_rad, options.sun_direction, options.shadow_radius_km);
-    T end = boundary(s, entry_rad, options.sun_direction, options.shadow_radius_km);
-    lit.push_back({begin, end});
+T visible_fraction(const AxisCoefficients<T>& axis, double f_ecc, const ShadowCones& cones) {
+  using std::sqrt;
+  const double c = std::cos(f_ecc);
+  const double s = std::sin(f_ecc);
+  const T r = axis.r0 + axis.rc * c + axis.rs * s;
+  const T d = axis.d0 + axis.dc * c + axis.ds * s;
+  const T umbra_radius = cones.umbra.radius_km - cones.umbra.slope * d;
+  const T penumbra_radius = cones.penumbra.radius_km - cones.penumbra.slope * d;
+  const T x = (sqrt(r * r - d * d) - umbra_radius) / (penumbra_radius - umbra_radius);
+  const double xv = std::clamp(value_of(x), 0.0, 1.0);
+  const double sv = 1.0 - 2.0 * xv;
+  const double nu = (std::acos(sv) - sv * std::sqrt(1.0 - sv * sv)) / kPi;
+  if constexpr (std::is_same_v<T, double>) {
+    return nu;
+  } else {
+    const double slope_nu = (xv > 0.0 && xv < 1.0) ? 8.0 / kPi * std::sqrt(xv * (1.0 - xv)) : 0.0;
+    return T(nu, slope_nu * x.derivatives());
   }
-  return lit;
+}
+
+// The umbra within one penumbral arc, S_u its polynomial. S_u < 0 at the arc's ends (there
+// ρ = ρ_p > ρ_u), so there is an umbra where S_u is positive somewhere on the arc: at its
+// middle, or at its maximum (Newton on S_u' from there, while S_u is concave); its entry and
+// exit are then bracketed by the arc's ends and that point (TOMS 748). One arc of umbra per
+// arc of penumbra: two would need S_u's two maxima inside one penumbral arc, an orbit grazing
+// the umbra twice within one penumbral pass. A grazing umbra too shallow for the test to find
+// is integrated as penumbra, where ν is then 0 (visible_fraction clamps x), to the same integral.
+std::optional<LongitudeArc> umbra_within(const TrigQuadratic& su, const LongitudeArc& arc) {
+  double f = 0.5 * (arc.begin_rad + arc.end_rad);
+  for (int iteration = 0; iteration < 20 && !(su(f) > 0.0); ++iteration) {
+    const double curvature = su.curvature(f);
+    if (!(curvature < 0.0)) break;
+    const double next = std::clamp(f - su.slope(f) / curvature, arc.begin_rad, arc.end_rad);
+    if (next == f) break;
+    f = next;
+  }
+  if (!(su(f) > 0.0)) return std::nullopt;
+  auto root = [&](double lo, double hi) {
+    boost::uintmax_t iterations = 60;
+    const auto [a, b] = boost::math::tools::toms748_solve([&](double x) { return su(x); }, lo, hi,
+                                                          boost::math::tools::eps_tolerance<double>(), iterations);
+    return 0.5 * (a + b);
+  };
+  return LongitudeArc{root(arc.begin_rad, f), root(f, arc.end_rad)};
+}
+
+// Where the engine fires on one revolution: the lit arcs (outside the penumbra) at full thrust,
+// and the penumbra's arcs outside the umbra at the visible fraction; both empty when the orbit
+// misses the penumbra. The thrust is continuous across every boundary (ν is 1 on the
+// penumbra's surface and 0 on the umbra's), so the boundaries' motion with the elements adds
+// nothing to the derivatives of the integral: they are held fixed under differentiation.
+struct FiringArcs {
+  std::vector<LongitudeArc> lit;
+  std::vector<LongitudeArc> penumbral;
+};
+
+FiringArcs firing_arcs(const Slow<double>& s, const AveragingOptions& options) {
+  const ShadowCones cones = shadow_cones(options);
+  const std::vector<LongitudeArc> penumbra = arcs_inside(s, options.sun_direction, cones.penumbra);
+  FiringArcs out;
+  if (penumbra.empty()) return out;
+  for (std::size_t i = 0; i < penumbra.size(); ++i) {
+    const LongitudeArc& next = penumbra[(i + 1) % penumbra.size()];
+    const double wrap = i + 1 < penumbra.size() ? 0.0 : kTwoPi;
+    if (next.begin_rad + wrap > penumbra[i].end_rad) out.lit.push_back({penumbra[i].end_rad, next.begin_rad + wrap});
+  }
+  const TrigQuadratic umbra = shadow_polynomial(s, options.sun_direction, cones.umbra);
+  for (const LongitudeArc& arc : penumbra) {
+    if (const std::optional<LongitudeArc> u = umbra_within(umbra, arc)) {
+      out.penumbral.push_back({arc.begin_rad, u->begin_rad});
+      out.penumbral.push_back({u->end_rad, arc.end_rad});
+    } else {
+      out.penumbral.push_back(arc);
+    }
+  }
+  return out;
 }
 
 // Eccentric longitude of true longitude L.
@@ -369,20 +500,43 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
   // The same node count on every panel, whatever its length: a count that followed the length
   // would jump, and the rates with it.
   const Rule& rule = gauss_legendre(nodes);
-  auto panel = [&](const T& begin, const T& end) {
-    const T half = 0.5 * (end - begin);
-    const T mid = 0.5 * (end + begin);
+  auto panel = [&](double begin, double end) {
+    const double half = 0.5 * (end - begin);
+    const double mid = 0.5 * (end + begin);
     for (std::size_t j = 0; j < rule.x.size(); ++j) visit(T(mid + half * rule.x[j]), T(half * (rule.w[j] / kTwoPi)));
   };
-  std::vector<Arc<T>> arcs;
+  // A penumbral arc's integrand is ν times the lit one, and ν's derivative (8/π)√(x(1 − x))
+  // goes as the square root of the distance to either end, where x is 0 or 1: in
+  // F = mid − half·cos(πσ), σ ∈ [0, 1], that distance goes as σ², and the integrand and its
+  // derivatives are smooth in σ, so Gauss–Legendre in σ converges as on a lit arc (in F the
+  // derivatives' error fell only as N⁻³: 1.5e-3 of the lit fraction's gradient at 8 nodes).
+  // The arcs are short (the penumbra's half-width is 0.27° of the distance behind the Earth):
+  // half the lit arcs' nodes.
+  const Rule& penumbral_rule = gauss_legendre(std::max(2, nodes / 2));
+  std::optional<AxisCoefficients<T>> axis;
+  const ShadowCones cones = shadow_cones(options);
+  auto penumbral_panel = [&](double begin, double end) {
+    if (!axis) axis = axis_coefficients(s, options.sun_direction);
+    const double half = 0.5 * (end - begin);
+    const double mid = 0.5 * (end + begin);
+    for (std::size_t j = 0; j < penumbral_rule.x.size(); ++j) {
+      const double sigma = 0.5 * (1.0 + penumbral_rule.x[j]);
+      const double f = mid - half * std::cos(kPi * sigma);
+      const double df_dsigma = half * kPi * std::sin(kPi * sigma);
+      visit(T(f), T(0.5 * penumbral_rule.w[j] * df_dsigma / kTwoPi) * visible_fraction(*axis, f, cones));
+    }
+  };
+  std::vector<LongitudeArc> arcs{{cuts.front(), cuts.front() + kTwoPi}};
   if (options.earth_shadow) {
-    arcs = firing_arcs(s, options);
-  } else {
-    arcs.push_back({T(cuts.front()), T(cuts.front() + kTwoPi)});
+    FiringArcs firing = firing_arcs(v, options);
+    if (!firing.penumbral.empty()) {
+      for (const LongitudeArc& arc : firing.penumbral) penumbral_panel(arc.begin_rad, arc.end_rad);
+      arcs = std::move(firing.lit);
+    }
   }
-  for (const Arc<T>& arc : arcs) {
-    const double begin = value_of(arc.begin);
-    const double end = value_of(arc.end);
+  for (const LongitudeArc& arc : arcs) {
+    const double begin = arc.begin_rad;
+    const double end = arc.end_rad;
     std::vector<double> inner;
     for (double c : cuts) {
       for (double x = c + kTwoPi * std::ceil((begin - c) / kTwoPi); x < end; x += kTwoPi) {
@@ -390,12 +544,12 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
       }
     }
     std::sort(inner.begin(), inner.end());
-    T from = arc.begin;
+    double from = begin;
     for (double x : inner) {
-      panel(from, T(x));
-      from = T(x);
+      panel(from, x);
+      from = x;
     }
-    panel(from, arc.end);
+    panel(from, end);
   }
 }
 
@@ -421,7 +575,7 @@ Vector3 rtn_to_fgw(const Vector3& u_rtn, double true_longitude_rad) {
 
 std::vector<LongitudeArc> shadow_arcs(const Equinoctial& el, const Vector3& sun_direction,
                                       double shadow_radius_km) {
-  return shadow_arcs_of(slow_of(el), sun_direction.normalized(), shadow_radius_km);
+  return arcs_inside(slow_of(el), sun_direction.normalized(), {shadow_radius_km, 0.0});
 }
 
 double eclipse_fraction(const Equinoctial& el, const Vector3& sun_direction,

@@ -61,12 +61,14 @@ constexpr double kJacobianStep = 1e-6;
 // Converged when every residual is below this: a within 1e-8 relative, e and i within 1e-8 rad,
 // far inside the 0.05 % / 1e-3 / 0.01° the transfer is checked against.
 constexpr double kShootingTol = 1e-8;
-// With the shadow the residuals carry more integration noise (the steps collapse at every
-// eclipse season's edge, see the header), and Powell's iterates stall above kShootingTol:
-// measured from the GTO at 1e-4 N/kg, 2017-06-08, shadow only, at 1.55e-8 for 43 trajectories,
-// after which the continuation halved its step and solved again (317,145 right-hand sides,
-// 4.4 s; with this goal 38,408, 0.47 s, and the same Δv to 1e-3 m/s). Twice that stall: a
-// within 1.3 m, e within 3e-8 and i within 2e-6°, still four orders inside the target checks.
+// With the shadow the residuals carry more integration noise (the steps shrink at every
+// eclipse season's edge, see the header), and Powell's iterates approach kShootingTol slowly:
+// with the cylindrical shadow this model had before its penumbra, they stalled at 1.55e-8 for
+// 43 trajectories from the GTO at 1e-4 N/kg, 2017-06-08 (317,145 right-hand sides, 4.4 s,
+// against 38,408 with this goal); with the penumbra, the shadow-and-J2 case of
+// AveragedMinimumTime.ShadowAndJ2 takes 32,866 right-hand sides to 1e-8 and 25,163 to this goal,
+// for the same Δv to 1e-3 m/s. a within 1.3 m, e within 3e-8 and i within 2e-6°, still four
+// orders inside the target checks.
 constexpr double kShadowShootingTol = 3e-8;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure
@@ -168,6 +170,7 @@ class Problem {
     avg.earth_shadow = shadow_active();
     if (avg.earth_shadow) {
       avg.shadow_radius_km = homotopy_.shadow_scale * kEarthEquatorialRadiusKm;
+      avg.sun_angular_radius_rad = homotopy_.shadow_scale * kSunAngularRadiusRad;
       avg.sun_direction = sun_direction_eme2000(options_.epoch_days_since_j2000_tt + tau * t_ref_ / kSecondsPerDay);
     }
     SlowVector lambda = y.segment<5>(6);
@@ -302,10 +305,11 @@ ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
 }
 
 // The shooting Jacobian at z (7 unknowns) of the same problem without the shadow, for a shadow
-// solve's first step: its trajectories are ~15 times cheaper than the shadow's, whose steps
-// shrink at the eclipse seasons' edges (see the header), and the shadow moves it by about the
-// eclipse fraction, which Powell's Broyden updates absorb. Measured on the bench's GTO with
-// shadow and J2: 45,512 right-hand sides instead of 64,886, the same Δv.
+// solve's first step: its trajectories cost ~1/15 of the shadow's, whose steps shrink at the
+// eclipse seasons' edges (see the header) and whose right-hand sides have the shadow's arcs to
+// find and integrate, and the shadow moves it by about the eclipse fraction, which Powell's
+// Broyden updates absorb. Measured on the bench's GTO with shadow and J2 (with the cylindrical
+// shadow of before): 45,512 right-hand sides instead of 64,886, the same Δv.
 std::function<Eigen::MatrixXd()> shadowless_jacobian(Problem& problem, const Unknowns& z) {
   return [&problem, z] {
     const Homotopy homotopy = problem.homotopy();

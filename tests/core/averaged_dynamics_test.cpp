@@ -200,30 +200,64 @@ TEST(AveragedDynamics, J2NodalRegressionOfACoastingOrbit) {
   EXPECT_NEAR(iss_rate * kDegPerRad * 86400.0, -5.0, 0.1);
 }
 
+// Fraction of the Sun's disk seen from r: the apparent disks of the Sun (1 AU away along `sun`,
+// radius 695,700 km, IAU 2015 nominal) and the Earth overlapping (Montenbruck & Gill 2000,
+// §3.4.2, eqs. 3.85–3.87): an independent geometry from the cone-and-straight-limb one of
+// averaged_dynamics.cpp.
+double visible_sun_fraction(const Vector3& r, const Vector3& sun) {
+  constexpr double kAuKm = 149597870.7;
+  constexpr double kSunRadiusKm = 695700.0;
+  const Vector3 to_sun = kAuKm * sun - r;
+  const double a = std::asin(kSunRadiusKm / to_sun.norm());
+  const double b = std::asin(kEarthEquatorialRadiusKm / r.norm());
+  const double c = std::acos(std::clamp(-r.dot(to_sun) / (r.norm() * to_sun.norm()), -1.0, 1.0));
+  if (c >= a + b) return 1.0;
+  if (c <= b - a) return 0.0;
+  const double x = (c * c + a * a - b * b) / (2.0 * c);
+  const double y = std::sqrt(a * a - x * x);
+  const double hidden = a * a * std::acos(x / a) + b * b * std::acos((c - x) / b) - c * y;
+  return 1.0 - hidden / (kPi * a * a);
+}
+
 bool in_cylinder_shadow(const Vector3& r, const Vector3& sun, double radius) {
   const double along = r.dot(sun);
   return along < 0.0 && (r - along * sun).norm() < radius;
 }
 
-// Eclipse fraction per revolution of a GTO vs a fine sample in time of the Cartesian position.
+// Eclipse fraction per revolution of a GTO (the time-weighted fraction of thrust lost, 1 − ν
+// averaged) vs a fine sample in time of the Cartesian position through the overlapping disks.
+// The two geometries differ in the Earth's limb, straight in the model and curved with the
+// Earth's apparent radius θ⊕ (17 times the Sun's α at GEO, more nearer the Earth), which moves
+// ν by ~α/θ⊕ of the penumbra's share of the eclipse; that share is ~2α/θ⊕ for a central
+// eclipse and grows as the chord grazes: a few 1e-4 of the fraction at most. The cylinder the
+// osculating flight switches at lies within 1e-3 of it (the middle of the penumbra is |D|·R⊕/AU
+// outside the cylinder, shadow_cones).
 TEST(AveragedDynamics, EclipseFractionMatchesAGeometricSample) {
-  constexpr int kTimeSamples = 400000;  // the indicator's jump costs ~1/N: 2.5e-6
+  constexpr int kTimeSamples = 400000;  // midpoint rule on a continuous ν: error ≪ 1/N
+  constexpr double kGeometryTolerance = 2e-4;  // relative, from the limb's curvature above
+  constexpr double kCylinderTolerance = 1e-3;  // relative
   const double epoch = days_since_j2000(2017, 6, 8, 0, 0, 0.0);
   const Vector3 sun = sun_direction_eme2000(epoch);
   for (double raan_deg : {0.0, 60.0, 180.0, 250.0}) {
     const Equinoctial el = orbit(6628.137, 42164.137, 6.0, raan_deg, 180.0);
+    double lost = 0.0;
     int dark = 0;
     Equinoctial x = el;
     for (int j = 0; j < kTimeSamples; ++j) {
       x.lambda_rad = 2.0 * kPi * (j + 0.5) / kTimeSamples;
-      if (in_cylinder_shadow(to_cartesian(x).r_km, sun, kEarthEquatorialRadiusKm)) ++dark;
+      const Vector3 r = to_cartesian(x).r_km;
+      lost += 1.0 - visible_sun_fraction(r, sun);
+      if (in_cylinder_shadow(r, sun, kEarthEquatorialRadiusKm)) ++dark;
     }
-    const double sampled = static_cast<double>(dark) / kTimeSamples;
+    const double sampled = lost / kTimeSamples;
+    const double cylinder = static_cast<double>(dark) / kTimeSamples;
     const double fraction = eclipse_fraction(el, sun, kEarthEquatorialRadiusKm);
-    std::printf("GTO RAAN %5.1f deg at 2017-06-08: eclipse fraction %.6f (sampled %.6f), %zu arc(s)\n", raan_deg,
-                fraction, sampled, shadow_arcs(el, sun, kEarthEquatorialRadiusKm).size());
-    EXPECT_NEAR(fraction, sampled, 4.0 / kTimeSamples);
-    // At every arc boundary the position is on the cylinder's surface.
+    std::printf("GTO RAAN %5.1f deg at 2017-06-08: eclipse fraction %.7f (overlapping disks %.7f, "
+                "cylinder %.7f), %zu arc(s)\n",
+                raan_deg, fraction, sampled, cylinder, shadow_arcs(el, sun, kEarthEquatorialRadiusKm).size());
+    EXPECT_NEAR(fraction, sampled, kGeometryTolerance * sampled + 1e-9);
+    EXPECT_NEAR(fraction, cylinder, kCylinderTolerance * cylinder + 4.0 / kTimeSamples);
+    // At every arc boundary of the cylinder the position is on its surface.
     for (const LongitudeArc& arc : shadow_arcs(el, sun, kEarthEquatorialRadiusKm)) {
       for (double f_ecc : {arc.begin_rad, arc.end_rad}) {
         Equinoctial b = el;
@@ -233,6 +267,36 @@ TEST(AveragedDynamics, EclipseFractionMatchesAGeometricSample) {
         EXPECT_LT(r.dot(sun), 0.0);
       }
     }
+  }
+}
+
+// The shadow's onset at an eclipse season's edge: a GEO orbit, the Sun's declination φ lowered
+// through the angle φ0 where the orbit first grazes the penumbra, dips into it by
+// δ ≈ r cos φ0 (φ0 − φ). The thrust lost grows as δ² (the chord through the penumbra as √δ,
+// the depth across it as δ, the Sun's disk hidden at depth x as x^1.5), where a sharp shadow's
+// would grow as √δ, the onset at which the integrator's steps collapsed: doubling δ multiplies
+// it by 4, within O(δ/w), w = 2 r tan α ≈ 390 km the penumbra's width (here δ ≤ 8 km: 10 %).
+TEST(AveragedDynamics, ShadowOnsetAtASeasonEdgeIsQuadratic) {
+  constexpr double kRatioTolerance = 0.1;
+  const Equinoctial geo = orbit(42164.0, 42164.0, 0.0, 0.0, 0.0);
+  auto sun_at = [](double declination_rad) { return Vector3(std::cos(declination_rad), 0.0, std::sin(declination_rad)); };
+  auto lost = [&](double declination_rad) { return eclipse_fraction(geo, sun_at(declination_rad), kEarthEquatorialRadiusKm); };
+  double outside = 0.2;  // rad: the orbit misses the penumbra
+  double inside = 0.1;
+  constexpr double kRounding = 1e-15;  // 1 − Σ weights on a fully lit revolution
+  ASSERT_LT(std::abs(lost(outside)), kRounding);
+  ASSERT_GT(lost(inside), kRounding);
+  for (int i = 0; i < 200 && outside - inside > 1e-15; ++i) {
+    const double mid = 0.5 * (outside + inside);
+    (lost(mid) > kRounding ? inside : outside) = mid;
+  }
+  const double grazing = outside;
+  const double per_km = 1.0 / (42164.0 * std::cos(grazing));  // dφ per km of depth
+  for (double depth_km : {1.0, 2.0, 4.0}) {
+    const double ratio = lost(grazing - 2.0 * depth_km * per_km) / lost(grazing - depth_km * per_km);
+    std::printf("penumbra grazed at declination %.6f deg: thrust lost at %.0f km deep %.3e, at %.0f km %.3e times that\n",
+                grazing * kDegPerRad, depth_km, lost(grazing - depth_km * per_km), 2.0 * depth_km, ratio);
+    EXPECT_NEAR(ratio, 4.0, 4.0 * kRatioTolerance);
   }
 }
 

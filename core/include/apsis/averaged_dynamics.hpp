@@ -9,9 +9,11 @@
 // sign (the near-singular points of the integrands; see averaged_dynamics.cpp). Time
 // averages use dt = (r / (n a)) dF, so ⟨g⟩ = (1/2π) ∫ g (r/a) dF: the weight r/a is smooth in
 // F, where in the true longitude the integrand would carry (r/a)² and peak at apogee. The
-// steering is evaluated at the nodes. Shadow entry and exit are found exactly (roots of a
-// degree-2 trigonometric polynomial in F), so the quadrature is exact up to its order on every
-// lit arc, with no switching smoothing.
+// steering is evaluated at the nodes. With the Earth's shadow the thrust is scaled by the
+// fraction ν of the Sun's disk seen (solar-electric power): 1 outside the penumbra, 0 in the
+// umbra. Their boundaries (cones tangent to the Sun and the Earth) are found exactly, as roots
+// of degree-2 trigonometric polynomials in F, and the penumbra's arcs get panels of their own,
+// so the quadrature is exact up to its order on every arc.
 //
 // Thrust directions are unit vectors in the local RTN frame (radial, transverse = along the
 // orbit normal × radial, normal = orbit normal). The Gauss equations are written in RTN form
@@ -39,6 +41,12 @@ namespace apsis {
 inline constexpr int kDefaultQuadratureNodes = 16;
 inline constexpr int kMaxQuadratureNodes = 256;
 
+// The Earth–Sun distance taken for the shadow's cones, 1 AU (IAU 2012; the ±1.7 % of the
+// Earth's orbital eccentricity moves the penumbra's width by as much), and the Sun's angular
+// radius there from its nominal radius, 695,700 km (IAU 2015 B3): 959.2″.
+inline constexpr double kAstronomicalUnitKm = 149597870.7;
+inline constexpr double kSunAngularRadiusRad = 695700.0 / kAstronomicalUnitKm;
+
 // Rates of (a km, h, k, p, q) in the Gauss equations' row order.
 using SlowVector = Eigen::Matrix<double, 5, 1>;
 using RtnGaussMatrix = Eigen::Matrix<double, 5, 3>;
@@ -59,13 +67,23 @@ concept RtnSteeringLaw = requires(const Law& law, const Equinoctial& el, const O
 
 struct AveragingOptions {
   int quadrature_nodes = kDefaultQuadratureNodes;  // per panel, 1 … kMaxQuadratureNodes
-  // Cylindrical Earth shadow (engine off inside): the cylinder of `shadow_radius_km` about the
-  // anti-Sun axis through the Earth's centre. `sun_direction` is the unit vector to the Sun in
-  // the elements' inertial frame (EME2000), held constant over the revolution (it moves ~1° a
-  // day; the caller updates it between revolutions, i.e. per evaluation).
+  // The Earth's shadow, conical with its penumbra: the thrust is the Sun's disk's visible
+  // fraction ν times full, ν from the Earth's limb taken as a straight edge across the disk. The
+  // umbra's and penumbra's cones are tangent to the Earth (a sphere of `shadow_radius_km`) and to
+  // the Sun (of angular radius `sun_angular_radius_rad` at 1 AU) along the anti-Sun axis; the
+  // cylinder of the same radius, where the osculating flight switches the engine
+  // (shadow_depth_km), runs through the middle of the penumbra to |D|·R/AU (1.8 km at GEO).
+  // Why the penumbra and not that cylinder here: averaged over a revolution, the cylinder's
+  // lit fraction has a square-root onset at every eclipse season's edge (the shadow arc grows
+  // as √ of the depth the orbit dips into it), where the integrator's steps collapsed to 1e-12
+  // of the transfer; with ν the lost thrust grows as the depth squared. The two agree on the
+  // eclipse time to ~1e-3 of it (averaged_dynamics_test). `sun_direction` is the unit vector to
+  // the Sun in the elements' inertial frame (EME2000), held constant over the revolution (it
+  // moves ~1° a day; the caller updates it between revolutions, i.e. per evaluation).
   bool earth_shadow = false;
   Vector3 sun_direction = Vector3::UnitX();
   double shadow_radius_km = kEarthEquatorialRadiusKm;
+  double sun_angular_radius_rad = kSunAngularRadiusRad;
   // Secular J2 drift of Ω, ω and the mean anomaly (first-order closed forms), scaled by
   // `j2_scale` (1 = Earth; continuation uses values in between).
   bool j2 = false;
@@ -117,10 +135,12 @@ struct LongitudeArc {
   double end_rad = 0.0;
 };
 // The arcs of the orbit inside the cylindrical shadow, entry to exit, sorted by entry in
-// [0, 2π). Perigee above the cylinder radius required (then r·ŝ < 0 on every arc inside it).
+// [0, 2π): where the osculating flight coasts (shadow_depth_km). Perigee above the cylinder
+// radius required (then r·ŝ < 0 on every arc inside it).
 std::vector<LongitudeArc> shadow_arcs(const Equinoctial& el, const Vector3& sun_direction,
                                       double shadow_radius_km);
-// Fraction of the period spent in shadow (time-weighted, by quadrature over the arcs).
+// Fraction of the period's thrust the shadow takes, ⟨1 − ν⟩ in time (AveragingOptions'
+// conical shadow with its penumbra, by quadrature over the arcs).
 double eclipse_fraction(const Equinoctial& el, const Vector3& sun_direction,
                         double shadow_radius_km);
 

@@ -12,10 +12,12 @@
 // not depend on f), so the Δv of a two-body transfer is independent of the thrust level and Isp.
 //
 // Cost (bench/averaged_bench.cpp): two-body solves take 1e3–1.5e4 averaged right-hand sides
-// (6–75 ms). With the shadow the exact lit fraction has a square-root onset at every eclipse
-// season's start and end, where the integrator's steps shrink to ~1e-6 of a day: the bench's GTO
-// at 1.5e-4 N/kg with shadow and J2 (162 days) takes 38,229 right-hand sides, 0.41 s, the
-// shadow's first Jacobian differenced on the shadowless problem.
+// (6–75 ms). With the shadow (averaged_dynamics.hpp: conical, the thrust following the Sun's
+// visible fraction through the penumbra) the steps still shrink to ~1e-5 of the transfer at
+// every eclipse season's edge, where the lit fraction's second derivative jumps, and each
+// right-hand side costs ~2.5 times a shadowless one: the bench's GTO at 1.5e-4 N/kg with shadow
+// and J2 (162 days) takes 23,633 right-hand sides, 0.26 s, the shadow's first Jacobian
+// differenced on the shadowless problem.
 
 #include <Eigen/Core>
 #include <optional>
@@ -35,14 +37,15 @@ struct AveragedTransferOptions {
   double thrust_to_mass_n_per_kg = 1e-4;
   // Empty: no mass flow (constant acceleration).
   std::optional<double> specific_impulse_s = 1500.0;
-  // Engine off in the cylindrical shadow; the Sun's direction is that of the low-precision
+  // The Earth's shadow (AveragingOptions: engine off in the umbra, thrust following the Sun's
+  // visible fraction in the penumbra); the Sun's direction is that of the low-precision
   // ephemeris (sun.hpp) at epoch + t, held constant over each revolution.
   bool earth_shadow = false;
   double epoch_days_since_j2000_tt = 0.0;
   bool j2 = false;
   int quadrature_nodes = kDefaultQuadratureNodes;
   // Work budget in averaged right-hand sides (~10 µs each); beyond it the solve stops with
-  // kBudgetExceeded. Two-body solves take ~1e3–1.5e4, with shadow ~4e4 from a GTO (bench).
+  // kBudgetExceeded. Two-body solves take ~1e3–1.5e4, with shadow ~2.5e4 from a GTO (bench).
   long max_rhs_evaluations = 2'000'000;
   // The shooting unknowns of a solved transfer (AveragedTransfer::shooting_unknowns) to start
   // from instead of the continuation from the circular optimum. Without shadow and J2 the

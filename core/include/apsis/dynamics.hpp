@@ -59,9 +59,10 @@ LocalFrame local_frame_fgw(double true_longitude_rad);
 // f, g, w components, km/s²: a = −(3/2) J2 μ R²/r⁴ [(1 − 5 (z/r)²) r̂ + 2 (z/r) ẑ].
 Vector3 j2_acceleration_fgw(const Equinoctial& el, double eccentric_longitude_rad, double j2);
 
-// How deep a position lies in the Earth's cylindrical shadow, the same model as the averaged
-// dynamics (averaged_dynamics.hpp): the cylinder of `shadow_radius_km` about the anti-Sun axis
-// through the Earth's centre. Positive inside, negative outside, in km: the smaller of the
+// How deep a position lies in the Earth's cylindrical shadow, where the osculating flight
+// switches the engine: the cylinder of `shadow_radius_km` about the anti-Sun axis through the
+// Earth's centre (the averaged model's conical shadow has the middle of its penumbra there, to
+// |D|·R/AU: averaged_dynamics.hpp). Positive inside, negative outside, in km: the smaller of the
 // depth inside the cylinder's wall, R − |r⊥|, and the distance behind the terminator plane,
 // −r·ŝ. Zero only on the night side's wall (at r·ŝ = 0, |r⊥| = |r| > R). `sun_direction`: unit
 // vector to the Sun in the same inertial frame as `r_km`.

@@ -152,7 +152,9 @@ struct TransferRequest {
   std::optional<double> thrust_n;
   // Days since J2000.0 TT of the transfer's t = 0: where the Sun is, for earth_shadow.
   std::optional<double> epoch_days_since_j2000_tt;
-  // The engine is off in the Earth's cylindrical shadow (needs the epoch).
+  // The Earth's shadow (needs the epoch): the osculating flight's engine is off in the
+  // cylindrical shadow; the averaged model's thrust follows the Sun's visible fraction through
+  // the conical penumbra, off in the umbra (averaged_dynamics.hpp).
   bool earth_shadow = false;
   // The Earth's oblateness: secular J2 in the averaged model.
   bool j2 = false;
