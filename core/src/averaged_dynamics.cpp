@@ -488,8 +488,10 @@ std::vector<double> panel_cuts(const Slow<double>& s, const SlowVector* costates
 }
 
 // Calls visit(F, time weight) at every node of the firing arcs, cut into panels at `cuts`;
-// weights sum to the lit fraction (up to the quadrature error). Cuts are held fixed under
-// differentiation (they move the nodes, not the integral).
+// weights sum to the lit fraction (up to the quadrature error). The nodes are held fixed under
+// differentiation: the cuts move the nodes, not the integral, and the thrust is continuous
+// across the shadow's boundaries (firing_arcs). A lit arc's weight is a double, a penumbral
+// arc's a T (ν carries the elements' derivatives).
 template <class T, class Visit>
 void for_each_node(const Slow<T>& s, const AveragingOptions& options, const SlowVector* costates,
                    Visit&& visit) {
@@ -503,7 +505,7 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
   auto panel = [&](double begin, double end) {
     const double half = 0.5 * (end - begin);
     const double mid = 0.5 * (end + begin);
-    for (std::size_t j = 0; j < rule.x.size(); ++j) visit(T(mid + half * rule.x[j]), T(half * (rule.w[j] / kTwoPi)));
+    for (std::size_t j = 0; j < rule.x.size(); ++j) visit(mid + half * rule.x[j], half * (rule.w[j] / kTwoPi));
   };
   // A penumbral arc's integrand is ν times the lit one, and ν's derivative (8/π)√(x(1 − x))
   // goes as the square root of the distance to either end, where x is 0 or 1: in
@@ -523,7 +525,7 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
       const double sigma = 0.5 * (1.0 + penumbral_rule.x[j]);
       const double f = mid - half * std::cos(kPi * sigma);
       const double df_dsigma = half * kPi * std::sin(kPi * sigma);
-      visit(T(f), T(0.5 * penumbral_rule.w[j] * df_dsigma / kTwoPi) * visible_fraction(*axis, f, cones));
+      visit(f, T(0.5 * penumbral_rule.w[j] * df_dsigma / kTwoPi) * visible_fraction(*axis, f, cones));
     }
   };
   std::vector<LongitudeArc> arcs{{cuts.front(), cuts.front() + kTwoPi}};
@@ -655,7 +657,7 @@ OptimalAveragedRates optimal_averaged_rates(const Equinoctial& el, const SlowVec
   Ad primer(0.0, Eigen::Matrix<double, 5, 1>::Zero());
   Ad lit(0.0, Eigen::Matrix<double, 5, 1>::Zero());
   OptimalAveragedRates out;
-  for_each_node(s, options, &costates, [&](const Ad& f_ecc, const Ad& w) {
+  for_each_node(s, options, &costates, [&](double f_ecc, const auto& w) {
     const NodeTerms<Ad> t = node_terms(s, f_ecc);
     const Eigen::Matrix<Ad, 5, 3> b = rtn_rows(s, t);
     std::array<Ad, 3> v;
