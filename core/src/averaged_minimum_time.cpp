@@ -304,7 +304,7 @@ ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
                          [&] { return problem.over_budget(); }, std::move(first_jacobian));
 }
 
-// The shooting Jacobian at z (7 unknowns) of the same problem without the shadow, for a shadow
+// The shooting Jacobian at z (7 unknowns, the last λ_η(0)) of the same problem without the shadow, for a shadow
 // solve's first step: its trajectories cost ~1/15 of the shadow's, whose steps shrink at the
 // eclipse seasons' edges (see the header) and whose right-hand sides have the shadow's arcs to
 // find and integrate, and the shadow moves it by about the eclipse fraction, which Powell's
@@ -316,11 +316,20 @@ std::function<Eigen::MatrixXd()> shadowless_jacobian(Problem& problem, const Unk
     Homotopy shadowless = homotopy;
     shadowless.shadow_scale = 0.0;
     problem.set_homotopy(shadowless);
-    Eigen::MatrixXd jacobian;
+    // Without the shadow λ_η(0) acts on nothing but λ_η(τ_f), one for one: its column is the
+    // last unit vector, and only the other six are differenced.
+    const Eigen::Index n = z.size();
+    Eigen::MatrixXd differenced;
     shooting::forward_difference_jacobian(
-        [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) { shooting_residual(problem, x, out); }, z,
-        kJacobianStep, jacobian);
+        [&problem, &z, n](const Eigen::VectorXd& head, Eigen::VectorXd& out) {
+          Eigen::VectorXd x(n);
+          x << head, z[n - 1];
+          shooting_residual(problem, x, out);
+        },
+        z.head(n - 1), kJacobianStep, differenced);
     problem.set_homotopy(homotopy);
+    Eigen::MatrixXd jacobian(n, n);
+    jacobian << differenced, Eigen::VectorXd::Unit(n, n - 1);
     return jacobian;
   };
 }
