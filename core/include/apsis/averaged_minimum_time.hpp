@@ -16,7 +16,7 @@
 // visible fraction through the penumbra) the steps still shrink to ~1e-5 of the transfer at
 // every eclipse season's edge, where the lit fraction's second derivative jumps, and each
 // right-hand side costs ~2.5 times a shadowless one: the bench's GTO at 1.5e-4 N/kg with shadow
-// and J2 (162 days) takes 23,633 right-hand sides, 0.26 s, the shadow's first Jacobian
+// and J2 (162 days) takes 23,353 right-hand sides, 0.25 s, the shadow's first Jacobian
 // differenced on the shadowless problem.
 
 #include <Eigen/Core>
