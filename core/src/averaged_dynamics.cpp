@@ -1,12 +1,17 @@
 // Orbit-averaged Gauss equations: quadrature nodes, exact shadow boundaries, J2 secular drift,
-// and the optimal-control kernel with exact derivatives.
+// and the optimal-control kernel with its derivatives.
 //
 // Why automatic differentiation: the costate equation λ̇ = −∂H̄/∂x must be the derivative of
 // the same quadrature that gives the state rates, or the shooting converges to a point that is
 // not a stationary point of the discretized problem. Forward mode with five derivative slots
-// (Eigen's AutoDiffScalar) through the node formulas gives that derivative exactly; the shadow
-// boundaries F_b(x), where S(F_b, x) = 0, carry dF_b/dx = −S_x/S_F (implicit function theorem)
-// into the node positions, which supplies the Leibniz boundary terms.
+// (Eigen's AutoDiffScalar) through the node formulas gives it with the nodes held fixed. The
+// nodes move with the shadow's boundaries, but the thrust is continuous across them (ν is 1 on
+// the penumbra's surface and 0 on the umbra's), so the Leibniz boundary terms of adjacent arcs
+// cancel and the fixed-node derivative is the quadrature's own to its accuracy: against central
+// differences 3e-9 of the lit fraction's gradient at 16 nodes (the penumbra's arcs integrated
+// in a variable that removes ν's square-root ends, for_each_node), checked in
+// averaged_dynamics_test. The cylinder this model had before needed dF_b/dx = −S_x/S_F on its
+// boundaries, which diverges as the orbit grazes it.
 #include "apsis/averaged_dynamics.hpp"
 
 #include <Eigen/Eigenvalues>

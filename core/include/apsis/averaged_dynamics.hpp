@@ -108,8 +108,10 @@ AveragedRates averaged_rates(const Equinoctial& el, double thrust_accel_kmps2, c
 
 // The optimal-control kernel for a costate λ conjugate to (a km, h, k, p, q): the steering at
 // every node is u* = Bᵀλ / |Bᵀλ| (B the RTN Gauss matrix there), which maximizes the averaged
-// Hamiltonian H = λᵀ⟨ẋ⟩ = f·⟨|Bᵀλ|⟩ + λᵀ ẋ_J2. Derivatives are exact (forward-mode automatic
-// differentiation through the nodes and through the moving shadow boundaries).
+// Hamiltonian H = λᵀ⟨ẋ⟩ = f·⟨|Bᵀλ|⟩ + λᵀ ẋ_J2. Derivatives by forward-mode automatic
+// differentiation through the node formulas, the nodes held fixed: the thrust is continuous
+// across the shadow's boundaries, so their motion adds nothing beyond the quadrature's error
+// (averaged_dynamics.cpp).
 struct OptimalAveragedRates {
   SlowVector elements_per_s = SlowVector::Zero();  // ⟨ẋ⟩ under u*, thrust and J2
   double primer = 0.0;                             // ⟨|Bᵀλ|⟩ over the lit arcs (s⁻¹ units of λ)
