@@ -123,20 +123,6 @@ std::array<T, 5> j2_rates(const Slow<T>& s, double j2) {
   return {T(0.0), s.k * varpi_rate, -s.h * varpi_rate, s.q * raan_rate, -s.p * raan_rate};
 }
 
-// Squared distance from the shadow's axis ρ² = r² − D² and D = r·ŝ at F (D < 0 behind the
-// Earth). Both are polynomials of degree 2 and 1 in (cos F, sin F).
-template <class T, class F>
-std::pair<T, T> axis_terms(const Slow<T>& s, const F& f_ecc, const Vector3& sun) {
-  const T scale = 1.0 / (1.0 + s.p * s.p + s.q * s.q);
-  const T sun_f = scale * ((1.0 - s.p * s.p + s.q * s.q) * sun.x() + 2.0 * s.p * s.q * sun.y() -
-                           2.0 * s.p * sun.z());
-  const T sun_g = scale * (2.0 * s.p * s.q * sun.x() + (1.0 + s.p * s.p - s.q * s.q) * sun.y() +
-                           2.0 * s.q * sun.z());
-  NodeTerms<T> t = node_terms(s, f_ecc);
-  const T d = t.x * sun_f + t.y * sun_g;
-  return {t.r * t.r - d * d, d};
-}
-
 // A shadow boundary behind the Earth: the surface at distance R − slope·D from the axis (D < 0):
 // slope 0 the cylinder, and the penumbra's and umbra's cones (shadow_cones).
 // S = (R − slope·D)² − ρ² is positive inside it and, since R − slope·D is affine in
@@ -166,12 +152,6 @@ ShadowCones shadow_cones(const AveragingOptions& options) {
           {options.shadow_radius_km / std::cos(alpha_u), -std::tan(alpha_u)}};
 }
 
-template <class T, class F>
-std::pair<T, T> shadow_terms(const Slow<T>& s, const F& f_ecc, const Vector3& sun, const ShadowSurface& surface) {
-  const auto [rho2, d] = axis_terms(s, f_ecc, sun);
-  const T boundary = surface.radius_km - surface.slope * d;
-  return {boundary * boundary - rho2, d};
-}
 
 // Gauss–Legendre rules on [−1, 1], computed once per node count (Newton on P_n from the
 // Chebyshev-like initial guesses, to machine precision).
@@ -250,6 +230,8 @@ template <class T>
 struct AxisCoefficients {
   T r0, rc, rs;
   T d0, dc, ds;
+  [[nodiscard]] T radius(double f_ecc) const { return r0 + rc * std::cos(f_ecc) + rs * std::sin(f_ecc); }
+  [[nodiscard]] T along_sun(double f_ecc) const { return d0 + dc * std::cos(f_ecc) + ds * std::sin(f_ecc); }
 };
 
 template <class T>
@@ -347,14 +329,17 @@ std::vector<double> trig_quadratic_roots(const TrigQuadratic& poly) {
 // The arcs of the orbit inside `surface` behind the Earth (D < 0, and R − slope·D > 0: short of
 // the umbra's apex), entry to exit, sorted by entry in [0, 2π).
 std::vector<LongitudeArc> arcs_inside(const Slow<double>& s, const Vector3& sun, const ShadowSurface& surface) {
-  const std::vector<double> roots = trig_quadratic_roots(shadow_polynomial(s, sun, surface));
+  const TrigQuadratic poly = shadow_polynomial(s, sun, surface);
+  const AxisCoefficients<double> axis = axis_coefficients(s, sun);
+  const std::vector<double> roots = trig_quadratic_roots(poly);
   std::vector<LongitudeArc> arcs;
   if (roots.size() < 2) return arcs;  // never crosses the surface (perigee above it: outside)
   for (std::size_t i = 0; i < roots.size(); ++i) {
     const double begin = roots[i];
     const double end = i + 1 < roots.size() ? roots[i + 1] : roots.front() + kTwoPi;
-    const auto [inside, d] = shadow_terms(s, 0.5 * (begin + end), sun, surface);
-    if (inside > 0.0 && d < 0.0 && surface.radius_km - surface.slope * d > 0.0) arcs.push_back({begin, end});
+    const double middle = 0.5 * (begin + end);
+    const double d = axis.along_sun(middle);
+    if (poly(middle) > 0.0 && d < 0.0 && surface.radius_km - surface.slope * d > 0.0) arcs.push_back({begin, end});
   }
   return arcs;
 }
@@ -369,10 +354,8 @@ std::vector<LongitudeArc> arcs_inside(const Slow<double>& s, const Vector3& sun,
 template <class T>
 T visible_fraction(const AxisCoefficients<T>& axis, double f_ecc, const ShadowCones& cones) {
   using std::sqrt;
-  const double c = std::cos(f_ecc);
-  const double s = std::sin(f_ecc);
-  const T r = axis.r0 + axis.rc * c + axis.rs * s;
-  const T d = axis.d0 + axis.dc * c + axis.ds * s;
+  const T r = axis.radius(f_ecc);
+  const T d = axis.along_sun(f_ecc);
   const T umbra_radius = cones.umbra.radius_km - cones.umbra.slope * d;
   const T penumbra_radius = cones.penumbra.radius_km - cones.penumbra.slope * d;
   const T x = (sqrt(r * r - d * d) - umbra_radius) / (penumbra_radius - umbra_radius);
