@@ -27,7 +27,6 @@
 
 #include <algorithm>
 #include <array>
-#include <boost/numeric/odeint.hpp>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -39,12 +38,12 @@
 #include "apsis/sun.hpp"
 #include "format_number.hpp"
 #include "shooting.hpp"
+#include "step_control.hpp"
 
 namespace apsis {
 
 namespace {
 
-namespace odeint = boost::numeric::odeint;
 using State = AveragedTrajectory::State;
 // odeint's state: a std::array (Eigen fixed-size vectors trip GCC's maybe-uninitialized analysis
 // inside the dopri5 stepper's copies).
@@ -65,10 +64,10 @@ constexpr double kShootingTol = 1e-8;
 // eclipse season's edge, see the header), and Powell's iterates approach kShootingTol slowly:
 // with the cylindrical shadow this model had before its penumbra, they stalled at 1.55e-8 for
 // 43 trajectories from the GTO at 1e-4 N/kg, 2017-06-08 (317,145 right-hand sides, 4.4 s,
-// against 38,408 with this goal); with the penumbra, the shadow-and-J2 case of
-// AveragedMinimumTime.ShadowAndJ2 takes 32,866 right-hand sides to 1e-8 and 25,163 to this goal,
-// for the same Δv to 1e-3 m/s. a within 1.3 m, e within 3e-8 and i within 2e-6°, still four
-// orders inside the target checks.
+// against 38,408 with this goal); with the penumbra (and step_control.hpp's controller), the
+// shadow-and-J2 case of AveragedMinimumTime.ShadowAndJ2 takes 35,027 right-hand sides to 1e-8
+// and 20,173 to this goal, for the same Δv to 1e-4 m/s. a within 1.3 m, e within 3e-8 and i
+// within 2e-6°, still four orders inside the target checks.
 constexpr double kShadowShootingTol = 3e-8;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure
@@ -208,7 +207,7 @@ class Problem {
     if (!(tau_f > 0.0)) return {y0, false};
     OdeState y{};
     std::copy(y0.begin(), y0.end(), y.begin());
-    auto stepper = odeint::make_dense_output(kOdeTol, kOdeTol, odeint::runge_kutta_dopri5<OdeState>());
+    auto stepper = ode::make_dense_dopri5<OdeState>(kOdeTol, kOdeTol);
     auto rhs = [this](const OdeState& x, OdeState& dx, double t) { (*this)(x, dx, t); };
     stepper.initialize(y, 0.0, tau_f * 1e-3);
     while (stepper.current_time() < tau_f) {
