@@ -12,12 +12,13 @@
 // not depend on f), so the Δv of a two-body transfer is independent of the thrust level and Isp.
 //
 // Cost (bench/averaged_bench.cpp): two-body solves take 1e3–1.5e4 averaged right-hand sides
-// (6–75 ms). With the shadow (averaged_dynamics.hpp: conical, the thrust following the Sun's
-// visible fraction through the penumbra) the steps still shrink to ~1e-5 of the transfer at
-// every eclipse season's edge, where the lit fraction's second derivative jumps, and each
-// right-hand side costs ~2.5 times a shadowless one: the bench's GTO at 1.5e-4 N/kg with shadow
-// and J2 (162 days) takes 23,353 right-hand sides, 0.25 s, the shadow's first Jacobian
-// differenced on the shadowless problem.
+// (3–75 ms). With the shadow (averaged_dynamics.hpp: conical, the thrust following the Sun's
+// visible fraction through the penumbra) the steps still shrink near every eclipse season's
+// end (the lit fraction goes as the square root of the umbra's depth there, smoothed over the
+// penumbra's width) and to ~1e-6 of the transfer where the umbra or the penumbra first touches
+// the orbit, and each right-hand side costs ~2 times a shadowless one: the bench's GTO at
+// 1.5e-4 N/kg with shadow and J2 (162 days) takes 16,891 right-hand sides, 0.18 s, the shadow's
+// first Jacobian differenced on the shadowless problem.
 
 #include <Eigen/Core>
 #include <optional>
