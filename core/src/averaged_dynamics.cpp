@@ -377,6 +377,9 @@ T visible_fraction(const AxisCoefficients<T>& axis, double f_ecc, const ShadowCo
 // arc of penumbra: two would need S_u's two maxima inside one penumbral arc, an orbit grazing
 // the umbra twice within one penumbral pass. A grazing umbra too shallow for the test to find
 // is integrated as penumbra, where ν is then 0 (visible_fraction clamps x), to the same integral.
+// Where the penumbra is thinner than its ends' accuracy (the roots of S_p, found as
+// eigenvalues: a trial orbit's or the continuation's thin shadow), S_u can be found non-negative
+// at an end: the umbra then starts at that end, and the penumbral panel there has no width.
 std::optional<LongitudeArc> umbra_within(const TrigQuadratic& su, const LongitudeArc& arc) {
   double f = 0.5 * (arc.begin_rad + arc.end_rad);
   for (int iteration = 0; iteration < 20 && !(su(f) > 0.0); ++iteration) {
@@ -387,13 +390,16 @@ std::optional<LongitudeArc> umbra_within(const TrigQuadratic& su, const Longitud
     f = next;
   }
   if (!(su(f) > 0.0)) return std::nullopt;
-  auto root = [&](double lo, double hi) {
+  // The umbra's boundary between an end of the arc and f.
+  auto boundary = [&](double end) {
+    if (!(su(end) < 0.0)) return end;
+    const auto [lo, hi] = std::minmax(end, f);
     boost::uintmax_t iterations = 60;
     const auto [a, b] = boost::math::tools::toms748_solve([&](double x) { return su(x); }, lo, hi,
                                                           boost::math::tools::eps_tolerance<double>(), iterations);
     return 0.5 * (a + b);
   };
-  return LongitudeArc{root(arc.begin_rad, f), root(f, arc.end_rad)};
+  return LongitudeArc{boundary(arc.begin_rad), boundary(arc.end_rad)};
 }
 
 // Where the engine fires on one revolution: the lit arcs (outside the penumbra) at full thrust,

@@ -302,6 +302,32 @@ TEST(AveragedDynamics, ShadowOnsetAtASeasonEdgeIsQuadratic) {
 
 // Astronomical Almanac / Meeus example 25.a: 1992 October 13.0 TT, apparent α = 13h13m31.4s,
 // δ = −7°47′06″ (from the full theory; the low-precision formula is within 0.01°).
+// A trial orbit of the shooting (LEO → GEO at 3e-5 N/kg with shadow and J2 from 2021-04-15)
+// whose perigee grazes the Earth's surface (a(1 − e) 0.05 km above it): near the Earth's limb
+// the umbra's and the penumbra's cones, both tangent to it, are closer than the penumbra's ends
+// are found, and the umbra's polynomial came out non-negative at an end of a penumbral arc. The
+// root finder was then given no bracket and threw, out of the solve. The rates must be finite
+// and the lit fraction within (0, 1).
+TEST(AveragedDynamics, ShadowOfAnOrbitGrazingTheEarthIsFinite) {
+  const Equinoctial el{10877.032723242675, 0.27709244349862239, -0.30707058764305861,
+                       -0.13595662874877074, 0.038590710862809061, 0.0};
+  const Vector3 sun(0.61684134904173071, 0.72213867276360988, 0.31308543149049545);
+  AveragingOptions options;
+  options.earth_shadow = true;
+  options.sun_direction = sun;
+  SlowVector costates;
+  costates << 1.0 / 42164.0, 0.3, -0.2, 0.1, 0.4;
+  OptimalAveragedRates rates;
+  ASSERT_NO_THROW(rates = optimal_averaged_rates(el, costates, 1e-7, options));
+  EXPECT_TRUE(rates.elements_per_s.allFinite());
+  EXPECT_TRUE(rates.hamiltonian_gradient.allFinite());
+  EXPECT_GT(rates.lit_fraction, 0.0);
+  EXPECT_LT(rates.lit_fraction, 1.0);
+  double lost = 0.0;
+  ASSERT_NO_THROW(lost = eclipse_fraction(el, sun, kEarthEquatorialRadiusKm));
+  EXPECT_NEAR(lost, 1.0 - rates.lit_fraction, 1e-12);
+}
+
 TEST(Sun, AlmanacExample1992) {
   const double n = days_since_j2000(1992, 10, 13, 0, 0, 0.0);
   EXPECT_DOUBLE_EQ(n, 2448908.5 - 2451545.0);
