@@ -61,14 +61,18 @@ constexpr double kJacobianStep = 1e-6;
 // far inside the 0.05 % / 1e-3 / 0.01° the transfer is checked against.
 constexpr double kShootingTol = 1e-8;
 // With the shadow the residuals carry more integration noise (the steps shrink at every
-// eclipse season's edge, see the header), and Powell's iterates approach kShootingTol slowly:
-// with the cylindrical shadow this model had before its penumbra, they stalled at 1.55e-8 for
-// 43 trajectories from the GTO at 1e-4 N/kg, 2017-06-08 (317,145 right-hand sides, 4.4 s,
-// against 38,408 with this goal); with the penumbra (and step_control.hpp's controller), the
-// shadow-and-J2 case of AveragedMinimumTime.ShadowAndJ2 takes 35,027 right-hand sides to 1e-8
-// and 20,173 to this goal, for the same Δv to 1e-4 m/s. a within 1.3 m, e within 3e-8 and i
-// within 2e-6°, still four orders inside the target checks.
-constexpr double kShadowShootingTol = 3e-8;
+// eclipse season's edge, see the header), and Powell's iterates stall above kShootingTol: with
+// the cylindrical shadow this model had before its penumbra, at 1.55e-8 for 43 trajectories
+// from the GTO at 1e-4 N/kg, 2017-06-08 (317,145 right-hand sides, 4.4 s); with the penumbra,
+// on the longer transfers (3e-5 N/kg: more seasons) and from LEO with J2 (the node turns the
+// shadow through the orbit every few weeks), at 5e-8 to 8e-7. Measured over 48 solves (GTO at
+// 6° and 27°, super-synchronous at 28°, LEO 7000 km at 28.5°; epochs in January, April, August
+// and November 2021, J2 in April and August; 3e-5, 1e-4 and 5e-4 N/kg; all with shadow): 7
+// failed with a goal of 3e-8, 2 with 3e-7, 1 with this one (LEO at 3e-5 N/kg with J2 from
+// April, its work budget spent), 46 s for the 48 against 120 s. With it the final a is within
+// 42 m, e and i within 1e-6 (6e-5°): three orders inside the target checks; the Δv of the
+// bench's shadow-and-J2 case moves by less than 1e-3 m/s.
+constexpr double kShadowShootingTol = 1e-6;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure
 // only halves it), smallest step, growth after a success.

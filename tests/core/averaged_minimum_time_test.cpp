@@ -266,9 +266,9 @@ TEST(AveragedMinimumTime, ShadowAndJ2) {
 // trajectory, sampled for the answer rather than flown again (solve and finish share it), so
 // the same transfer to the last bit. Without the shadow it was shot with λ_η(0) = 0 and the
 // answer's λ_η is moved to its transversality value, λ_η(τ_f) = 0; with it λ_η(τ_f) is a
-// residual, within the shadow's shooting goal (kShadowShootingTol, 3e-8).
+// residual, within the shadow's shooting goal (kShadowShootingTol, 1e-6).
 TEST(AveragedMinimumTime, WarmStartFromItsOwnUnknownsFliesOnce) {
-  constexpr double kShootingGoal = 3e-8;
+  constexpr double kShootingGoal = 1e-6;
   for (const bool shadow_and_j2 : {false, true}) {
     SCOPED_TRACE(shadow_and_j2);
     AveragedTransferOptions options;
@@ -291,7 +291,8 @@ TEST(AveragedMinimumTime, WarmStartFromItsOwnUnknownsFliesOnce) {
 // The shadow's shooting goal sits above its residuals' integration noise (kShadowShootingTol in
 // averaged_minimum_time.cpp): with the two-body goal this solve stalled at 1.55e-8, the
 // continuation halved its step and solved again, 317,145 right-hand sides; measured with it
-// 38,408. Work counted, not time: the bound is 2.6 times the measured, a third of the stall's.
+// 38,408 (the goal then 3e-8), 14,767 now. Work counted, not time: the bound is 2.6 times the
+// first of these, a third of the stall's.
 TEST(AveragedMinimumTime, ShadowSolveDoesNotStallAtItsNoiseFloor) {
   constexpr long kMaxRhsEvaluations = 100'000;
   AveragedTransferOptions options;
@@ -300,6 +301,33 @@ TEST(AveragedMinimumTime, ShadowSolveDoesNotStallAtItsNoiseFloor) {
   const AveragedTransfer t = solve_or_fail(gto(6.0), options);
   expect_on_target(t, kGeoRadiusKm);
   EXPECT_LT(t.rhs_evaluations, kMaxRhsEvaluations);
+}
+
+// Solves whose shadow continuation stalled above a goal of 3e-8 (kShadowShootingTol): at
+// 3e-5 N/kg, a transfer of a year and more through several eclipse seasons, from the GTO at 27°
+// (epoch 2021-11-15, RAAN 30°) and the super-synchronous orbit at 28° (2021-04-15, RAAN 100°,
+// with J2). Both ran out of continuation steps at 1.2 % and 6 % of the Earth's shadow.
+TEST(AveragedMinimumTime, LongShadowedTransfersConverge) {
+  struct Case {
+    EllipticalStartOrbit start;
+    int month;
+    bool j2;
+  };
+  const Case cases[] = {{{kRe + 250.0, kRe + 35786.0, 27.0, 30.0, 180.0}, 11, false},
+                        {{kRe + 410.0, kRe + 63000.0, 28.0, 100.0, 180.0}, 4, true}};
+  for (const Case& c : cases) {
+    AveragedTransferOptions options;
+    options.thrust_to_mass_n_per_kg = 3e-5;
+    options.specific_impulse_s = 1800.0;
+    options.epoch_days_since_j2000_tt = days_since_j2000(2021, c.month, 15, 0, 0, 0.0);
+    options.j2 = c.j2;
+    const AveragedTransfer unshadowed = solve_or_fail(c.start, options);
+    options.earth_shadow = true;
+    const AveragedTransfer shadowed = solve_or_fail(c.start, options);
+    expect_on_target(shadowed, kGeoRadiusKm);
+    EXPECT_GT(shadowed.time_s, unshadowed.time_s);
+    EXPECT_GT(shadowed.eclipse_time_s, 0.0);
+  }
 }
 
 TEST(AveragedMinimumTime, BadInputNamesTheField) {
