@@ -366,7 +366,9 @@ bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& se
       s = s_next;
       step *= kStepGrowth;
     } else {
-      step *= 0.5;
+      // Half the step that failed: after a growth the step can reach past 1, and half of it
+      // would try the same s_next again.
+      step = 0.5 * (s_next - s);
       if (step < kMinStep) {
         set(homotopy, s);
         problem.set_homotopy(homotopy);
