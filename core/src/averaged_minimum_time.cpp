@@ -304,8 +304,7 @@ ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
   };
   const double goal = problem.shadow_active() ? kShadowShootingTol : kShootingTol;
   return shooting::solve(residual, kJacobianStep, z, 1e-12, kMaxTrajectoriesPerSolve, goal,
-                         [&] { return problem.over_budget(); }, shooting::StepScaling::kUnit,
-                         std::move(first_jacobian));
+                         [&] { return problem.over_budget(); }, std::move(first_jacobian));
 }
 
 // The shooting Jacobian at z (7 unknowns, the last λ_η(0)) of the same problem without the shadow, for a shadow

@@ -332,7 +332,7 @@ ShootingResult shoot(Problem& problem, Eigen::VectorXd& z) {
     out = problem.residual(problem.fly(problem.costates_of(x), Problem::final_tau(x)));
   };
   return shooting::solve(residual, kJacobianStep, z, 1e-13, kMaxEvaluationsPerSolve, kShootingTol,
-                         [&] { return problem.over_budget(); }, shooting::StepScaling::kColumnNorms);
+                         [&] { return problem.over_budget(); });
 }
 
 // The circular averaged optimum at the start, as unknowns.

@@ -105,16 +105,6 @@ struct Functor {
   }
 };
 
-// How Powell's trust region measures a step in the unknowns. kColumnNorms is MINPACK's own
-// (mode 1): each unknown scaled by its Jacobian column's norm. kUnit (mode 2 with unit scales)
-// takes the unknowns as they are, for unknowns O(1) by construction: there MINPACK's scaling lets
-// a weakly acting unknown take long steps out of the basin (the out-of-plane costates of a 6°
-// start). Measured: the averaged GTO 6° → GEO at 1e-4 N/kg, two-body, takes 26 trajectories with
-// kUnit and 35 with kColumnNorms (the GTO at 27°, the super-synchronous start and a 10° MEO as
-// many or one fewer); the osculating indirect solve at 0.1 N/kg LEO → GEO takes 1.7 times the
-// time with kUnit, so it keeps kColumnNorms.
-enum class StepScaling { kColumnNorms, kUnit };
-
 struct Result {
   bool converged = false;
   double residual = 0.0;  // largest component at the last iterate
@@ -131,7 +121,7 @@ struct Result {
 // steps fail.
 template <class Residual, class Stop>
 Result solve(const Residual& residual, double relative_step, Eigen::VectorXd& z, double xtol,
-             int max_evaluations, double goal, const Stop& stop, StepScaling scaling,
+             int max_evaluations, double goal, const Stop& stop,
              std::function<Eigen::MatrixXd()> first_jacobian = nullptr) {
   ResidualMemo memo;
   std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>> reached;
@@ -140,10 +130,6 @@ Result solve(const Residual& residual, double relative_step, Eigen::VectorXd& z,
   Eigen::HybridNonLinearSolver<Functor<Residual, Stop>> solver(functor);
   solver.parameters.xtol = xtol;
   solver.parameters.maxfev = max_evaluations;
-  if (scaling == StepScaling::kUnit) {
-    solver.useExternalScaling = true;
-    solver.diag.setOnes(z.size());
-  }
   auto status = solver.solveInit(z);
   while (status == Eigen::HybridNonLinearSolverSpace::Running) status = solver.solveOneStep(z);
   if (reached) {
