@@ -10,7 +10,7 @@ apsis_add_bench(apsis_fit_bench SOURCES fit_bench.cpp LIBS apsis::core)
 apsis_add_bench(apsis_planner_bench SOURCES planner_bench.cpp LIBS apsis::core)
 apsis_add_bench(apsis_strategy_bench SOURCES strategy_bench.cpp LIBS apsis::core)
 apsis_add_bench(apsis_averaged_bench SOURCES averaged_bench.cpp LIBS apsis::core)
-apsis_add_bench(apsis_shadow_sweep_bench SOURCES shadow_sweep_bench.cpp LIBS apsis::core)
+apsis_add_bench(apsis_averaged_sweep_bench SOURCES averaged_sweep_bench.cpp LIBS apsis::core)
 if(APSIS_BUILD_SERVICE)
   # A real port-0 server and a slow-reading client in one process (no benchmark_main).
   add_executable(apsis_sweep_memory_bench sweep_memory_bench.cpp)
