@@ -67,11 +67,12 @@ constexpr double kShootingTol = 1e-8;
 // on the longer transfers (3e-5 N/kg: more seasons) and from LEO with J2 (the node turns the
 // shadow through the orbit every few weeks), at 5e-8 to 8e-7. Measured over 48 solves (GTO at
 // 6° and 27°, super-synchronous at 28°, LEO 7000 km at 28.5°; epochs in January, April, August
-// and November 2021, J2 in April and August; 3e-5, 1e-4 and 5e-4 N/kg; all with shadow): 7
-// failed with a goal of 3e-8, 2 with 3e-7, 1 with this one (LEO at 3e-5 N/kg with J2 from
-// April, its work budget spent), 46 s for the 48 against 120 s. With it the final a is within
-// 42 m, e and i within 1e-6 (6e-5°): three orders inside the target checks; the Δv of the
-// bench's shadow-and-J2 case moves by less than 1e-3 m/s.
+// and November 2021, J2 in April and August; 3e-5, 1e-4 and 5e-4 N/kg; all with shadow:
+// bench/averaged_sweep_bench.cpp, BM_ShadowedSolves): 6 failed with a goal of 3e-8, 2 with this
+// one (LEO at 3e-5 N/kg with J2 from April and from August, their work budgets spent), 60 s for
+// the 48 against 136 s. With it the final a is within 42 m, e and i within 1e-6 (6e-5°): three
+// orders inside the target checks; the Δv of the bench's shadow-and-J2 case moves by less than
+// 1e-3 m/s.
 constexpr double kShadowShootingTol = 1e-6;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure

@@ -17,7 +17,7 @@
 // end (the lit fraction goes as the square root of the umbra's depth there, smoothed over the
 // penumbra's width) and to ~1e-6 of the transfer where the umbra or the penumbra first touches
 // the orbit, and each right-hand side costs ~2 times a shadowless one: the bench's GTO at
-// 1.5e-4 N/kg with shadow and J2 (162 days) takes 15,653 right-hand sides, 0.16 s, the shadow's
+// 1.5e-4 N/kg with shadow and J2 (162 days) takes 16,955 right-hand sides, 0.17 s, the shadow's
 // first Jacobian differenced on the shadowless problem.
 
 #include <Eigen/Core>
