@@ -300,8 +300,6 @@ TEST(AveragedDynamics, ShadowOnsetAtASeasonEdgeIsQuadratic) {
   }
 }
 
-// Astronomical Almanac / Meeus example 25.a: 1992 October 13.0 TT, apparent α = 13h13m31.4s,
-// δ = −7°47′06″ (from the full theory; the low-precision formula is within 0.01°).
 // A trial orbit of the shooting (LEO → GEO at 3e-5 N/kg with shadow and J2 from 2021-04-15)
 // whose perigee grazes the Earth's surface (a(1 − e) 0.05 km above it): near the Earth's limb
 // the umbra's and the penumbra's cones, both tangent to it, are closer than the penumbra's ends
@@ -328,6 +326,8 @@ TEST(AveragedDynamics, ShadowOfAnOrbitGrazingTheEarthIsFinite) {
   EXPECT_NEAR(lost, 1.0 - rates.lit_fraction, 1e-12);
 }
 
+// Astronomical Almanac / Meeus example 25.a: 1992 October 13.0 TT, apparent α = 13h13m31.4s,
+// δ = −7°47′06″ (from the full theory; the low-precision formula is within 0.01°).
 TEST(Sun, AlmanacExample1992) {
   const double n = days_since_j2000(1992, 10, 13, 0, 0, 0.0);
   EXPECT_DOUBLE_EQ(n, 2448908.5 - 2451545.0);

@@ -291,8 +291,8 @@ TEST(AveragedMinimumTime, WarmStartFromItsOwnUnknownsFliesOnce) {
 // The shadow's shooting goal sits above its residuals' integration noise (kShadowShootingTol in
 // averaged_minimum_time.cpp): with the two-body goal this solve stalled at 1.55e-8, the
 // continuation halved its step and solved again, 317,145 right-hand sides; measured with it
-// 38,408 (the goal then 3e-8), 14,767 now. Work counted, not time: the bound is 2.6 times the
-// first of these, a third of the stall's.
+// 38,408 (the goal then 3e-8), 15,308 at 7a6c102. Work counted, not time: the bound is 2.6
+// times the first of these, a third of the stall's.
 TEST(AveragedMinimumTime, ShadowSolveDoesNotStallAtItsNoiseFloor) {
   constexpr long kMaxRhsEvaluations = 100'000;
   AveragedTransferOptions options;
@@ -303,18 +303,19 @@ TEST(AveragedMinimumTime, ShadowSolveDoesNotStallAtItsNoiseFloor) {
   EXPECT_LT(t.rhs_evaluations, kMaxRhsEvaluations);
 }
 
-// Solves whose shadow continuation stalled above a goal of 3e-8 (kShadowShootingTol): at
+// Solves that failed with a shadow goal of 3e-8 (kShadowShootingTol), stalled above it: at
 // 3e-5 N/kg, a transfer of a year and more through several eclipse seasons, from the GTO at 27°
-// (epoch 2021-11-15, RAAN 30°) and the super-synchronous orbit at 28° (2021-04-15, RAAN 100°,
-// with J2). Both ran out of continuation steps at 1.2 % and 6 % of the Earth's shadow.
+// (epoch 2021-04-15, RAAN 30°, with J2: the continuation ran out of steps at 1.2 % of the
+// Earth's shadow) and the super-synchronous orbit at 28° (2021-11-15, RAAN 100°: its work
+// budget spent, 860 trajectories). Measured with BM_ShadowedSolves at 3e-8.
 TEST(AveragedMinimumTime, LongShadowedTransfersConverge) {
   struct Case {
     EllipticalStartOrbit start;
     int month;
     bool j2;
   };
-  const Case cases[] = {{{kRe + 250.0, kRe + 35786.0, 27.0, 30.0, 180.0}, 11, false},
-                        {{kRe + 410.0, kRe + 63000.0, 28.0, 100.0, 180.0}, 4, true}};
+  const Case cases[] = {{{kRe + 250.0, kRe + 35786.0, 27.0, 30.0, 180.0}, 4, true},
+                        {{kRe + 410.0, kRe + 63000.0, 28.0, 100.0, 180.0}, 11, false}};
   for (const Case& c : cases) {
     AveragedTransferOptions options;
     options.thrust_to_mass_n_per_kg = 3e-5;
