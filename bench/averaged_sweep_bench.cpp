@@ -10,8 +10,8 @@
 // 7, 28.5, 51.6 and 63.4°; arguments of perigee 0, 90 and 178° (RAAN 40°); two-body and with
 // J2. 270 solves.
 //
-// Each case's outcome goes to stderr; counters: solved, failed, right-hand sides, and the
-// largest final a error and e of the solved.
+// Each case's outcome goes to stderr; counters: solved, failed, and, over the solved only, the
+// right-hand sides evaluated and the largest final a error and e.
 // Run: build/bench/apsis_averaged_sweep_bench (about a minute each on one core).
 #include <benchmark/benchmark.h>
 
