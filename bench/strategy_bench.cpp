@@ -3,9 +3,13 @@
 // strategy"). At 1e-4 N/kg the paper's strategy and minimum propellant fly every one of
 // ~13,000 revolutions; minimum time is the averaged model.
 // Goals (issue 8): minimum time under 50 ms, minimum propellant under 1 s at every level.
+// BM_MinimumPropellantGrid: minimum propellant with no time limit at the 15 levels from 1 down
+// to 0.045 N/kg where its apsidal burns spread over perigee passes (README, "Which strategy"),
+// with the gap to the impulsive optimum as a counter.
 // Run: build/bench/apsis_strategy_bench
 #include <benchmark/benchmark.h>
 
+#include <iterator>
 #include <string>
 
 #include "apsis/transfer.hpp"
@@ -17,31 +21,54 @@ constexpr apsis::Strategy kStrategies[] = {apsis::Strategy::kSpencerCulp,
                                            apsis::Strategy::kMinimumTime,
                                            apsis::Strategy::kMinimumPropellant};
 
-void BM_Plan(benchmark::State& state) {
-  apsis::TransferRequest request;
-  request.strategy = kStrategies[state.range(0)];
-  request.thrust_to_mass_n_per_kg = kLevelsNPerKg[state.range(1)];
+// Plans `request` once per iteration; the last plan's Δv, transfer time and gap to the impulsive
+// optimum as counters. A strategy that does not apply at a level (minimum time at impulsive
+// thrust) says so as the benchmark's error.
+void plan_each_iteration(benchmark::State& state, const apsis::TransferRequest& request) {
   state.SetLabel(std::string(apsis::to_string(request.strategy)) +
                  " T/m0=" + std::to_string(request.thrust_to_mass_n_per_kg) + " N/kg");
   double delta_v_mps = 0.0;
   double transfer_time_h = 0.0;
+  double gap_percent = 0.0;
   for (auto _ : state) {
     auto plan = apsis::plan_transfer(request);
     if (!plan) {
-      // Not every strategy applies at every level (minimum time at impulsive thrust): say so.
       state.SkipWithError(plan.error().message.c_str());
       break;
     }
     delta_v_mps = plan->effective_delta_v.total_mps;
     transfer_time_h = plan->transfer_time_s / 3600.0;
+    gap_percent = plan->bounds ? plan->bounds->gap_to_impulsive_optimum_percent : 0.0;
     benchmark::DoNotOptimize(plan);
   }
   state.counters["delta_v_mps"] = delta_v_mps;
   state.counters["transfer_time_h"] = transfer_time_h;
+  state.counters["gap_percent"] = gap_percent;
+}
+
+void BM_Plan(benchmark::State& state) {
+  apsis::TransferRequest request;
+  request.strategy = kStrategies[state.range(0)];
+  request.thrust_to_mass_n_per_kg = kLevelsNPerKg[state.range(1)];
+  plan_each_iteration(state, request);
 }
 BENCHMARK(BM_Plan)
     ->ArgsProduct({{0, 1, 2}, {0, 1, 2, 3, 4, 5, 6}})
     ->ArgNames({"strategy", "level"})
+    ->Unit(benchmark::kMillisecond);
+
+constexpr double kPerigeePassLevelsNPerKg[] = {1.0,  0.7,  0.5, 0.4,  0.3,  0.25, 0.2,  0.15,
+                                               0.12, 0.1, 0.08, 0.07, 0.06, 0.05, 0.045};
+
+void BM_MinimumPropellantGrid(benchmark::State& state) {
+  apsis::TransferRequest request;
+  request.strategy = apsis::Strategy::kMinimumPropellant;
+  request.thrust_to_mass_n_per_kg = kPerigeePassLevelsNPerKg[state.range(0)];
+  plan_each_iteration(state, request);
+}
+BENCHMARK(BM_MinimumPropellantGrid)
+    ->DenseRange(0, std::size(kPerigeePassLevelsNPerKg) - 1)
+    ->ArgName("level")
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

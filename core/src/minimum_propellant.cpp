@@ -15,8 +15,13 @@
 //     window half-widths, k1, k2, r_a*) are optimised by NLopt's COBYLA for the least Δv with
 //     the final i as an equality constraint, r_p ≤ r_t ≤ r_a and e ≤ e_tol as inequalities, and
 //     the time limit as an inequality (with it, the apogee windows may also move before
-//     apogee). Tried only where the first burn fits in about 1.5 revolutions (above ~0.3 N/kg
-//     for LEO–GEO).
+//     apogee). A second form (ApsidalForm::kPerigeePasses) starts the first burn as one more
+//     perigee window; its apogee burns take several passes and end where the plane reaches
+//     the target's, their windows may move by half a width either way (which keeps them on
+//     the line of nodes as the apse line turns), and the paper's trim takes out the e they
+//     leave. It is the only form where the first burn takes more than a revolution (below
+//     ~0.27 N/kg for LEO–GEO), and the family is tried where it takes at most 10 (above ~0.04
+//     N/kg).
 //  2. The paper's schedule (solve_spencer_culp), whose plane-change windows its own solver
 //     optimises: at low thrust and a time limit equal to the paper's own time no apsidal plan
 //     fits, and this keeps the strategy never dearer than the paper's.
@@ -40,6 +45,7 @@
 #include "apsis/steering.hpp"
 #include "apsis/strategy.hpp"
 #include "format_number.hpp"
+#include "spencer_culp.hpp"
 
 namespace apsis {
 
@@ -77,10 +83,18 @@ constexpr double kMaxHalfWindowRad = kPi - 0.05;
 constexpr double kMinHalfWindowRad = 3.0 * kRadPerDeg;
 // The number of perigee passes a trial flight may need (CPU budget: a plan under 1 s).
 constexpr double kMaxPerigeePasses = 60.0;
-constexpr double kMaxApsidalFirstBurnRevolutions = 1.5;
+// The family is tried where its first burn, flown without a break, takes at most this many
+// revolutions of the initial orbit (down to about 0.04 N/kg for LEO to GEO). Below it, the
+// 250 trial flights no longer find a plan that meets the target (measured, paper's orbits: at
+// 0.03 and 0.02 N/kg none, in 1.2 and 2.0 s with the spiral's solve after them).
+constexpr double kMaxApsidalFirstBurnRevolutions = 10.0;
+// In the perigee-passes form the apogee windows start at the first of these half-widths (at
+// 0.05 N/kg LEO to GEO, six passes), and at the second where that finds no plan (measured, paper's
+// orbits: each alone finds none at one level or two of 3, 0.2, 0.15 and 0.1 N/kg).
+constexpr std::array<double, 2> kPerigeePassesApogeeHalfRad{0.3, 0.45};
 // COBYLA's budget of trial flights per start and its convergence tolerance on the scaled
-// parameters.
-constexpr int kMaxEvaluations = 220;
+// parameters (the perigee-passes form converges in 200 to 250 from 0.05 to 0.3 N/kg).
+constexpr int kMaxEvaluations = 250;
 constexpr double kParameterTolerance = 1e-7;
 
 double signed_inclination_rad(const Equinoctial& el) {
@@ -137,7 +151,21 @@ struct ApsidalParameters {
   double apogee_shift_rad;    // the apogee windows centred this far before apogee
 };
 
-engine::Schedule apsidal_schedule(const StrategyContext& ctx, const ApsidalParameters& prm) {
+// The apsidal family's two forms.
+//  - kOneRevolutionFirstBurn: the first burn is the impulsive first burn spread over an arc of
+//    at most a revolution, and the apogee burns circularize about the apse line it set, until
+//    e along that line falls to the tolerance.
+//  - kPerigeePasses: the first burn starts as one more perigee window, and the apogee burns
+//    take several passes too. The apse line turns under them, so their windows may move by up
+//    to half a width either way (which keeps them on the line of nodes), they end where the
+//    plane reaches the target's, and the paper's trim takes out the e they leave.
+// Where the first burn fits in a revolution both are optimised (neither wins everywhere:
+// measured, paper's orbits, 4126.7 against 4206.9 m/s at 7 N/kg, none against 4125.2 at 2;
+// at 3 N/kg neither finds a plan); below, only the second.
+enum class ApsidalForm { kOneRevolutionFirstBurn, kPerigeePasses };
+
+engine::Schedule apsidal_schedule(const StrategyContext& ctx, const ApsidalParameters& prm,
+                                  ApsidalForm form) {
   const TransferRequest& req = ctx.request;
   const bool plane_change =
       req.target_orbit.inclination_deg != req.initial_orbit.inclination_deg;
@@ -203,11 +231,30 @@ engine::Schedule apsidal_schedule(const StrategyContext& ctx, const ApsidalParam
         [=](const OrbitPoint& pt) { return pt.el.k * cl + pt.el.h * sl - e_stop; },
         Crossing::kFalling,
         {}};
+    // The plane turns about the initial line of nodes (Ω ≈ 0), so the end is where the
+    // equinoctial q = tan(i/2) cos Ω falls (or rises) to the target's tan(i/2): smooth, where
+    // |i| passing near zero is not.
+    if (form == ApsidalForm::kPerigeePasses && plane_change) {
+      const double q_target = std::tan(0.5 * req.target_orbit.inclination_deg * kRadPerDeg);
+      const Crossing turning = start.el.q > q_target ? Crossing::kFalling : Crossing::kRising;
+      spec.end = EventDetector{[=](const OrbitPoint& pt) { return pt.el.q - q_target; }, turning,
+                               {}};
+    }
     // A plan that circularizes with a few windows at most: more means the burn cannot reach the
     // circle (it overshoots), and the trial is over.
     spec.end_after_burns = kMaxApogeeWindows;
     return spec;
   });
+  if (form == ApsidalForm::kPerigeePasses) {
+    // Only where e is over the tolerance: from just above e_stop the trim would be an arc of
+    // microseconds.
+    const double trim_half_rad = req.options.trim_half_window_deg * kRadPerDeg;
+    const double e_tol = req.final_eccentricity_tolerance;
+    schedule.phases.emplace_back([=](const OrbitPoint& start) -> std::optional<PhaseSpec> {
+      if (eccentricity(start.el) <= e_tol) return std::nullopt;
+      return engine::trim_phase(e_stop, trim_half_rad, start);
+    });
+  }
   return schedule;
 }
 
@@ -244,7 +291,7 @@ class ApsidalProblem {
  public:
   static constexpr unsigned kDim = 7;
 
-  explicit ApsidalProblem(const StrategyContext& ctx) : ctx_(ctx) {
+  ApsidalProblem(const StrategyContext& ctx, ApsidalForm form) : ctx_(ctx), form_(form) {
     const TransferRequest& req = ctx.request;
     const double mu = kMuEarthKm3PerS2;
     const double r1 = req.initial_orbit.radius_km;
@@ -307,7 +354,7 @@ class ApsidalProblem {
       cancelled_ = true;
       throw nlopt::forced_stop();
     }
-    const engine::Schedule schedule = apsidal_schedule(ctx_, physical(z));
+    const engine::Schedule schedule = apsidal_schedule(ctx_, physical(z), form_);
     // A trial flight that needs more arcs than the family's budget is a failed trial, not a
     // long computation.
     engine::IntegratorSettings settings = ctx_.integrator;
@@ -325,7 +372,12 @@ class ApsidalProblem {
       ev.flown = true;
       ev.delta_v_mps = total_delta_v_mps(ctx_, *run);
       ev.a_error = el.a_km / req.target_orbit.radius_km - 1.0;
-      ev.i_error = signed_inclination_rad(el) - req.target_orbit.inclination_deg * kRadPerDeg;
+      // In the perigee-passes form q ends on the target's by construction and the residue is
+      // across the line of nodes, where the sign of q (so of the signed inclination) is noise:
+      // the error is the inclination's own.
+      ev.i_error = (form_ == ApsidalForm::kPerigeePasses ? inclination_rad(el)
+                                                          : signed_inclination_rad(el)) -
+                   req.target_orbit.inclination_deg * kRadPerDeg;
       ev.time_s = run->t_s;
       ev.eccentricity = eccentricity(el);
       ev.e_excess = ev.eccentricity / req.final_eccentricity_tolerance - 1.0;
@@ -351,8 +403,13 @@ class ApsidalProblem {
         req.target_orbit.inclination_deg != req.initial_orbit.inclination_deg;
     const double k_bound = plane_change ? 5.0 : 0.0;
     // The apogee windows may move before apogee (by up to one half-width) only to finish sooner.
-    const double shift_hi = req.max_transfer_time_s ? 1.0 : 0.0;
-    opt.set_lower_bounds({0.2, min_perigee_half_, -k_bound, 0.8, 0.2, -k_bound, 0.0});
+    // In the perigee-passes form they may also move by up to half of it either way.
+    const bool multi_pass = form_ == ApsidalForm::kPerigeePasses;
+    const double shift_lo = multi_pass ? -0.5 : 0.0;
+    const double shift_hi = req.max_transfer_time_s ? 1.0 : -shift_lo;
+    const std::array<double, kDim> start = narrow_start();
+    opt.set_lower_bounds({std::min(0.2, start[0]), min_perigee_half_, -k_bound, 0.8,
+                          std::min(0.2, start[4]), -k_bound, shift_lo});
     opt.set_upper_bounds({arc_hi, kMaxHalfWindowRad, k_bound, 1.3, apo_hi, k_bound, shift_hi});
     // NLopt wants every step non-zero, also for the variables its bounds fix (k when coplanar,
     // the shift without a time limit).
@@ -374,12 +431,23 @@ class ApsidalProblem {
         },
         this, 0.0);
     if (plane_change) {
-      opt.add_equality_constraint(
-          [](unsigned, const double* z, double*, void* self) {
-            const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
-            return ev.flown ? ev.i_error / kInclinationToleranceRad : 1e3;
-          },
-          this, 0.5);
+      if (multi_pass) {
+        // |i − i_t| ≤ tolerance: near an equatorial target i = 2|p| has a kink at its
+        // minimum, which an equality constraint would sit on.
+        opt.add_inequality_constraint(
+            [](unsigned, const double* z, double*, void* self) {
+              const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
+              return ev.flown ? std::abs(ev.i_error) / kInclinationToleranceRad - 1.0 : 1e3;
+            },
+            this, 0.0);
+      } else {
+        opt.add_equality_constraint(
+            [](unsigned, const double* z, double*, void* self) {
+              const Evaluation& ev = static_cast<ApsidalProblem*>(self)->evaluate(z);
+              return ev.flown ? ev.i_error / kInclinationToleranceRad : 1e3;
+            },
+            this, 0.5);
+      }
     }
     opt.add_inequality_constraint(
         [](unsigned, const double* z, double*, void* self) {
@@ -417,7 +485,14 @@ class ApsidalProblem {
     }
   }
 
-  std::array<double, kDim> narrow_start() const {
+  // In the perigee-passes form the first burn starts as one more perigee window, and the
+  // apogee windows at the given half-width.
+  std::array<double, kDim> narrow_start(
+      double apogee_half_rad = kPerigeePassesApogeeHalfRad.front()) const {
+    if (form_ == ApsidalForm::kPerigeePasses) {
+      return {min_perigee_half_ / first_arc_ref_, min_perigee_half_, k1_guess_, 1.0,
+              std::min(1.0, apogee_half_rad / apogee_arc_ref_), k2_guess_, 0.0};
+    }
     return {1.0, min_perigee_half_, k1_guess_, 1.0, 1.0, k2_guess_, 0.0};
   }
   std::array<double, kDim> wide_start() const {
@@ -433,6 +508,7 @@ class ApsidalProblem {
 
  private:
   const StrategyContext& ctx_;
+  ApsidalForm form_;
   double k1_guess_ = 0.0;
   double k2_guess_ = 0.0;
   double first_arc_ref_ = 1.0;
@@ -492,22 +568,34 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
   // The apsidal family raises the orbit (perigee burns first); a lowering or same-radius
   // transfer is left to the other families. It is tried only where its first burn, flown
   // without a break, would take at most kMaxApsidalFirstBurnRevolutions: below that thrust
-  // (about 0.3 N/kg for LEO to GEO) every trial flight is hundreds of windows, a plan takes far
-  // over the 1 s budget, and within the paper's time no apsidal plan fits anyway.
+  // (about 0.04 N/kg for LEO to GEO) its trial flights no longer converge within the budget.
   if (req.target_orbit.radius_km > req.initial_orbit.radius_km &&
       apsidal_first_burn_revolutions(ctx) <= kMaxApsidalFirstBurnRevolutions) {
-    ApsidalProblem problem(ctx);
-    // Two starts: narrow windows (the impulsive limit, best with no time limit) and, when that
-    // finds nothing within a time limit, wide ones (fast, the feasible side of a tight limit).
-    problem.optimise(problem.narrow_start());
-    if (problem.cancelled()) return cancelled_error();
-    if (req.max_transfer_time_s && !problem.best()) problem.optimise(problem.wide_start());
-    if (problem.cancelled()) return cancelled_error();
-    fastest_s = problem.fastest_s();
-    spdlog::debug("minimum propellant: apsidal burns, {} trial flights, best {} m/s",
-                  problem.evaluations(),
-                  problem.best() ? problem.best()->delta_v_mps : std::nan(""));
-    if (problem.best()) candidates.push_back(std::move(*problem.best()));
+    std::vector<ApsidalForm> forms{ApsidalForm::kPerigeePasses};
+    if (apsidal_first_burn_revolutions(ctx) <= 1.0) {
+      forms.insert(forms.begin(), ApsidalForm::kOneRevolutionFirstBurn);
+    }
+    for (const ApsidalForm form : forms) {
+      ApsidalProblem problem(ctx, form);
+      // Two starts: narrow windows (the impulsive limit, best with no time limit) and, when
+      // that finds nothing within a time limit, wide ones (fast, the feasible side of a tight
+      // limit).
+      problem.optimise(problem.narrow_start());
+      if (problem.cancelled()) return cancelled_error();
+      if (form == ApsidalForm::kPerigeePasses && !problem.best()) {
+        problem.optimise(problem.narrow_start(kPerigeePassesApogeeHalfRad.back()));
+        if (problem.cancelled()) return cancelled_error();
+      }
+      if (req.max_transfer_time_s && !problem.best()) problem.optimise(problem.wide_start());
+      if (problem.cancelled()) return cancelled_error();
+      fastest_s = std::min(fastest_s, problem.fastest_s());
+      spdlog::debug("minimum propellant: apsidal burns ({}), {} trial flights, best {} m/s",
+                    form == ApsidalForm::kPerigeePasses ? "perigee passes"
+                                                        : "one-revolution first burn",
+                    problem.evaluations(),
+                    problem.best() ? problem.best()->delta_v_mps : std::nan(""));
+      if (problem.best()) candidates.push_back(std::move(*problem.best()));
+    }
   }
 
   // The paper's schedule costs a few trial flights: always in the portfolio.

@@ -44,6 +44,8 @@ constexpr double kEventTimeAbsTolS = 1e-12;
 constexpr std::uintmax_t kEventMaxIterations = 200;
 // How often (in integrator steps) the cancellation hook is polled.
 constexpr int kCancelPollSteps = 16;
+// The highest apogee a flight may reach: twice the highest orbit a request may name.
+constexpr double kMaxFlownApogeeKm = 2.0 * kMaxOrbitRadiusKm;
 
 // Watched during every burn: the plan fails (ErrorCode::kBudgetExceeded) when the mass ratio
 // falls to kMinimumMassRatio rather than integrating towards η = 0, where the acceleration
@@ -247,14 +249,18 @@ Expected<PhaseRun> integrate_phase(const PhaseSpec& spec, const StateVector& x0,
       }
       const auto [ta, tb] = stepper.do_step(rhs);
       // A solver's trial steering can drive the state out of the elements' domain (a ≤ 0,
-      // e ≥ 1, NaN); the arc is then no flight at all, and is reported, not integrated on.
+      // e ≥ 1, NaN) or toward escape (an apogee past the Earth's sphere of influence, 0.93e6
+      // km, where the steps shrink without end as e → 1); the arc is then no flight at all, and
+      // is reported, not integrated on.
       const StateVector& x_now = stepper.current_state();
+      const double e_now = std::hypot(x_now[1], x_now[2]);
       if (!std::all_of(x_now.begin(), x_now.end(), [](double v) { return std::isfinite(v); }) ||
-          x_now[0] <= 0.0 || std::hypot(x_now[1], x_now[2]) >= 1.0) {
+          x_now[0] <= 0.0 || e_now >= 1.0 || x_now[0] * (1.0 + e_now) > kMaxFlownApogeeKm) {
         return Error{ErrorCode::kNotConverged,
                      std::string("phase ") + to_string(spec.phase) +
-                         ": the integration left the elliptic domain (a <= 0, e >= 1 or not "
-                         "finite) at t = " + format_number(tb) + " s",
+                         ": the integration left the elliptic domain (a <= 0, e >= 1, apogee "
+                         "above " + format_number(kMaxFlownApogeeKm) + " km or not finite) at t = " +
+                         format_number(tb) + " s",
                      {}};
       }
       StateVector xs;

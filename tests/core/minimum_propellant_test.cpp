@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <initializer_list>
 #include <string>
 
 #include "apsis/bounds.hpp"
@@ -47,23 +48,29 @@ const CircularOrbit kPaperTo{42241.0, 0.0};
 constexpr double kImpulsiveGapLimit = 0.005;
 constexpr double kOneNewtonPerKgLimitMps = 4300.0;
 
-TEST(MinimumPropellant, NoTimeLimitHighThrustIsWithinHalfAPercentOfTheImpulsiveOptimum) {
+// With no time limit, the paper's orbits at each level: at most `gap` over the impulsive optimum,
+// and no lower than it less what the eccentricity tolerance leaves undone (a lower bound at any
+// thrust level: stopping at e instead of 0 saves at most e·V_target/2 at the last burn).
+void expect_within_gap_of_the_impulsive_optimum(std::initializer_list<double> levels,
+                                                double gap) {
   const double optimum = impulsive_optimum(kPaperFrom, kPaperTo).delta_v_mps;
-  for (double level : {1e5, 10.0}) {
+  const double v2 = 1000.0 * std::sqrt(kMuEarthKm3PerS2 / kPaperTo.radius_km);
+  for (double level : levels) {
     const Timed t = plan_timed(request_for(kPaperFrom, kPaperTo, level,
                                            Strategy::kMinimumPropellant));
     ASSERT_TRUE(t.plan.ok()) << level << ": " << t.plan.error().message;
     const double dv = t.plan->effective_delta_v.total_mps;
-    std::printf("no limit, %g N/kg: %.1f m/s (impulsive optimum %.1f, gap %.3f %%), %.0f s, "
+    std::printf("no limit, %g N/kg: %.1f m/s (impulsive optimum %.1f, gap %.3f %%), %.1f h, "
                 "%zu arcs, cpu %.3f s\n",
                 level, dv, optimum, t.plan->bounds->gap_to_impulsive_optimum_percent,
-                t.plan->transfer_time_s, t.plan->arcs.size(), t.cpu_s);
-    EXPECT_LE(dv, optimum * (1.0 + kImpulsiveGapLimit)) << level;
-    // A lower bound at any thrust level, short only by what the eccentricity tolerance leaves
-    // undone: stopping at e instead of 0 saves at most e·V_target/2 at the last burn.
-    const double v2 = 1000.0 * std::sqrt(kMuEarthKm3PerS2 / kPaperTo.radius_km);
+                t.plan->transfer_time_s / 3600.0, t.plan->arcs.size(), t.cpu_s);
+    EXPECT_LE(dv, optimum * (1.0 + gap)) << level;
     EXPECT_GE(dv, optimum - 0.5 * kPaperFinalEccentricity * v2) << level;
   }
+}
+
+TEST(MinimumPropellant, NoTimeLimitHighThrustIsWithinHalfAPercentOfTheImpulsiveOptimum) {
+  expect_within_gap_of_the_impulsive_optimum({1e5, 10.0}, kImpulsiveGapLimit);
 }
 
 TEST(MinimumPropellant, NoTimeLimitAtOneNewtonPerKgCostsAtMost4300) {
@@ -73,6 +80,18 @@ TEST(MinimumPropellant, NoTimeLimitAtOneNewtonPerKgCostsAtMost4300) {
               t.plan->effective_delta_v.total_mps, t.plan->transfer_time_s, t.plan->arcs.size(),
               t.cpu_s);
   EXPECT_LE(t.plan->effective_delta_v.total_mps, kOneNewtonPerKgLimitMps);
+}
+
+// Below 1 N/kg with no time limit, the apsidal family's perigee passes (the first burn spread
+// over tens of perigee windows, the apogee burns over several passes). The issue sets no figure
+// here; the upper bound is the worst measured on the paper's orbits, 4.8 % over the impulsive
+// optimum at 0.045 N/kg (finite arcs of tens of degrees, and the trim after the apogee burns),
+// a guard against losing the family: without it the plan is the paper's schedule at 0.1 N/kg
+// (5956.5 m/s, 45 % over) and the minimum-time spiral at 0.05 (5665.1, 37 % over).
+constexpr double kPerigeePassesGapLimit = 0.05;
+
+TEST(MinimumPropellant, NoTimeLimitBelowOneNewtonPerKgIsWithinFivePercentOfTheImpulsiveOptimum) {
+  expect_within_gap_of_the_impulsive_optimum({0.5, 0.1, 0.05}, kPerigeePassesGapLimit);
 }
 
 struct OrbitPair {

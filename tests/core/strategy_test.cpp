@@ -148,7 +148,7 @@ TEST(Strategies, MinimumPropellantPlansFlownFromTheirHistoriesReachTheirFinalOrb
     double step_s;
     bool within_papers_time;
   };
-  for (const Case c : {Case{10.0, 0.5, false}, Case{1.0, 1.0, true}}) {
+  for (const Case c : {Case{10.0, 0.5, false}, Case{1.0, 1.0, true}, Case{0.1, 10.0, false}}) {
     TransferRequest request;
     request.thrust_to_mass_n_per_kg = c.level;
     if (c.within_papers_time) {
