@@ -98,6 +98,22 @@ TEST(Convergence, FirstBurnEndTimeConvergesAsToleranceShrinks) {
 
 // ---------------------------------------------------------------- events
 
+// A flight whose apogee passes twice the highest orbit a request may name (2e6 km, beyond the
+// Earth's sphere of influence) is reported as leaving the elliptic domain. Before, only e ≥ 1
+// was: a minimum-propellant trial flight at 0.05 N/kg integrated on for minutes toward an orbit
+// of ~1e18 km with e just under 1. Here flight-direction thrust at 1 N/kg toward an apogee of
+// 1e8 km from 7000 km: 3 km/s, in the first revolution, brings the orbit near escape.
+TEST(Events, AFlightTowardEscapeEndsAsAnError) {
+  Equinoctial el;
+  el.a_km = 7000.0;
+  const engine::Propulsion propulsion{1e-3, kDefaultSpecificImpulseS * kStandardGravityMps2 / 1e3};
+  auto run = engine::run_phase(engine::first_burn_phase(1e8), engine::make_state(el, 1.0), 0.0,
+                               propulsion, {}, {}, nullptr);
+  ASSERT_FALSE(run.ok());
+  EXPECT_EQ(run.error().code, ErrorCode::kNotConverged) << run.error().message;
+  EXPECT_NE(run.error().message.find("apogee above"), std::string::npos) << run.error().message;
+}
+
 TEST(Events, FirstBurnEndsWhereApogeeReachesTheTarget) {
   for (double level : {1e5, 1.0, 0.01}) {
     const TransferPlan plan = plan_or_die(paper_request(level));
