@@ -3,9 +3,9 @@
 // strategy"). At 1e-4 N/kg the paper's strategy and minimum propellant fly every one of
 // ~13,000 revolutions; minimum time is the averaged model.
 // Goals (issue 8): minimum time under 50 ms, minimum propellant under 1 s at every level.
-// BM_MinimumPropellantGrid: minimum propellant with no time limit at the 15 levels from 1 down
-// to 0.045 N/kg where its apsidal burns spread over perigee passes (README, "Which strategy"),
-// with the gap to the impulsive optimum as a counter.
+// BM_MinimumPropellantGrid: minimum propellant with no time limit at 26 levels from 100 down to
+// 0.045 N/kg, the range of its apsidal burns (README, "Which strategy"), with the gap to the
+// impulsive optimum as a counter.
 // Run: build/bench/apsis_strategy_bench
 #include <benchmark/benchmark.h>
 
@@ -57,17 +57,18 @@ BENCHMARK(BM_Plan)
     ->ArgNames({"strategy", "level"})
     ->Unit(benchmark::kMillisecond);
 
-constexpr double kPerigeePassLevelsNPerKg[] = {1.0,  0.7,  0.5, 0.4,  0.3,  0.25, 0.2,  0.15,
-                                               0.12, 0.1, 0.08, 0.07, 0.06, 0.05, 0.045};
+constexpr double kGridLevelsNPerKg[] = {100.0, 30.0, 10.0, 7.0,  5.0,  4.0,  3.0,  2.5,  2.0,
+                                        1.5,   1.2,  1.0,  0.7,  0.5,  0.4,  0.3,  0.25, 0.2,
+                                        0.15,  0.12, 0.1,  0.08, 0.07, 0.06, 0.05, 0.045};
 
 void BM_MinimumPropellantGrid(benchmark::State& state) {
   apsis::TransferRequest request;
   request.strategy = apsis::Strategy::kMinimumPropellant;
-  request.thrust_to_mass_n_per_kg = kPerigeePassLevelsNPerKg[state.range(0)];
+  request.thrust_to_mass_n_per_kg = kGridLevelsNPerKg[state.range(0)];
   plan_each_iteration(state, request);
 }
 BENCHMARK(BM_MinimumPropellantGrid)
-    ->DenseRange(0, std::size(kPerigeePassLevelsNPerKg) - 1)
+    ->DenseRange(0, std::size(kGridLevelsNPerKg) - 1)
     ->ArgName("level")
     ->Unit(benchmark::kMillisecond);
 

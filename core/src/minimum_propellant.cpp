@@ -88,10 +88,17 @@ constexpr double kMaxPerigeePasses = 60.0;
 // 250 trial flights no longer find a plan that meets the target (measured, paper's orbits: at
 // 0.03 and 0.02 N/kg none, in 1.2 and 2.0 s with the spiral's solve after them).
 constexpr double kMaxApsidalFirstBurnRevolutions = 10.0;
-// In the perigee-passes form the apogee windows start at the first of these half-widths (at
-// 0.05 N/kg LEO to GEO, six passes), and at the second where that finds no plan (measured, paper's
-// orbits: each alone finds none at one level or two of 3, 0.2, 0.15 and 0.1 N/kg).
-constexpr std::array<double, 2> kPerigeePassesApogeeHalfRad{0.3, 0.45};
+// The perigee-passes form's starts, each tried where the ones before it found no plan: the
+// apogee windows' half-width (0.3 rad: at 0.05 N/kg LEO to GEO, six passes) and the perigee
+// windows' as a multiple of the narrowest (min_perigee_half_). Measured, paper's orbits: the
+// first alone finds no plan at 3 N/kg and at 0.2, 0.15 or 0.1 N/kg as the code around it
+// changes; the second covers those at low thrust, the third 3 N/kg (4124.6 m/s).
+struct PerigeePassesStart {
+  double apogee_half_rad;
+  double perigee_half_factor;
+};
+constexpr std::array<PerigeePassesStart, 3> kPerigeePassesStarts{
+    {{0.3, 1.0}, {0.45, 1.0}, {0.3, 2.0}}};
 // COBYLA's budget of trial flights per start and its convergence tolerance on the scaled
 // parameters (the perigee-passes form converges in 200 to 250 from 0.05 to 0.3 N/kg).
 constexpr int kMaxEvaluations = 250;
@@ -486,12 +493,14 @@ class ApsidalProblem {
   }
 
   // In the perigee-passes form the first burn starts as one more perigee window, and the
-  // apogee windows at the given half-width.
+  // windows as `start` says.
   std::array<double, kDim> narrow_start(
-      double apogee_half_rad = kPerigeePassesApogeeHalfRad.front()) const {
+      const PerigeePassesStart& start = kPerigeePassesStarts.front()) const {
     if (form_ == ApsidalForm::kPerigeePasses) {
-      return {min_perigee_half_ / first_arc_ref_, min_perigee_half_, k1_guess_, 1.0,
-              std::min(1.0, apogee_half_rad / apogee_arc_ref_), k2_guess_, 0.0};
+      const double perigee_half =
+          std::min(kMaxHalfWindowRad, start.perigee_half_factor * min_perigee_half_);
+      return {perigee_half / first_arc_ref_, perigee_half, k1_guess_, 1.0,
+              std::min(1.0, start.apogee_half_rad / apogee_arc_ref_), k2_guess_, 0.0};
     }
     return {1.0, min_perigee_half_, k1_guess_, 1.0, 1.0, k2_guess_, 0.0};
   }
@@ -582,9 +591,11 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
       // limit).
       problem.optimise(problem.narrow_start());
       if (problem.cancelled()) return cancelled_error();
-      if (form == ApsidalForm::kPerigeePasses && !problem.best()) {
-        problem.optimise(problem.narrow_start(kPerigeePassesApogeeHalfRad.back()));
-        if (problem.cancelled()) return cancelled_error();
+      if (form == ApsidalForm::kPerigeePasses) {
+        for (std::size_t k = 1; k < kPerigeePassesStarts.size() && !problem.best(); ++k) {
+          problem.optimise(problem.narrow_start(kPerigeePassesStarts[k]));
+          if (problem.cancelled()) return cancelled_error();
+        }
       }
       if (req.max_transfer_time_s && !problem.best()) problem.optimise(problem.wide_start());
       if (problem.cancelled()) return cancelled_error();
