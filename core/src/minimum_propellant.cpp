@@ -411,8 +411,8 @@ class ApsidalProblem {
     const double k_bound = plane_change ? 5.0 : 0.0;
     // The apogee windows may move before apogee (by up to one half-width) only to finish sooner.
     // In the perigee-passes form they may also move by up to half of it either way.
-    const bool multi_pass = form_ == ApsidalForm::kPerigeePasses;
-    const double shift_lo = multi_pass ? -0.5 : 0.0;
+    const bool perigee_passes = form_ == ApsidalForm::kPerigeePasses;
+    const double shift_lo = perigee_passes ? -0.5 : 0.0;
     const double shift_hi = req.max_transfer_time_s ? 1.0 : -shift_lo;
     const std::array<double, kDim> start = narrow_start();
     opt.set_lower_bounds({std::min(0.2, start[0]), min_perigee_half_, -k_bound, 0.8,
@@ -438,7 +438,7 @@ class ApsidalProblem {
         },
         this, 0.0);
     if (plane_change) {
-      if (multi_pass) {
+      if (perigee_passes) {
         // |i − i_t| ≤ tolerance: near an equatorial target i = 2|p| has a kink at its
         // minimum, which an equality constraint would sit on.
         opt.add_inequality_constraint(
