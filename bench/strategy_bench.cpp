@@ -3,8 +3,8 @@
 // strategy"). At 1e-4 N/kg the paper's strategy and minimum propellant fly every one of
 // ~13,000 revolutions; minimum time is the averaged model.
 // Goals (issue 8): minimum time under 50 ms, minimum propellant under 1 s at every level.
-// BM_MinimumPropellantGrid: minimum propellant with no time limit at 26 levels from 100 down to
-// 0.045 N/kg, the range of its apsidal burns (README, "Which strategy"), with the gap to the
+// BM_MinimumPropellantGrid: minimum propellant with no time limit at 30 levels from 100 down to
+// 0.025 N/kg, the range of its apsidal burns (README, "Which strategy"), with the gap to the
 // impulsive optimum as a counter.
 // Run: build/bench/apsis_strategy_bench
 #include <benchmark/benchmark.h>
@@ -59,7 +59,8 @@ BENCHMARK(BM_Plan)
 
 constexpr double kGridLevelsNPerKg[] = {100.0, 30.0, 10.0, 7.0,  5.0,  4.0,  3.0,  2.5,  2.0,
                                         1.5,   1.2,  1.0,  0.7,  0.5,  0.4,  0.3,  0.25, 0.2,
-                                        0.15,  0.12, 0.1,  0.08, 0.07, 0.06, 0.05, 0.045};
+                                        0.15,  0.12, 0.1,  0.08, 0.07, 0.06, 0.05, 0.045,
+                                        0.04,  0.035, 0.03, 0.025};
 
 void BM_MinimumPropellantGrid(benchmark::State& state) {
   apsis::TransferRequest request;

@@ -20,8 +20,8 @@
 //     the target's, their windows may move by half a width either way (which keeps them on
 //     the line of nodes as the apse line turns), and the paper's trim takes out the e they
 //     leave. It is the only form where the first burn takes more than a revolution (below
-//     ~0.27 N/kg for LEO–GEO), and the family is tried where it takes at most 10 (above ~0.04
-//     N/kg).
+//     ~0.27 N/kg for LEO–GEO), and the family is tried where it takes at most 16.5 (above
+//     ~0.025 N/kg).
 //  2. The paper's schedule (solve_spencer_culp), whose plane-change windows its own solver
 //     optimises: at low thrust and a time limit equal to the paper's own time no apsidal plan
 //     fits, and this keeps the strategy never dearer than the paper's.
@@ -84,10 +84,10 @@ constexpr double kMinHalfWindowRad = 3.0 * kRadPerDeg;
 // The number of perigee passes a trial flight may need (CPU budget: a plan under 1 s).
 constexpr double kMaxPerigeePasses = 60.0;
 // The family is tried where its first burn, flown without a break, takes at most this many
-// revolutions of the initial orbit (down to about 0.04 N/kg for LEO to GEO). Below it, the
-// 250 trial flights no longer find a plan that meets the target (measured, paper's orbits: at
-// 0.03 and 0.02 N/kg none, in 1.2 and 2.0 s with the spiral's solve after them).
-constexpr double kMaxApsidalFirstBurnRevolutions = 10.0;
+// revolutions of the initial orbit (down to about 0.025 N/kg for LEO to GEO). Below it, a plan
+// takes about 1 s (measured, paper's orbits: 0.84 s at 0.025 N/kg, 0.95 s at 0.02) and at
+// 0.015 N/kg none is found, in 3.8 s with the spiral's solve after it.
+constexpr double kMaxApsidalFirstBurnRevolutions = 16.5;
 // The perigee-passes form's starts, each tried where the ones before it found no plan: the
 // apogee windows' half-width (0.3 rad: at 0.05 N/kg LEO to GEO, six passes) and the perigee
 // windows' as a multiple of the narrowest (min_perigee_half_). Measured, paper's orbits: the
@@ -577,7 +577,7 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
   // The apsidal family raises the orbit (perigee burns first); a lowering or same-radius
   // transfer is left to the other families. It is tried only where its first burn, flown
   // without a break, would take at most kMaxApsidalFirstBurnRevolutions: below that thrust
-  // (about 0.04 N/kg for LEO to GEO) its trial flights no longer converge within the budget.
+  // (about 0.025 N/kg for LEO to GEO) a plan would take over a second.
   if (req.target_orbit.radius_km > req.initial_orbit.radius_km &&
       apsidal_first_burn_revolutions(ctx) <= kMaxApsidalFirstBurnRevolutions) {
     std::vector<ApsidalForm> forms{ApsidalForm::kPerigeePasses};

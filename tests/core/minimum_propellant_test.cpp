@@ -84,8 +84,9 @@ TEST(MinimumPropellant, NoTimeLimitAtOneNewtonPerKgCostsAtMost4300) {
 
 // Below 1 N/kg with no time limit, the apsidal family's perigee passes (the first burn spread
 // over tens of perigee windows, the apogee burns over several passes). The issue sets no figure
-// here; the upper bound is the worst measured on the paper's orbits, 4.8 % over the impulsive
-// optimum at 0.045 N/kg (finite arcs of tens of degrees, and the trim after the apogee burns),
+// here; the upper bound is the worst measured on the paper's orbits from 1 to 0.045 N/kg, 4.8 %
+// over the impulsive optimum at 0.045 (finite arcs of tens of degrees, and the trim after the
+// apogee burns; 6.5 % at 0.025 N/kg, the family's lowest level),
 // a guard against losing the family: without it the plan is the paper's schedule at 0.1 N/kg
 // (5956.5 m/s, 45 % over) and the minimum-time spiral at 0.05 (5665.1, 37 % over).
 constexpr double kPerigeePassesGapLimit = 0.05;
