@@ -35,8 +35,8 @@ find_package(NLopt REQUIRED)
 target_link_libraries(apsis_core PUBLIC Eigen3::Eigen PRIVATE Boost::boost spdlog::spdlog NLopt::nlopt)
 apsis_target_options(apsis_core)
 # The averaged Gauss equations' quadrature (every right-hand side of the averaged solver) at -O3
-# in optimized builds: the GTO shadow + J2 solve of apsis_averaged_bench takes 27 % less CPU
-# than at -O2 (226 → 164 ms, the same 16,955 right-hand sides to the same Δv), where -O3 on the
+# in optimized builds: the GTO shadow + J2 solve of apsis_averaged_bench takes 26 % less CPU
+# than at -O2 (244 → 180 ms, the same 16,955 right-hand sides to the same Δv), where -O3 on the
 # rest of core gains nothing measurable (the averaged flights) or changes the indirect solver's
 # path (minimum time at 0.1 N/kg: 0.93 → 1.3 s).
 set_source_files_properties(src/averaged_dynamics.cpp PROPERTIES

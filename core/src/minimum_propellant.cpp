@@ -15,13 +15,9 @@
 //     window half-widths, k1, k2, r_a*) are optimised by NLopt's COBYLA for the least Δv with
 //     the final i as an equality constraint, r_p ≤ r_t ≤ r_a and e ≤ e_tol as inequalities, and
 //     the time limit as an inequality (with it, the apogee windows may also move before
-//     apogee). A second form (ApsidalForm::kPerigeePasses) starts the first burn as one more
-//     perigee window; its apogee burns take several passes and end where the plane reaches
-//     the target's, their windows may move by half a width either way (which keeps them on
-//     the line of nodes as the apse line turns), and the paper's trim takes out the e they
-//     leave. It is the only form where the first burn takes more than a revolution (below
-//     ~0.27 N/kg for LEO–GEO), and the family is tried where it takes at most 16.5 (above
-//     ~0.025 N/kg).
+//     apogee). A second form, over many perigee and apogee passes (ApsidalForm, below), is
+//     the only one where the first burn takes more than a revolution (below ~0.27 N/kg for
+//     LEO–GEO); the family is tried where it takes at most 16.5 (above ~0.025 N/kg).
 //  2. The paper's schedule (solve_spencer_culp), whose plane-change windows its own solver
 //     optimises: at low thrust and a time limit equal to the paper's own time no apsidal plan
 //     fits, and this keeps the strategy never dearer than the paper's.
@@ -100,7 +96,8 @@ struct PerigeePassesStart {
 constexpr std::array<PerigeePassesStart, 3> kPerigeePassesStarts{
     {{0.3, 1.0}, {0.45, 1.0}, {0.3, 2.0}}};
 // COBYLA's budget of trial flights per start and its convergence tolerance on the scaled
-// parameters (the perigee-passes form converges in 200 to 250 from 0.05 to 0.3 N/kg).
+// parameters. The perigee-passes form often spends the whole budget; the best flight seen
+// that meets the target is the answer.
 constexpr int kMaxEvaluations = 250;
 constexpr double kParameterTolerance = 1e-7;
 
@@ -578,10 +575,11 @@ Expected<SolvedStrategy> solve_minimum_propellant(const StrategyContext& ctx) {
   // transfer is left to the other families. It is tried only where its first burn, flown
   // without a break, would take at most kMaxApsidalFirstBurnRevolutions: below that thrust
   // (about 0.025 N/kg for LEO to GEO) a plan would take over a second.
+  const double first_burn_revolutions = apsidal_first_burn_revolutions(ctx);
   if (req.target_orbit.radius_km > req.initial_orbit.radius_km &&
-      apsidal_first_burn_revolutions(ctx) <= kMaxApsidalFirstBurnRevolutions) {
+      first_burn_revolutions <= kMaxApsidalFirstBurnRevolutions) {
     std::vector<ApsidalForm> forms{ApsidalForm::kPerigeePasses};
-    if (apsidal_first_burn_revolutions(ctx) <= 1.0) {
+    if (first_burn_revolutions <= 1.0) {
       forms.insert(forms.begin(), ApsidalForm::kOneRevolutionFirstBurn);
     }
     for (const ApsidalForm form : forms) {
