@@ -456,7 +456,8 @@ int main(int argc, char** argv) {
   trade
       ->add_option("--max-transfer-time-s", trade_limits,
                    "Comma-separated transfer-time limits in seconds (default: the shortest "
-                   "transfer time times 1, 1.25, 1.5, 2, 3, 5)")
+                   "transfer time times 1, 1.25, 1.5, 2, 3, 5, then on to the transfer time of "
+                   "minimum propellant without a limit when that is longer)")
       ->delimiter(',');
   std::string trade_plot;
   trade

@@ -1,13 +1,21 @@
 #include "apsis/server/trade.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace apsis::server {
 
-std::vector<double> default_trade_limits(double shortest_transfer_time_s) {
+std::vector<double> default_trade_limits(double shortest_transfer_time_s,
+                                         std::optional<double> unlimited_transfer_time_s) {
   std::vector<double> limits;
   for (const double factor : kTradeLimitFactors)
     limits.push_back(factor * shortest_transfer_time_s);
+  if (unlimited_transfer_time_s && *unlimited_transfer_time_s > limits.back()) {
+    const double ratio = std::pow(*unlimited_transfer_time_s / limits.back(),
+                                  1.0 / (kTradeLimitsToUnlimited + 1));
+    for (int i = 0; i < kTradeLimitsToUnlimited; ++i) limits.push_back(limits.back() * ratio);
+    limits.push_back(*unlimited_transfer_time_s);
+  }
   return limits;
 }
 

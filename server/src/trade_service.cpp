@@ -73,13 +73,17 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
     const TransferRequest base = to_core_base(*request);
     std::vector<double> limits = requested_trade_limits(*request);
 
-    // The reference (the paper's strategy) and, for the default limits, minimum time.
+    // The reference (the paper's strategy) and, for the default limits, minimum time and
+    // minimum propellant without a limit (where the limits start and end).
+    const bool default_limits = limits.empty();
     std::vector<call::Job<TransferPlan>> first_jobs;
     first_jobs.push_back(
         call::plan_job(options_.planner, with_strategy(base, Strategy::kSpencerCulp)));
-    if (limits.empty()) {
+    if (default_limits) {
       first_jobs.push_back(
           call::plan_job(options_.planner, with_strategy(base, Strategy::kMinimumTime)));
+      first_jobs.push_back(
+          call::plan_job(options_.planner, with_strategy(base, Strategy::kMinimumPropellant)));
     }
     Computation<TransferPlan> first(std::move(first_jobs), options_.sweep_threads, ends_trade);
     Outcome<TransferPlan> reference =
@@ -88,50 +92,73 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
       return call::failure_status(reference, first.cause(), "the paper's strategy");
     }
     Outcome<TransferPlan> minimum_time;
-    if (limits.empty()) {
+    Outcome<TransferPlan> unlimited;  // minimum propellant without a time limit
+    if (default_limits) {
       minimum_time = call::await_job(context, first, 1, options_.cancel_poll_interval);
       if (ends_call(minimum_time)) {
         return call::failure_status(minimum_time, first.cause(), "minimum time");
       }
-      const std::optional<double> shortest =
-          shortest_transfer_time_s(plan_of(minimum_time), {plan_of(reference)});
+      unlimited = call::await_job(context, first, 2, options_.cancel_poll_interval);
+      if (ends_call(unlimited)) {
+        return call::failure_status(unlimited, first.cause(),
+                                    "minimum propellant without a time limit");
+      }
+      const std::optional<double> shortest = shortest_transfer_time_s(
+          plan_of(minimum_time), {plan_of(reference), plan_of(unlimited)});
       if (!shortest) {
         return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
                             "no plan to start the default time limits from: minimum time: " +
                                 failure_text(minimum_time) + "; the paper's strategy: " +
-                                failure_text(reference) + " (give max_transfer_time_s)");
+                                failure_text(reference) + "; minimum propellant: " +
+                                failure_text(unlimited) + " (give max_transfer_time_s)");
       }
-      limits = default_trade_limits(*shortest);
+      const TransferPlan* unlimited_plan = plan_of(unlimited);
+      limits = default_trade_limits(
+          *shortest, unlimited_plan ? std::optional(unlimited_plan->transfer_time_s) : std::nullopt);
     }
+    const TransferPlan* unlimited_plan = plan_of(unlimited);
+    // A limit the plan without one already meets needs no solve of its own when it is the
+    // last default one, appended for that plan.
+    const bool last_is_unlimited =
+        unlimited_plan != nullptr && limits.back() == unlimited_plan->transfer_time_s;
+    const std::size_t solved = limits.size() - (last_is_unlimited ? 1 : 0);
 
     // Minimum propellant under each limit.
     std::vector<call::Job<TransferPlan>> point_jobs;
-    for (const double limit_s : limits) {
+    for (std::size_t i = 0; i < solved; ++i) {
       point_jobs.push_back(call::plan_job(
-          options_.planner, with_strategy(base, Strategy::kMinimumPropellant, limit_s)));
+          options_.planner, with_strategy(base, Strategy::kMinimumPropellant, limits[i])));
     }
     Computation<TransferPlan> points(std::move(point_jobs), options_.sweep_threads, ends_trade);
     // The limits ascend, so a plan that met a tighter limit meets every looser one: each point
     // is the cheapest plan found at or below its limit (the optimizer, started afresh per limit,
-    // can miss a solution a tighter limit found, and the curve must not rise with time).
+    // can miss a solution a tighter limit found, and the curve must not rise with time); the
+    // plan without a limit counts from its own transfer time on.
     std::optional<TransferPlan> cheapest;
+    auto consider = [&cheapest](const TransferPlan* found) {
+      if (found != nullptr && (!cheapest || found->effective_delta_v.total_mps <
+                                                cheapest->effective_delta_v.total_mps)) {
+        cheapest = *found;
+      }
+    };
     for (std::size_t i = 0; i < limits.size(); ++i) {
-      Outcome<TransferPlan> outcome =
-          call::await_job(context, points, i, options_.cancel_poll_interval);
-      if (ends_call(outcome)) {
-        if (const auto failed = points.first_failure()) {
-          return call::failure_status(points.failure_outcome(), points.cause(),
-                                      point_name(*failed, limits[*failed]));
+      Outcome<TransferPlan> outcome;
+      if (i < solved) {
+        outcome = call::await_job(context, points, i, options_.cancel_poll_interval);
+        if (ends_call(outcome)) {
+          if (const auto failed = points.first_failure()) {
+            return call::failure_status(points.failure_outcome(), points.cause(),
+                                        point_name(*failed, limits[*failed]));
+          }
+          return call::failure_status(outcome, points.cause(), point_name(i, limits[i]));
         }
-        return call::failure_status(outcome, points.cause(), point_name(i, limits[i]));
       }
       v1::TradePropellantAgainstTimeResponse response;
       response.set_point_index(static_cast<int>(i));
       response.set_max_transfer_time_s(limits[i]);
-      const TransferPlan* found = plan_of(outcome);
-      if (found != nullptr && (!cheapest || found->effective_delta_v.total_mps <
-                                                cheapest->effective_delta_v.total_mps)) {
-        cheapest = *found;
+      consider(plan_of(outcome));
+      if (unlimited_plan != nullptr && unlimited_plan->transfer_time_s <= limits[i]) {
+        consider(unlimited_plan);
       }
       if (cheapest) {
         to_proto(*cheapest, options_.served_by, response.mutable_plan());
@@ -144,8 +171,8 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
         } else {
           to_proto(*reference.error(), response.mutable_reference_failure());
         }
-        if (const auto bounds =
-                trade_bounds(plan_of(reference), {plan_of(minimum_time), plan_of(outcome)})) {
+        if (const auto bounds = trade_bounds(
+                plan_of(reference), {plan_of(minimum_time), unlimited_plan, plan_of(outcome)})) {
           to_proto(*bounds, response.mutable_bounds());
         }
       }

@@ -158,6 +158,9 @@ TEST(StatusMapping, InfeasibleFromThePlannerReachesTheClient) {
 
 constexpr double kReferenceTimeS = 1000.0;
 constexpr double kMinimumTimeS = 800.0;
+// The fake's minimum propellant without a limit: as under this one.
+constexpr double kUnlimitedLimitS = 1e9;
+constexpr double kUnlimitedTimeS = 0.9 * kUnlimitedLimitS;
 
 // Paper's strategy: 5000 m/s in 1000 s. Minimum time: 6000 m/s in 800 s (or infeasible).
 // Minimum propellant under a limit L: 4000 + 1e6 / L m/s in 0.9 L; infeasible below 850 s.
@@ -190,7 +193,7 @@ class TradePlanner {
           plan.transfer_time_s = kMinimumTimeS;
           break;
         case Strategy::kMinimumPropellant: {
-          const double limit_s = r.max_transfer_time_s.value_or(1e9);
+          const double limit_s = r.max_transfer_time_s.value_or(kUnlimitedLimitS);
           if (limit_s < 850.0) {
             return Error{ErrorCode::kInfeasible,
                          "max_transfer_time_s is below the minimum transfer time 850 s",
@@ -238,6 +241,16 @@ v1::TradePropellantAgainstTimeRequest trade_request(std::vector<double> limits =
 TEST(TradeLimits, DefaultLimitsAreTheShortestTimeTimesTheFactors) {
   EXPECT_EQ(default_trade_limits(100.0),
             (std::vector<double>{100.0, 125.0, 150.0, 200.0, 300.0, 500.0}));
+  // The plan without a limit, beyond the factors, ends the curve, after two limits spaced
+  // geometrically from the factors' last (4000 = 500 × 2³: 1000 and 2000).
+  const std::vector<double> extended = default_trade_limits(100.0, 4000.0);
+  ASSERT_EQ(extended.size(), std::size(kTradeLimitFactors) + kTradeLimitsToUnlimited + 1);
+  EXPECT_EQ(std::vector<double>(extended.begin(), extended.begin() + 6), default_trade_limits(100.0));
+  EXPECT_DOUBLE_EQ(extended[6], 1000.0);
+  EXPECT_DOUBLE_EQ(extended[7], 2000.0);
+  EXPECT_EQ(extended[8], 4000.0);
+  EXPECT_EQ(default_trade_limits(100.0, 400.0), default_trade_limits(100.0))
+      << "within them it adds no limit";
   TransferPlan fast, slow;
   fast.transfer_time_s = 10.0;
   slow.transfer_time_s = 30.0;
@@ -252,19 +265,31 @@ TEST(Trade, DefaultLimitsStartAtTheMinimumTimeAndTheFirstPointCarriesReferenceAn
   grpc::Status status;
   const auto points = trade(t, trade_request(), &status);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  ASSERT_EQ(points.size(), std::size(kTradeLimitFactors));
+  // The factors' limits, two on the way, then the fake's plan without a limit (0.9e9 s).
+  const std::vector<double> limits = default_trade_limits(kMinimumTimeS, kUnlimitedTimeS);
+  const std::size_t factors = std::size(kTradeLimitFactors);
+  const std::size_t solved = limits.size() - 1;
+  ASSERT_EQ(points.size(), limits.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     EXPECT_EQ(points[i].point_index(), static_cast<int>(i));
-    EXPECT_DOUBLE_EQ(points[i].max_transfer_time_s(), kMinimumTimeS * kTradeLimitFactors[i]);
+    EXPECT_DOUBLE_EQ(points[i].max_transfer_time_s(), limits[i]);
+    if (i < factors) {
+      EXPECT_DOUBLE_EQ(points[i].max_transfer_time_s(), kMinimumTimeS * kTradeLimitFactors[i]);
+    }
     EXPECT_EQ(points[i].has_reference(), i == 0);
     EXPECT_EQ(points[i].has_bounds(), i == 0);
   }
+  EXPECT_EQ(limits.back(), kUnlimitedTimeS);
+  ASSERT_TRUE(points.back().has_plan());
+  EXPECT_DOUBLE_EQ(points.back().plan().transfer_time_s(), kUnlimitedTimeS);
+  EXPECT_DOUBLE_EQ(points.back().plan().effective_delta_v().total_mps(),
+                   4000.0 + 1e6 / kUnlimitedLimitS);
   // 800 s is below the fake's 850 s: the point says why, the stream goes on.
   ASSERT_TRUE(points[0].has_failure());
   EXPECT_EQ(points[0].failure().type(), "INFEASIBLE");
   EXPECT_EQ(points[0].failure().subject(), "max_transfer_time_s");
   EXPECT_NE(points[0].failure().message().find("850 s"), std::string::npos);
-  for (std::size_t i = 1; i < points.size(); ++i) {
+  for (std::size_t i = 1; i < solved; ++i) {
     ASSERT_TRUE(points[i].has_plan()) << i;
     const double limit_s = points[i].max_transfer_time_s();
     EXPECT_DOUBLE_EQ(points[i].plan().effective_delta_v().total_mps(), 4000.0 + 1e6 / limit_s);
@@ -278,9 +303,9 @@ TEST(Trade, DefaultLimitsStartAtTheMinimumTimeAndTheFirstPointCarriesReferenceAn
   EXPECT_DOUBLE_EQ(points[0].bounds().gap_to_impulsive_optimum_percent(),
                    (5000.0 - 4100.0) / 4100.0 * 100.0);
 
-  // The planner saw the paper's strategy and minimum time without a limit, then minimum
-  // propellant once per limit.
-  int reference = 0, minimum_time = 0, minimum_propellant = 0;
+  // The planner saw the paper's strategy, minimum time and minimum propellant without a limit,
+  // then minimum propellant once per limit but the last (the plan without one).
+  int reference = 0, minimum_time = 0, minimum_propellant = 0, unlimited = 0;
   for (const TransferRequest& r : planner.requests()) {
     switch (r.strategy) {
       case Strategy::kSpencerCulp:
@@ -292,15 +317,47 @@ TEST(Trade, DefaultLimitsStartAtTheMinimumTimeAndTheFirstPointCarriesReferenceAn
         EXPECT_FALSE(r.max_transfer_time_s.has_value());
         break;
       case Strategy::kMinimumPropellant:
-        ++minimum_propellant;
-        EXPECT_TRUE(r.max_transfer_time_s.has_value());
+        ++(r.max_transfer_time_s ? minimum_propellant : unlimited);
         break;
     }
     EXPECT_EQ(r.thrust_to_mass_n_per_kg, 1.0);
   }
   EXPECT_EQ(reference, 1);
   EXPECT_EQ(minimum_time, 1);
-  EXPECT_EQ(minimum_propellant, static_cast<int>(std::size(kTradeLimitFactors)));
+  EXPECT_EQ(unlimited, 1);
+  EXPECT_EQ(minimum_propellant, static_cast<int>(solved));
+}
+
+TEST(Trade, ThePlanWithoutALimitIsEveryLongerPointWhereItIsTheCheapest) {
+  // Minimum propellant: 4500 m/s in 1000 s under any limit from 1000 s, 4200 m/s in 1500 s
+  // without one, which is within the factors' limits (800 s × 5).
+  TestServer t(with_planner([](const TransferRequest& r, const CancelCheck&) {
+    TransferPlan plan = fake_plan(r);
+    if (r.strategy == Strategy::kMinimumTime) plan.transfer_time_s = kMinimumTimeS;
+    if (r.strategy == Strategy::kMinimumPropellant) {
+      if (r.max_transfer_time_s && *r.max_transfer_time_s < 1000.0) {
+        return Expected<TransferPlan>(Error{ErrorCode::kInfeasible, "below 1000 s",
+                                            {{"max_transfer_time_s", "below 1000 s"}}});
+      }
+      plan.effective_delta_v.total_mps = r.max_transfer_time_s ? 4500.0 : 4200.0;
+      plan.transfer_time_s = r.max_transfer_time_s ? 1000.0 : 1500.0;
+    }
+    return Expected<TransferPlan>(plan);
+  }));
+  grpc::Status status;
+  const auto points = trade(t, trade_request(), &status);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_EQ(points.size(), std::size(kTradeLimitFactors)) << "1500 s is within 5 × 800 s";
+  for (const auto& point : points) {
+    const double limit_s = point.max_transfer_time_s();
+    if (limit_s < 1000.0) {
+      EXPECT_TRUE(point.has_failure()) << limit_s;
+      continue;
+    }
+    ASSERT_TRUE(point.has_plan()) << limit_s;
+    EXPECT_EQ(point.plan().effective_delta_v().total_mps(), limit_s >= 1500.0 ? 4200.0 : 4500.0)
+        << limit_s;
+  }
 }
 
 TEST(Trade, WhereMinimumTimeIsInfeasibleTheLimitsStartAtThePapersTime) {
@@ -402,7 +459,9 @@ TEST(TradeDeadline, EveryComputationStopsPromptlyAfterTheDeadline) {
   EXPECT_FALSE(reader->Read(&point));
   EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   ASSERT_TRUE(planner.wait_all_exited(2));
-  EXPECT_EQ(planner.stopped_by_cancel(), 2);  // the reference and minimum time
+  // The reference and minimum time; minimum propellant without a limit, third on two threads,
+  // never starts.
+  EXPECT_EQ(planner.stopped_by_cancel(), 2);
   EXPECT_LT(planner.last_exit() - steady_deadline, milliseconds(500));
   // Not asserted here: computations_in_flight() == 0. The client's DEADLINE_EXCEEDED comes from
   // its own timer, so the handler may still be returning (and releasing its slot) at this point.

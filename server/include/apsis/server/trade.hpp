@@ -16,8 +16,14 @@ namespace apsis::server {
 // The default limits as multiples of the shortest transfer time.
 inline constexpr double kTradeLimitFactors[] = {1.0, 1.25, 1.5, 2.0, 3.0, 5.0};
 
-// The default limits from the shortest transfer time (kTradeLimitFactors times it).
-std::vector<double> default_trade_limits(double shortest_transfer_time_s);
+// The default limits: kTradeLimitFactors times the shortest transfer time and, when the
+// minimum-propellant plan without a time limit takes longer than the last of those, its
+// transfer time, after kTradeLimitsToUnlimited limits spaced geometrically on the way to it:
+// the curve runs on to the cheapest plan found at any transfer time (at 0.1 N/kg on the paper's
+// orbits that plan takes 6.3 days, 12 times the minimum time: README, "Which strategy").
+inline constexpr int kTradeLimitsToUnlimited = 2;
+std::vector<double> default_trade_limits(double shortest_transfer_time_s,
+                                         std::optional<double> unlimited_transfer_time_s = std::nullopt);
 
 // The request's limits in ascending order (empty when it gives none: use the default).
 std::vector<double> requested_trade_limits(const v1::TradePropellantAgainstTimeRequest& request);
