@@ -95,6 +95,29 @@ TEST(MinimumPropellant, NoTimeLimitBelowOneNewtonPerKgIsWithinFivePercentOfTheIm
   expect_within_gap_of_the_impulsive_optimum({0.5, 0.1, 0.05}, kPerigeePassesGapLimit);
 }
 
+// Under a time limit between the paper's time (36.2 h at 0.1 N/kg) and the plan without a
+// limit (6.27 days), the apsidal family's perigee passes as the limit allows: measured 4379.4
+// m/s in 73.8 h within 280,000 s (77.8 h) and 4389.5 in 74.0 h within 320,000 s, 6.3 % and
+// 6.5 % over the impulsive optimum (2.9 % without a limit); without the starts aimed at the
+// limit (kTimedStartFractions) both were the paper's schedule, 5956.5 m/s, 44.5 % over. The
+// bound is a guard against losing the family under a limit, as kPerigeePassesGapLimit without.
+constexpr double kTimeLimitedPerigeePassesGapLimit = 0.07;
+
+TEST(MinimumPropellant, UnderATimeLimitOfDaysAtATenthOfANewtonPerKgThePerigeePassesFitTheLimit) {
+  const double optimum = impulsive_optimum(kPaperFrom, kPaperTo).delta_v_mps;
+  for (const double limit_s : {280000.0, 320000.0}) {
+    TransferRequest request = request_for(kPaperFrom, kPaperTo, 0.1, Strategy::kMinimumPropellant);
+    request.max_transfer_time_s = limit_s;
+    const Timed t = plan_timed(request);
+    ASSERT_TRUE(t.plan.ok()) << limit_s << ": " << t.plan.error().message;
+    const double dv = t.plan->effective_delta_v.total_mps;
+    std::printf("limit %.0f s, 0.1 N/kg: %.1f m/s in %.1f h, %zu arcs, cpu %.3f s\n", limit_s, dv,
+                t.plan->transfer_time_s / 3600.0, t.plan->arcs.size(), t.cpu_s);
+    EXPECT_LE(t.plan->transfer_time_s, limit_s);
+    EXPECT_LE(dv, optimum * (1.0 + kTimeLimitedPerigeePassesGapLimit)) << limit_s;
+  }
+}
+
 struct OrbitPair {
   const char* name;
   CircularOrbit from;
