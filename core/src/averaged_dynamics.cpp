@@ -450,8 +450,15 @@ double eccentric_of_true(const Slow<double>& s, double true_longitude_rad) {
 // panel such a point limits convergence to ~(1 + δ)^(−2N); at a panel's end, where the nodes
 // cluster, it does far better. The cuts move smoothly with the state (a cut that jumped would
 // make the rates jump by the quadrature error and stall the integrator); the perigee cut is
-// used only above kPerigeeCutEccentricity, where the pole is close enough to matter.
+// used only above kPerigeeCutEccentricity, where the pole is close enough to matter. The
+// normal component's cuts are used only where its amplitude is above kNormalCutFraction of
+// the costates' (dimensionless, λ_a·a): below, the branch points lie ≳ 1/kNormalCutFraction
+// off the axis, and the cuts' place, atan2 of two near-zeros, would jump with the state. At a
+// coplanar transfer the normal costates are 0 and the shooting's finite differences made them
+// ±1e-7, which cut the panels at random places; measured over the 54 coplanar starts of
+// BM_StartGrid, the continuation then stalled at residuals of 1e-7 to 4e-6 in 31.
 constexpr double kPerigeeCutEccentricity = 0.05;
+constexpr double kNormalCutFraction = 1e-3;
 
 std::vector<double> panel_cuts(const Slow<double>& s, const SlowVector* costates) {
   std::vector<double> cuts;
@@ -467,7 +474,9 @@ std::vector<double> panel_cuts(const Slow<double>& s, const SlowVector* costates
     const double eh = l(1) * s.k - l(2) * s.h;
     const double c1 = eh * s.q + 0.5 * s2 * l(3);
     const double c2 = -eh * s.p + 0.5 * s2 * l(4);
-    if (std::hypot(c1, c2) > 0.0) {
+    const double costate_scale =
+        std::hypot(std::hypot(l(0) * s.a, l(1)), std::hypot(l(2), std::hypot(l(3), l(4))));
+    if (std::hypot(c1, c2) > kNormalCutFraction * costate_scale) {
       const double l_switch = std::atan2(-c2, c1);
       cuts.push_back(eccentric_of_true(s, l_switch));
       cuts.push_back(eccentric_of_true(s, l_switch + kPi));

@@ -443,12 +443,16 @@ Expected<Unknowns> circular_guess(const Problem& problem, const EllipticalStartO
                  "averaged minimum time: the circular start's optimum begins with pure normal thrust; no costate guess",
                  {}};
   }
-  // λ_a = 1/(2 a k) and λ_ρ = −2/(1 + ρ²) (λ_i = −1, ρ = tan(i/2)), all times k, so that a
-  // coplanar start (k = 0) is the pure along-track costate.
+  // λ_a = ±1/(2 a k) and λ_ρ = −2/(1 + ρ²) (λ_i = −1, ρ = tan(i/2)), all times k ≥ 0, so that
+  // a coplanar start (k = 0) is the pure along-track costate. λ_a's sign is the in-plane
+  // thrust's, prograde where the circular speed falls at first (raising), retrograde where it
+  // rises (lowering, as from a start whose a is above the target's).
+  const std::vector<double>& speed = circular->speed_kmps;
+  const double in_plane_sign = speed.size() > 1 && speed[1] > speed[0] ? -1.0 : 1.0;
   const double rho2 = el.p * el.p + el.q * el.q;
   const double raan = start.raan_deg * kRadPerDeg;
   Eigen::Matrix<double, 5, 1> lambda;
-  lambda << problem.a_target() / (2.0 * el.a_km), 0.0, 0.0, -2.0 * gain * std::sin(raan) / (1.0 + rho2),
+  lambda << in_plane_sign * problem.a_target() / (2.0 * el.a_km), 0.0, 0.0, -2.0 * gain * std::sin(raan) / (1.0 + rho2),
       -2.0 * gain * std::cos(raan) / (1.0 + rho2);
   lambda.normalize();
   const double dv_kmps = circular->delta_v_mps * 1e-3;

@@ -99,6 +99,33 @@ EllipticalStartOrbit gto(double i_deg) {
   return {kEarthEquatorialRadiusKm + 250.0, kEarthEquatorialRadiusKm + 35786.0, i_deg, 0.0, 180.0};
 }
 
+// Coplanar starts, raising and lowering. Circular to circular the averaged optimum is along the
+// flight direction (or against it) throughout, Δv = |V1 − V2| exactly; from an elliptical start
+// no closed form, but the same start with a plane change costs more. Both failed before the
+// circular guess took the in-plane sign of lowering and the quadrature stopped cutting its
+// panels where the (zero) normal thrust changes sign (averaged_dynamics.cpp,
+// kNormalCutFraction): 31 of the 54 coplanar starts of BM_StartGrid did not converge.
+TEST(AveragedMinimumTime, CoplanarStartsConvergeRaisingAndLowering) {
+  AveragedTransferOptions options;
+  options.target_radius_km = kGeoRadiusKm;
+  for (const double radius_km : {30000.0, 56500.0}) {
+    const AveragedTransfer t = solve_or_fail(circular(radius_km, 0.0), options);
+    const double v1 = std::sqrt(kMuEarthKm3PerS2 / radius_km);
+    const double v2 = std::sqrt(kMuEarthKm3PerS2 / kGeoRadiusKm);
+    EXPECT_NEAR(t.delta_v_mps, 1000.0 * std::abs(v1 - v2), 1e-4 * t.delta_v_mps) << radius_km;
+    expect_on_target(t, kGeoRadiusKm);
+  }
+  // Apogee below, above and far above GEO (a above it: a lowering of a).
+  for (const double apogee_altitude_km : {35786.0, 60000.0, 100000.0}) {
+    EllipticalStartOrbit start{kRe + 250.0, kRe + apogee_altitude_km, 0.0, 0.0, 178.0};
+    const AveragedTransfer coplanar = solve_or_fail(start, options);
+    expect_on_target(coplanar, kGeoRadiusKm);
+    start.inclination_deg = 7.0;
+    const AveragedTransfer inclined = solve_or_fail(start, options);
+    EXPECT_LT(coplanar.delta_v_mps, inclined.delta_v_mps) << apogee_altitude_km;
+  }
+}
+
 // Without shadow and J2 the Δv does not depend on the thrust level or the mass flow (the
 // dynamics in s = ∫ f dt do not contain f), and with mass flow Δv = g0 Isp ln(m0/mf) equals the
 // integral of f; the time does depend on both.
