@@ -7,6 +7,7 @@ add_library(apsis_core
   src/transfer.cpp
   src/spencer_culp.cpp
   src/minimum_time.cpp
+  src/hybrid_nonlinear_solver.cpp
   src/indirect_minimum_time.cpp
   src/minimum_propellant.cpp
   src/averaged.cpp

@@ -42,7 +42,6 @@
 #include <limits>
 #include <optional>
 #include <string>
-#include <unsupported/Eigen/NonLinearOptimization>
 #include <utility>
 #include <vector>
 
@@ -54,6 +53,7 @@
 #include "apsis/steering.hpp"
 #include "apsis/strategy.hpp"
 #include "format_number.hpp"
+#include "hybrid_nonlinear_solver.hpp"
 
 namespace apsis {
 

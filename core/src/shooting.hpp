@@ -10,9 +10,10 @@
 #include <cmath>
 #include <functional>
 #include <optional>
-#include <unsupported/Eigen/NonLinearOptimization>
 #include <utility>
 #include <vector>
+
+#include "hybrid_nonlinear_solver.hpp"
 
 namespace apsis::shooting {
 

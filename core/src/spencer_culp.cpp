@@ -9,12 +9,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unsupported/Eigen/NonLinearOptimization>
 
 #include "apsis/constants.hpp"
 #include "apsis/steering.hpp"
 #include "apsis/strategy.hpp"
 #include "format_number.hpp"
+#include "hybrid_nonlinear_solver.hpp"
 
 namespace apsis {
 

@@ -99,6 +99,27 @@ EllipticalStartOrbit gto(double i_deg) {
   return {kEarthEquatorialRadiusKm + 250.0, kEarthEquatorialRadiusKm + 35786.0, i_deg, 0.0, 180.0};
 }
 
+// A solve is a function of its inputs alone: the same one again, after another, flies the same
+// trajectories to the same answer. Eigen 3.4's Broyden update (r1updt) read uninitialised heap
+// memory where an element of its spike was exactly zero, and this case answered 4442.106 m/s
+// first and 4507.390 m/s after the other solve (core/src/hybrid_nonlinear_solver.hpp).
+TEST(AveragedMinimumTime, TheSameSolveAfterAnotherGivesTheSameAnswer) {
+  AveragedTransferOptions options;
+  options.target_radius_km = kGeoRadiusKm;
+  options.specific_impulse_s = 1800.0;
+  const EllipticalStartOrbit start{kRe + 1000.0, kRe + 100000.0, 63.4, 40.0, 90.0};
+  EllipticalStartOrbit other = start;
+  other.argument_of_perigee_deg = 0.0;
+  const AveragedTransfer first = solve_or_fail(start, options);
+  AveragedTransferOptions with_j2 = options;
+  with_j2.j2 = true;
+  solve_or_fail(other, with_j2);
+  const AveragedTransfer again = solve_or_fail(start, options);
+  EXPECT_EQ(again.delta_v_mps, first.delta_v_mps);
+  EXPECT_EQ(again.rhs_evaluations, first.rhs_evaluations);
+  EXPECT_EQ(again.trajectories, first.trajectories);
+}
+
 // Coplanar starts, raising and lowering. Circular to circular the averaged optimum is along the
 // flight direction (or against it) throughout, Δv = |V1 − V2| exactly; from an elliptical start
 // no closed form, but the same start with a plane change costs more. Both failed before the
