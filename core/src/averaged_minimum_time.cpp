@@ -90,10 +90,15 @@ constexpr double kFailedResidual = 10.0;
 // How often (in integrator steps) the caller's cancellation hook is polled.
 constexpr int kCancelPollSteps = 16;
 
+// How the start's eccentricity is scaled in from a circular orbit: the apsides moved apart
+// about the start's semi-major axis, or the apogee raised from its perigee radius.
+enum class EccentricityPath { kAboutSemiMajorAxis, kFromPerigee };
+
 struct Homotopy {
   double eccentricity_scale = 0.0;
   double j2_scale = 0.0;
   double shadow_scale = 0.0;
+  EccentricityPath eccentricity_path = EccentricityPath::kAboutSemiMajorAxis;
 };
 
 class Problem {
@@ -125,9 +130,15 @@ class Problem {
   [[nodiscard]] long rhs_budget() const { return options_.max_rhs_evaluations; }
 
   [[nodiscard]] Equinoctial start_elements() const {
-    const double a = 0.5 * (start_.perigee_radius_km + start_.apogee_radius_km);
-    const double e = homotopy_.eccentricity_scale * (start_.apogee_radius_km - start_.perigee_radius_km) /
-                     (start_.apogee_radius_km + start_.perigee_radius_km);
+    const double rp = start_.perigee_radius_km;
+    double ra = start_.apogee_radius_km;
+    double a = 0.5 * (rp + ra);
+    double e = homotopy_.eccentricity_scale * (ra - rp) / (ra + rp);
+    if (homotopy_.eccentricity_path == EccentricityPath::kFromPerigee) {
+      ra = rp + homotopy_.eccentricity_scale * (ra - rp);
+      a = 0.5 * (rp + ra);
+      e = (ra - rp) / (ra + rp);
+    }
     const double raan = start_.raan_deg * kRadPerDeg;
     const double varpi = raan + start_.argument_of_perigee_deg * kRadPerDeg;
     const double rho = std::tan(0.5 * start_.inclination_deg * kRadPerDeg);
@@ -610,20 +621,38 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
   if (options.j2) homotopy.j2_scale = 1.0;
   problem.set_homotopy(homotopy);
   bool reached = e_start > 0.0 && eccentricity_continuation();
-  if (!reached) {
-    homotopy.eccentricity_scale = 0.0;
-    homotopy.j2_scale = 0.0;
+  // Else from the circular start shot two-body, and where the eccentricity's continuation from
+  // it fails, from the circular orbit at the start's perigee radius with the apogee raised to
+  // the start's (measured over BM_StartGrid: the coplanar 10,000 × 60,000 km starts, whose
+  // circular start of the same a is 786 km below GEO, fail at the first step of the first path).
+  std::optional<Error> failure;
+  for (const EccentricityPath path : {EccentricityPath::kAboutSemiMajorAxis, EccentricityPath::kFromPerigee}) {
+    if (reached || problem.over_budget()) break;
+    if (path == EccentricityPath::kFromPerigee && e_start == 0.0) break;  // the same circle
+    homotopy = Homotopy{};
+    homotopy.eccentricity_path = path;
     problem.set_homotopy(homotopy);
-    z = guess_z;
+    if (path == EccentricityPath::kAboutSemiMajorAxis) {
+      z = guess_z;
+    } else {
+      auto perigee_guess = circular_guess(problem, start, options);
+      if (!perigee_guess) break;
+      z = std::move(perigee_guess).value();
+    }
     const ShootingResult circular = shoot(problem, z);
     ++steps;
-    if (!circular.converged) return not_converged(problem, "for the circular start", circular.residual);
-    if (e_start > 0.0 && !eccentricity_continuation()) {
-      return not_converged(problem, "in the continuation from the circular start to e = " + format_number(e_start) +
-                               " (reached e = " + format_number(homotopy.eccentricity_scale * e_start) + ")",
-                           residual);
+    if (!circular.converged) {
+      if (!failure) failure = not_converged(problem, "for the circular start", circular.residual);
+      continue;
+    }
+    reached = e_start == 0.0 || eccentricity_continuation();
+    if (!reached && !failure) {
+      failure = not_converged(problem, "in the continuation from the circular start to e = " + format_number(e_start) +
+                                  " (reached e = " + format_number(homotopy.eccentricity_scale * e_start) + ")",
+                              residual);
     }
   }
+  if (!reached) return failure ? *failure : over_budget(problem);
   homotopy.eccentricity_scale = 1.0;
   problem.set_homotopy(homotopy);
   if (options.j2 && homotopy.j2_scale < 1.0 && !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.j2_scale = s; },

@@ -145,6 +145,14 @@ TEST(AveragedMinimumTime, CoplanarStartsConvergeRaisingAndLowering) {
     const AveragedTransfer inclined = solve_or_fail(start, options);
     EXPECT_LT(coplanar.delta_v_mps, inclined.delta_v_mps) << apogee_altitude_km;
   }
+  // The circular start of the same a as 10,000 × 60,000 km altitude is 786 km below GEO, and the
+  // continuation in e from it fails at its first step; from the circle at its perigee, with the
+  // apogee raised to the start's, it converges (EccentricityPath::kFromPerigee).
+  EllipticalStartOrbit high{kRe + 10000.0, kRe + 60000.0, 0.0, 0.0, 178.0};
+  const AveragedTransfer coplanar = solve_or_fail(high, options);
+  expect_on_target(coplanar, kGeoRadiusKm);
+  high.inclination_deg = 7.0;
+  EXPECT_LT(coplanar.delta_v_mps, solve_or_fail(high, options).delta_v_mps);
 }
 
 // Without shadow and J2 the Δv does not depend on the thrust level or the mass flow (the
