@@ -1,9 +1,9 @@
 #pragma once
 
 // What the indirect solvers (averaged_minimum_time.cpp, indirect_minimum_time.cpp) share:
-// Powell's hybrid method (Eigen's HybridNonLinearSolver) on shooting residuals, with a
-// forward-difference Jacobian, stepped to a residual goal; and the cubic Hermite interpolation of
-// their solutions' samples.
+// Powell's hybrid method (Eigen's HybridNonLinearSolver, its Broyden update corrected in
+// hybrid_nonlinear_solver.hpp) on shooting residuals, with a forward-difference Jacobian,
+// stepped to a residual goal; and the cubic Hermite interpolation of their solutions' samples.
 
 #include <Eigen/Core>
 #include <algorithm>

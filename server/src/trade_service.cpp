@@ -112,9 +112,10 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
                                 failure_text(reference) + "; minimum propellant: " +
                                 failure_text(unlimited) + " (give max_transfer_time_s)");
       }
-      const TransferPlan* unlimited_plan = plan_of(unlimited);
-      limits = default_trade_limits(
-          *shortest, unlimited_plan ? std::optional(unlimited_plan->transfer_time_s) : std::nullopt);
+      const TransferPlan* cheapest_at_any_time = plan_of(unlimited);
+      limits = default_trade_limits(*shortest, cheapest_at_any_time
+                                                   ? std::optional(cheapest_at_any_time->transfer_time_s)
+                                                   : std::nullopt);
     }
     const TransferPlan* unlimited_plan = plan_of(unlimited);
     // A limit the plan without one already meets needs no solve of its own when it is the
