@@ -93,6 +93,7 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
     }
     Outcome<TransferPlan> minimum_time;
     Outcome<TransferPlan> unlimited;  // minimum propellant without a time limit
+    const TransferPlan* unlimited_plan = nullptr;
     if (default_limits) {
       minimum_time = call::await_job(context, first, 1, options_.cancel_poll_interval);
       if (ends_call(minimum_time)) {
@@ -103,8 +104,9 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
         return call::failure_status(unlimited, first.cause(),
                                     "minimum propellant without a time limit");
       }
-      const std::optional<double> shortest = shortest_transfer_time_s(
-          plan_of(minimum_time), {plan_of(reference), plan_of(unlimited)});
+      unlimited_plan = plan_of(unlimited);
+      const std::optional<double> shortest =
+          shortest_transfer_time_s(plan_of(minimum_time), {plan_of(reference), unlimited_plan});
       if (!shortest) {
         return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
                             "no plan to start the default time limits from: minimum time: " +
@@ -112,12 +114,9 @@ grpc::Status TransferPlannerServiceImpl::TradePropellantAgainstTime(
                                 failure_text(reference) + "; minimum propellant: " +
                                 failure_text(unlimited) + " (give max_transfer_time_s)");
       }
-      const TransferPlan* cheapest_at_any_time = plan_of(unlimited);
-      limits = default_trade_limits(*shortest, cheapest_at_any_time
-                                                   ? std::optional(cheapest_at_any_time->transfer_time_s)
-                                                   : std::nullopt);
+      limits = default_trade_limits(
+          *shortest, unlimited_plan ? std::optional(unlimited_plan->transfer_time_s) : std::nullopt);
     }
-    const TransferPlan* unlimited_plan = plan_of(unlimited);
     // A limit the plan without one already meets needs no solve of its own when it is the
     // last default one, appended for that plan.
     const bool last_is_unlimited =

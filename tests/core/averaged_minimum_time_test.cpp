@@ -122,10 +122,11 @@ TEST(AveragedMinimumTime, TheSameSolveAfterAnotherGivesTheSameAnswer) {
 
 // Coplanar starts, raising and lowering. Circular to circular the averaged optimum is along the
 // flight direction (or against it) throughout, Δv = |V1 − V2| exactly; from an elliptical start
-// no closed form, but the same start with a plane change costs more. Both failed before the
-// circular guess took the in-plane sign of lowering and the quadrature stopped cutting its
-// panels where the (zero) normal thrust changes sign (averaged_dynamics.cpp,
-// kNormalCutFraction): 31 of the 54 coplanar starts of BM_StartGrid did not converge.
+// no closed form, but the same start with a plane change costs more. The 56,500 km circle and
+// the 250 × 100,000 km and 10,000 × 60,000 km starts did not converge before the circular guess
+// took the in-plane sign of lowering, the quadrature stopped cutting its panels where the
+// (zero) normal thrust changes sign (averaged_dynamics.cpp, kNormalCutFraction) and the
+// perigee path was added: 31 of the 54 coplanar starts of BM_StartGrid failed.
 TEST(AveragedMinimumTime, CoplanarStartsConvergeRaisingAndLowering) {
   AveragedTransferOptions options;
   options.target_radius_km = kGeoRadiusKm;
