@@ -57,6 +57,13 @@ State to_state(const OdeState& x) { return Eigen::Map<const State>(x.data()); }
 // costs 2.3x the right-hand sides.
 constexpr double kOdeTol = 1e-9;
 constexpr double kJacobianStep = 1e-6;
+// Far from the root the flights are integrated more coarsely (shooting::Precision): at
+// kTolerancePerResidual times the smallest residual reached, from kCoarsestOdeTol down to
+// kOdeTol, at which alone the goal is tested. Measured over bench/averaged_sweep_bench.cpp's
+// BM_StartGrid (270 starts, two-body and J2): the same 262 solved, 1.93M right-hand sides instead of
+// 4.78M, and the bench's two-body GTO in 2,619 instead of 7,124 with the same Δv to 1e-4 m/s.
+constexpr double kCoarsestOdeTol = 1e-6;
+constexpr double kTolerancePerResidual = 1e-3;
 // Converged when every residual is below this: a within 1e-8 relative, e and i within 1e-8 rad,
 // far inside the 0.05 % / 1e-3 / 0.01° the transfer is checked against.
 constexpr double kShootingTol = 1e-8;
@@ -74,6 +81,14 @@ constexpr double kShootingTol = 1e-8;
 // orders inside the target checks; the Δv of the bench's shadow-and-J2 case moves by less than
 // 1e-3 m/s.
 constexpr double kShadowShootingTol = 1e-6;
+// With the shadow a flight's error is a larger multiple of its tolerance (the steps at the
+// eclipse seasons' edges, over thousands of revolutions), and the coarse flights must be finer
+// to guide Powell's method. Measured over BM_ShadowedSolves (48 solves): with 1e-6 and 1e-3 as
+// two-body, 11 failed (the shadow's continuation stalled at residuals of 3e-6 to 4e-5, mostly at
+// 3e-5 N/kg); with 1e-8 and 1e-3, 4; with these, the same 2 as at a fixed 1e-9 (LEO at 3e-5
+// N/kg with J2), 779k right-hand sides instead of 1.26M, 47 s instead of 60.
+constexpr double kShadowCoarsestOdeTol = 1e-7;
+constexpr double kShadowTolerancePerResidual = 1e-4;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure
 // only halves it), smallest step, growth after a success.
@@ -114,6 +129,14 @@ class Problem {
   }
 
   void set_homotopy(const Homotopy& h) { homotopy_ = h; }
+  // The flights' integration: the shooting's precision for the current homotopy, and the
+  // tolerance the shooting has set for the flights from now on (its finest when none).
+  [[nodiscard]] shooting::Precision precision() const {
+    if (shadow_active()) return {kOdeTol, kShadowCoarsestOdeTol, kShadowTolerancePerResidual, kJacobianStep};
+    return {kOdeTol, kCoarsestOdeTol, kTolerancePerResidual, kJacobianStep};
+  }
+  void set_tolerance(std::optional<double> tolerance) { tolerance_ = tolerance; }
+  [[nodiscard]] double tolerance() const { return tolerance_.value_or(precision().finest); }
   [[nodiscard]] const Homotopy& homotopy() const { return homotopy_; }
   // Whether two homotopies give the same right-hand side: the scale of a force not modelled is
   // moot, and the eccentricity's acts only through the initial state.
@@ -223,7 +246,7 @@ class Problem {
     if (!(tau_f > 0.0)) return {y0, false};
     OdeState y{};
     std::copy(y0.begin(), y0.end(), y.begin());
-    auto stepper = ode::make_dense_dopri5<OdeState>(kOdeTol, kOdeTol);
+    auto stepper = ode::make_dense_dopri5<OdeState>(tolerance(), tolerance());
     auto rhs = [this](const OdeState& x, OdeState& dx, double t) { (*this)(x, dx, t); };
     stepper.initialize(y, 0.0, tau_f * 1e-3);
     while (stepper.current_time() < tau_f) {
@@ -247,6 +270,7 @@ class Problem {
   // again to sample it.
   struct Samples {
     Homotopy homotopy;
+    double tolerance = 0.0;
     State y0 = State::Zero();
     double tau_f = 0.0;
     bool ok = false;
@@ -255,6 +279,7 @@ class Problem {
   };
   Flight fly(const State& y0, double tau_f) {
     last_.homotopy = homotopy_;
+    last_.tolerance = tolerance();
     last_.y0 = y0;
     last_.tau_f = tau_f;
     last_.tau.clear();
@@ -273,6 +298,7 @@ class Problem {
   EllipticalStartOrbit start_;
   AveragedTransferOptions options_;
   Homotopy homotopy_;
+  std::optional<double> tolerance_;
   double a_target_ = 0.0;
   double v_target_ = 0.0;
   double f0_ = 0.0;
@@ -293,8 +319,9 @@ using Unknowns = Eigen::VectorXd;
 using ShootingResult = shooting::Result;
 
 // Residuals: a/a_T − 1, h, k, p, q at τ_f, |λ_x(0)|² − 1 and, with shadow, λ_η(τ_f).
-void shooting_residual(Problem& problem, const Eigen::VectorXd& x, Eigen::VectorXd& out) {
+void shooting_residual(Problem& problem, const Eigen::VectorXd& x, double tolerance, Eigen::VectorXd& out) {
   const bool with_mass_costate = x.size() == 7;
+  problem.set_tolerance(tolerance);
   out.resize(x.size());
   const double mass_costate = with_mass_costate ? x[6] : 0.0;
   const Problem::Flight flight = problem.fly(problem.initial_state(x.head<5>(), mass_costate), x[5]);
@@ -309,14 +336,16 @@ void shooting_residual(Problem& problem, const Eigen::VectorXd& x, Eigen::Vector
   if (with_mass_costate) out[6] = y[11];
 }
 
-ShootingResult shoot(Problem& problem, Eigen::VectorXd& z,
+ShootingResult shoot(Problem& problem, Eigen::VectorXd& z, const shooting::Precision& precision,
                      std::function<Eigen::MatrixXd()> first_jacobian = nullptr) {
-  auto residual = [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) {
-    shooting_residual(problem, x, out);
+  auto residual = [&problem](const Eigen::VectorXd& x, double tolerance, Eigen::VectorXd& out) {
+    shooting_residual(problem, x, tolerance, out);
   };
   const double goal = problem.shadow_active() ? kShadowShootingTol : kShootingTol;
-  return shooting::solve(residual, kJacobianStep, z, 1e-12, kMaxTrajectoriesPerSolve, goal,
+  const ShootingResult result = shooting::solve(residual, precision, z, 1e-12, kMaxTrajectoriesPerSolve, goal,
                          [&] { return problem.over_budget(); }, std::move(first_jacobian));
+  problem.set_tolerance(std::nullopt);
+  return result;
 }
 
 // The shooting Jacobian at z (7 unknowns, the last λ_η(0)) of the same problem without the shadow, for a shadow
@@ -339,10 +368,11 @@ std::function<Eigen::MatrixXd()> shadowless_jacobian(Problem& problem, const Unk
         [&problem, &z, n](const Eigen::VectorXd& head, Eigen::VectorXd& out) {
           Eigen::VectorXd x(n);
           x << head, z[n - 1];
-          shooting_residual(problem, x, out);
+          shooting_residual(problem, x, problem.precision().coarsest, out);
         },
-        z.head(n - 1), kJacobianStep, differenced);
+        z.head(n - 1), problem.precision().step_at(problem.precision().coarsest), differenced);
     problem.set_homotopy(homotopy);
+    problem.set_tolerance(std::nullopt);
     Eigen::MatrixXd jacobian(n, n);
     jacobian << differenced, Eigen::VectorXd::Unit(n, n - 1);
     return jacobian;
@@ -365,7 +395,7 @@ bool continue_to_one(Problem& problem, Unknowns& z, Homotopy& homotopy, Set&& se
     if (have_prev) trial += (z - z_prev) * ((s_next - s) / (s - s_prev));
     set(homotopy, s_next);
     problem.set_homotopy(homotopy);
-    const ShootingResult result = shoot(problem, trial, std::exchange(first_jacobian, nullptr));
+    const ShootingResult result = shoot(problem, trial, problem.precision(), std::exchange(first_jacobian, nullptr));
     ++steps;
     last_residual = result.residual;
     if (problem.over_budget()) return false;
@@ -484,7 +514,7 @@ bool fly_or_reuse(Problem& problem, const State& y0, double tau_f, Sample&& samp
   const Problem::Samples& last = problem.last_flight();
   State shift = State::Zero();
   if (!problem.shadow_active()) shift[11] = y0[11] - last.y0[11];
-  if (problem.same_dynamics(last.homotopy, problem.homotopy()) && last.ok && last.tau_f == tau_f &&
+  if (problem.same_dynamics(last.homotopy, problem.homotopy()) && last.ok && last.tolerance == problem.precision().finest && last.tau_f == tau_f &&
       last.y0 + shift == y0) {
     for (std::size_t j = 0; j < last.tau.size(); ++j) sample(last.tau[j], last.states[j] + shift);
     return true;
@@ -581,8 +611,11 @@ bool shoot_from_warm_start(Problem& problem, const Eigen::VectorXd& warm, bool w
   if (warm.size() != (with_shadow ? 7 : 6) || !warm.allFinite()) return false;
   problem.set_homotopy({1.0, 1.0, 1.0});
   z = warm;
-  if (with_shadow) return shoot(problem, z, shadowless_jacobian(problem, z)).converged;
-  return shoot(problem, z).converged;
+  // At the finest tolerance from the first flight: a solved transfer's unknowns are within the
+  // goal of the root, or (the shadow's, from another level) next to it.
+  const shooting::Precision precision = problem.precision().at_finest();
+  if (with_shadow) return shoot(problem, z, precision, shadowless_jacobian(problem, z)).converged;
+  return shoot(problem, z, precision).converged;
 }
 
 }  // namespace
@@ -639,7 +672,8 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
       if (!perigee_guess) break;
       z = std::move(perigee_guess).value();
     }
-    const ShootingResult circular = shoot(problem, z);
+    // At the finest tolerance throughout: the guess is the circular start's own optimum.
+    const ShootingResult circular = shoot(problem, z, problem.precision().at_finest());
     ++steps;
     if (!circular.converged) {
       if (!failure) failure = not_converged(problem, "for the circular start", circular.residual);

@@ -328,10 +328,11 @@ class Problem {
 using ShootingResult = shooting::Result;
 
 ShootingResult shoot(Problem& problem, Eigen::VectorXd& z) {
-  auto residual = [&problem](const Eigen::VectorXd& x, Eigen::VectorXd& out) {
+  auto residual = [&problem](const Eigen::VectorXd& x, double, Eigen::VectorXd& out) {
     out = problem.residual(problem.fly(problem.costates_of(x), Problem::final_tau(x)));
   };
-  return shooting::solve(residual, kJacobianStep, z, 1e-13, kMaxEvaluationsPerSolve, kShootingTol,
+  constexpr shooting::Precision kPrecision{kOdeTol, kOdeTol, 1.0, kJacobianStep};
+  return shooting::solve(residual, kPrecision, z, 1e-13, kMaxEvaluationsPerSolve, kShootingTol,
                          [&] { return problem.over_budget(); });
 }
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -36,33 +37,63 @@ void forward_difference_jacobian(const Residual& residual, const Eigen::VectorXd
   }
 }
 
-// The residuals already computed in one solve, by their unknowns (exact equality). Powell's
-// method asks for some again: the Jacobian's base point is the iterate it has just evaluated,
-// and after two unsuccessful steps it recomputes the Jacobian at the same iterate and retries
-// the same steps. Measured on the averaged GTO → GEO solve: 11 of its 50 trajectories were
-// repeats. The residual must be a function of z alone within a solve.
+// How accurately the shooting's flights are integrated. Far from the root a flight need only
+// be accurate to a small fraction of the residual it measures (an inexact Newton method), so
+// the integrator's tolerance follows the smallest residual the solve has reached:
+// per_residual × that residual, within [finest, coarsest], tightening only. The goal is tested
+// at `finest` alone: an iterate within the goal at a coarser tolerance is flown again at it.
+// The Jacobian's forward differences step by `finest_step` × tolerance/finest (relative, see
+// forward_difference_jacobian), so their integration noise stays the same fraction of a column
+// at every tolerance. coarsest = finest is a fixed tolerance.
+struct Precision {
+  double finest = 1e-9;
+  double coarsest = 1e-9;
+  double per_residual = 1e-3;
+  double finest_step = 1e-6;
+  [[nodiscard]] double step_at(double tolerance) const { return finest_step * (tolerance / finest); }
+  // The same at the finest tolerance throughout: for a start already at (or next to) the root.
+  [[nodiscard]] Precision at_finest() const { return {finest, finest, per_residual, finest_step}; }
+};
+
+// The residuals already computed in one solve, by their unknowns and the tolerance they were
+// flown at (exact equality). Powell's method asks for some again: the Jacobian's base point is
+// the iterate it has just evaluated, and after two unsuccessful steps it recomputes the
+// Jacobian at the same iterate and retries the same steps. Measured on the averaged GTO → GEO
+// solve: 11 of its 50 trajectories were repeats.
 class ResidualMemo {
  public:
-  const Eigen::VectorXd* find(const Eigen::VectorXd& z) const {
-    for (const auto& [known_z, known_f] : entries_) {
-      if (known_z.size() == z.size() && known_z == z) return &known_f;
+  const Eigen::VectorXd* find(const Eigen::VectorXd& z, double tolerance) const {
+    for (const Entry& entry : entries_) {
+      if (entry.tolerance == tolerance && entry.z.size() == z.size() && entry.z == z) return &entry.f;
     }
     return nullptr;
   }
-  void add(const Eigen::VectorXd& z, const Eigen::VectorXd& f) {
+  void add(const Eigen::VectorXd& z, double tolerance, const Eigen::VectorXd& f) {
     if (entries_.size() == kCapacity) entries_.erase(entries_.begin());
-    entries_.emplace_back(z, f);
+    entries_.push_back({z, tolerance, f});
   }
 
  private:
+  struct Entry {
+    Eigen::VectorXd z;
+    double tolerance;
+    Eigen::VectorXd f;
+  };
   // A Jacobian's n + 1 points and the steps tried from it, for the n ≤ 8 unknowns here.
   static constexpr std::size_t kCapacity = 24;
-  std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> entries_;
+  std::vector<Entry> entries_;
 };
 
-// Eigen's functor for HybridNonLinearSolver over `residual(z, out)`, n unknowns and n residuals,
-// each distinct z evaluated once. It ends the solve (a negative return, Eigen's "user asked") at
-// the first iterate within `goal`, kept in `reached`, and when `stop()` holds: Eigen's
+// Where a solve's tolerance stands: the current one and the smallest residual so far.
+struct Progress {
+  double tolerance = 0.0;
+  double smallest_residual = std::numeric_limits<double>::infinity();
+};
+
+// Eigen's functor for HybridNonLinearSolver over `residual(z, tolerance, out)`, n unknowns and
+// n residuals, each distinct (z, tolerance) evaluated once. It ends Powell's run (a negative
+// return, Eigen's "user asked") at the first iterate within `goal` at the finest tolerance,
+// kept in `reached`, and when `stop()` holds. Eigen's
 // solveOneStep tries several steps between Jacobians, and would otherwise go on past the goal
 // (measured: four more trajectories per averaged solve, to residuals of 1e-14).
 template <class Residual, class Stop>
@@ -70,7 +101,8 @@ struct Functor {
   using Scalar = double;
   Residual residual;
   int size;
-  double relative_step;
+  Precision precision;
+  Progress* progress;
   ResidualMemo* memo;
   double goal;
   const Stop* stop;
@@ -79,18 +111,28 @@ struct Functor {
   std::function<Eigen::MatrixXd()>* first_jacobian;
   int values() const { return size; }
   void evaluate(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
-    if (const Eigen::VectorXd* known = memo->find(z)) {
+    if (const Eigen::VectorXd* known = memo->find(z, progress->tolerance)) {
       out = *known;
       return;
     }
-    residual(z, out);
-    memo->add(z, out);
+    residual(z, progress->tolerance, out);
+    memo->add(z, progress->tolerance, out);
   }
   int operator()(const Eigen::VectorXd& z, Eigen::VectorXd& out) const {
     evaluate(z, out);
-    if (out.cwiseAbs().maxCoeff() < goal) {
+    double largest = out.cwiseAbs().maxCoeff();
+    if (largest < goal && progress->tolerance > precision.finest) {
+      progress->tolerance = precision.finest;
+      evaluate(z, out);
+      largest = out.cwiseAbs().maxCoeff();
+    }
+    if (largest < goal) {
       *reached = std::pair{z, out};
       return -1;
+    }
+    if (largest < progress->smallest_residual) {
+      progress->smallest_residual = largest;
+      progress->tolerance = std::clamp(precision.per_residual * largest, precision.finest, progress->tolerance);
     }
     return (*stop)() ? -1 : 0;
   }
@@ -101,7 +143,7 @@ struct Functor {
       return 0;
     }
     forward_difference_jacobian([this](const Eigen::VectorXd& x, Eigen::VectorXd& out) { evaluate(x, out); }, z,
-                                relative_step, jac);
+                                precision.step_at(progress->tolerance), jac);
     return 0;
   }
 };
@@ -111,23 +153,26 @@ struct Result {
   double residual = 0.0;  // largest component at the last iterate
 };
 
-// Powell's method on `residual(z, out)` from `z` (updated in place), the Jacobian by forward
-// differences of `relative_step`, until every residual is below `goal`, the method
-// stops (step below `xtol`, `max_evaluations` spent) or `stop()` holds. Stopped at the goal by
-// the functor: the method's own test (the step below xtol) is not reached once integration
-// noise dominates the residual, and it would then spend its whole budget there.
+// Powell's method on `residual(z, tolerance, out)` from `z` (updated in place), the flights'
+// tolerance and the Jacobian's forward differences as `precision` says, until every residual
+// is below `goal` at the finest tolerance, the method stops (step below `xtol`,
+// `max_evaluations` spent) or `stop()` holds. Stopped at the goal by the
+// functor: the method's own test (the step below xtol) is not reached once integration noise
+// dominates the residual, and it would then spend its whole budget there.
 // `first_jacobian`: gives the Jacobian at (or near) z from elsewhere, for the method's first
 // step instead of z.size() differenced residuals, called only if z itself misses the goal;
 // Powell's method then updates it by Broyden steps, and differences again only where those
 // steps fail.
 template <class Residual, class Stop>
-Result solve(const Residual& residual, double relative_step, Eigen::VectorXd& z, double xtol,
+Result solve(const Residual& residual, const Precision& precision, Eigen::VectorXd& z, double xtol,
              int max_evaluations, double goal, const Stop& stop,
              std::function<Eigen::MatrixXd()> first_jacobian = nullptr) {
   ResidualMemo memo;
+  Progress progress;
+  progress.tolerance = precision.coarsest;
   std::optional<std::pair<Eigen::VectorXd, Eigen::VectorXd>> reached;
-  Functor<Residual, Stop> functor{residual, static_cast<int>(z.size()), relative_step, &memo, goal, &stop, &reached,
-                                  &first_jacobian};
+  Functor<Residual, Stop> functor{residual, static_cast<int>(z.size()), precision, &progress, &memo, goal, &stop,
+                                  &reached, &first_jacobian};
   Eigen::HybridNonLinearSolver<Functor<Residual, Stop>> solver(functor);
   solver.parameters.xtol = xtol;
   solver.parameters.maxfev = max_evaluations;

@@ -12,6 +12,9 @@ apsis_add_test(apsis_core_averaged_test SOURCES averaged_test.cpp LIBS apsis::co
 apsis_add_test(apsis_core_minimum_propellant_test SOURCES minimum_propellant_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_minimum_time_test SOURCES minimum_time_test.cpp history_replay.cpp LIBS apsis::core Boost::boost)
 apsis_add_test(apsis_core_indirect_minimum_time_test SOURCES indirect_minimum_time_test.cpp LIBS apsis::core)
+# White-box: the shooting's tolerance schedule in core/src.
+apsis_add_test(apsis_core_shooting_test SOURCES shooting_test.cpp LIBS apsis::core)
+target_include_directories(apsis_core_shooting_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 apsis_add_test(apsis_core_time_scales_test SOURCES time_scales_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_frames_test SOURCES frames_test.cpp LIBS apsis::core)
 apsis_add_test(apsis_core_averaged_dynamics_test SOURCES averaged_dynamics_test.cpp LIBS apsis::core)

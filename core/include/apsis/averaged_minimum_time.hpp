@@ -11,14 +11,16 @@
 // also the minimum-Δv path at any specific impulse (the dynamics in the variable s = ∫ f dt do
 // not depend on f), so the Δv of a two-body transfer is independent of the thrust level and Isp.
 //
-// Cost (bench/averaged_bench.cpp): two-body solves take 1e3–1.5e4 averaged right-hand sides
-// (3–75 ms). With the shadow (averaged_dynamics.hpp: conical, the thrust following the Sun's
+// Cost (bench/averaged_bench.cpp): two-body solves take 4e2 to ~1e4 averaged right-hand sides
+// (the bench's GTO 2,619 in 14–18 ms; the 270 starts of BM_StartGrid 7,100 on average). With
+// the shadow (averaged_dynamics.hpp: conical, the thrust following the Sun's
 // visible fraction through the penumbra) the steps still shrink near every eclipse season's
 // end (the lit fraction goes as the square root of the umbra's depth there, smoothed over the
 // penumbra's width) and to ~1e-6 of the transfer where the umbra or the penumbra first touches
 // the orbit, and each right-hand side costs ~2 times a shadowless one: the bench's GTO at
-// 1.5e-4 N/kg with shadow and J2 (162 days) takes 16,955 right-hand sides, 0.17 s, the shadow's
-// first Jacobian differenced on the shadowless problem.
+// 1.5e-4 N/kg with shadow and J2 (162 days) takes 9,109 right-hand sides, 85–107 ms, the shadow's
+// first Jacobian differenced on the shadowless problem, the flights far from the root
+// integrated coarsely (shooting.hpp, Precision).
 
 #include <Eigen/Core>
 #include <optional>
@@ -46,7 +48,7 @@ struct AveragedTransferOptions {
   bool j2 = false;
   int quadrature_nodes = kDefaultQuadratureNodes;
   // Work budget in averaged right-hand sides (~10 µs each); beyond it the solve stops with
-  // kBudgetExceeded. Two-body solves take ~1e3–1.5e4, with shadow ~2.5e4 from a GTO (bench).
+  // kBudgetExceeded. Two-body solves take 4e2 to ~1e4, with shadow ~1e4 from a GTO (bench).
   long max_rhs_evaluations = 2'000'000;
   // The shooting unknowns of a solved transfer (AveragedTransfer::shooting_unknowns) to start
   // from instead of the continuation from the circular optimum. Without shadow and J2 the
