@@ -3,8 +3,8 @@
 //
 // Why automatic differentiation: the costate equation λ̇ = −∂H̄/∂x must be the derivative of
 // the same quadrature that gives the state rates, or the shooting converges to a point that is
-// not a stationary point of the discretized problem. Forward mode with five derivative slots
-// (Eigen's AutoDiffScalar) through the node formulas gives it with the nodes held fixed. The
+// not a stationary point of the discretized problem. Forward mode (Eigen's AutoDiffScalar: h and k
+// through the node formulas, a, p and q in closed form) gives it with the nodes held fixed. The
 // nodes move with the shadow's boundaries, but the thrust is continuous across them (ν is 1 on
 // the penumbra's surface and 0 on the umbra's), so the Leibniz boundary terms of adjacent arcs
 // cancel and the fixed-node derivative is the quadrature's own to its accuracy: against central
@@ -30,6 +30,8 @@ namespace apsis {
 namespace {
 
 using Ad = Eigen::AutoDiffScalar<Eigen::Matrix<double, 5, 1>>;
+// Derivatives in h and k only (optimal_averaged_rates).
+using AdEccentricity = Eigen::AutoDiffScalar<Eigen::Vector2d>;
 
 double value_of(double x) { return x; }
 double value_of(const Ad& x) { return x.value(); }
@@ -46,6 +48,13 @@ Slow<Ad> seeded(const Equinoctial& el) {
   using D = Eigen::Matrix<double, 5, 1>;
   return {Ad(el.a_km, D::Unit(0)), Ad(el.h, D::Unit(1)), Ad(el.k, D::Unit(2)),
           Ad(el.p, D::Unit(3)), Ad(el.q, D::Unit(4))};
+}
+
+// h and k as the independent variables, a, p and q constants.
+Slow<AdEccentricity> seeded_eccentricity(const Equinoctial& el) {
+  using D = Eigen::Vector2d;
+  return {AdEccentricity(el.a_km, D::Zero()), AdEccentricity(el.h, D::Unit(0)), AdEccentricity(el.k, D::Unit(1)),
+          AdEccentricity(el.p, D::Zero()), AdEccentricity(el.q, D::Zero())};
 }
 
 // Geometry at eccentric longitude F (Broucke & Cefola): position (x, y) in the f–g plane.
@@ -655,36 +664,74 @@ AveragedRates finish_rates(const Equinoctial& el, double thrust_accel_kmps2,
 OptimalAveragedRates optimal_averaged_rates(const Equinoctial& el, const SlowVector& costates,
                                             double thrust_accel_kmps2,
                                             const AveragingOptions& options) {
-  using std::sqrt;
+  // The nodes' geometry depends on a, p and q in closed form (below), so forward mode carries
+  // only h and k through it; a penumbral node's weight ν depends on all five elements and
+  // carries them all (for_each_node). Measured against five slots throughout, instructions
+  // counted by valgrind (cachegrind) over bench/averaged_bench.cpp's solves: GTO two-body
+  // 241.7M → 166.8M (2,619 right-hand sides both), with shadow and J2 1.297G → 0.955G.
   const Slow<Ad> s = seeded(el);
-  Ad primer(0.0, Eigen::Matrix<double, 5, 1>::Zero());
-  Ad lit(0.0, Eigen::Matrix<double, 5, 1>::Zero());
+  const Slow<AdEccentricity> se = seeded_eccentricity(el);
+  double primer = 0.0;
+  SlowVector primer_gradient = SlowVector::Zero();
+  double lit = 0.0;
+  SlowVector lit_gradient = SlowVector::Zero();
   OptimalAveragedRates out;
   for_each_node(s, options, &costates, [&](double f_ecc, const auto& w) {
-    const NodeTerms<Ad> t = node_terms(s, f_ecc);
-    const Eigen::Matrix<Ad, 5, 3> b = rtn_rows(s, t);
-    std::array<Ad, 3> v;
-    for (int c = 0; c < 3; ++c) {
-      v[c] = b(0, c) * costates(0);
-      for (int i = 1; i < 5; ++i) v[c] += b(i, c) * costates(i);
-    }
-    const Ad norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    const Ad weight = w * t.r_over_a;
-    lit += weight;
-    if (!(norm.value() > 0.0)) return;
-    primer += weight * norm;
-    const double scale = weight.value() / norm.value();
+    const NodeTerms<AdEccentricity> t = node_terms(se, f_ecc);
+    const Eigen::Matrix<AdEccentricity, 5, 3> b = rtn_rows(se, t);
+    Eigen::Matrix<double, 5, 3> b_value;
     for (int i = 0; i < 5; ++i) {
-      out.elements_per_s(i) +=
-          scale * (b(i, 0).value() * v[0].value() + b(i, 1).value() * v[1].value() +
-                   b(i, 2).value() * v[2].value());
+      for (int c = 0; c < 3; ++c) b_value(i, c) = b(i, c).value();
     }
+    // v = Bᵀλ and dv/d(a, h, k, p, q). At fixed F, h, k: B's row a goes as a^(3/2), its other
+    // rows as a^(1/2) (√p and a²/h_ang), and only the normal column depends on p and q: through
+    // (q sin L − p cos L)/w in the rows h, k and 1 + p² + q² in the rows p, q.
+    const Eigen::Vector3d v = b_value.transpose() * costates;
+    Eigen::Matrix<double, 3, 5> dv = Eigen::Matrix<double, 3, 5>::Zero();
+    for (int c = 0; c < 3; ++c) {
+      Eigen::Vector2d d_hk = Eigen::Vector2d::Zero();
+      for (int i = 0; i < 5; ++i) d_hk += b(i, c).derivatives() * costates(i);
+      dv(c, 1) = d_hk(0);
+      dv(c, 2) = d_hk(1);
+      double d_a = 1.5 * b_value(0, c) * costates(0);
+      for (int i = 1; i < 5; ++i) d_a += 0.5 * b_value(i, c) * costates(i);
+      dv(c, 0) = d_a / el.a_km;
+    }
+    const double cos_l = t.cos_l.value();
+    const double sin_l = t.sin_l.value();
+    const double sq_over_w = std::sqrt(el.a_km * t.one_minus_e2.value() / kMuEarthKm3PerS2) /
+                             (1.0 + el.k * cos_l + el.h * sin_l);
+    dv(2, 3) = sq_over_w * (-el.k * cos_l * costates(1) + el.h * cos_l * costates(2) +
+                            el.p * (sin_l * costates(3) + cos_l * costates(4)));
+    dv(2, 4) = sq_over_w * (el.k * sin_l * costates(1) - el.h * sin_l * costates(2) +
+                            el.q * (sin_l * costates(3) + cos_l * costates(4)));
+    // The node's weight w·(r/a): r/a depends on h and k; a penumbral w on all five.
+    SlowVector ratio_gradient = SlowVector::Zero();
+    ratio_gradient(1) = t.r_over_a.derivatives()(0);
+    ratio_gradient(2) = t.r_over_a.derivatives()(1);
+    const double ratio = t.r_over_a.value();
+    double weight = 0.0;
+    SlowVector weight_gradient;
+    if constexpr (std::is_same_v<std::decay_t<decltype(w)>, double>) {
+      weight = w * ratio;
+      weight_gradient = w * ratio_gradient;
+    } else {
+      weight = w.value() * ratio;
+      weight_gradient = w.value() * ratio_gradient + ratio * w.derivatives();
+    }
+    lit += weight;
+    lit_gradient += weight_gradient;
+    const double norm = v.norm();
+    if (!(norm > 0.0)) return;
+    primer += weight * norm;
+    primer_gradient += norm * weight_gradient + (weight / norm) * (dv.transpose() * v);
+    out.elements_per_s += (weight / norm) * (b_value * v);
   });
   out.elements_per_s *= thrust_accel_kmps2;
-  out.primer = primer.value();
-  out.hamiltonian_gradient = thrust_accel_kmps2 * primer.derivatives();
-  out.lit_fraction = lit.value();
-  out.lit_fraction_gradient = lit.derivatives();
+  out.primer = primer;
+  out.hamiltonian_gradient = thrust_accel_kmps2 * primer_gradient;
+  out.lit_fraction = lit;
+  out.lit_fraction_gradient = lit_gradient;
   if (options.j2) {
     const std::array<Ad, 5> drift = j2_rates(s, kJ2Earth * options.j2_scale);
     for (int i = 0; i < 5; ++i) {

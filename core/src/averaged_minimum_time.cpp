@@ -86,7 +86,9 @@ constexpr double kShadowShootingTol = 1e-6;
 // to guide Powell's method. Measured over BM_ShadowedSolves (48 solves): with 1e-6 and 1e-3 as
 // two-body, 11 failed (the shadow's continuation stalled at residuals of 3e-6 to 4e-5, mostly at
 // 3e-5 N/kg); with 1e-8 and 1e-3, 4; with these, the same 2 as at a fixed 1e-9 (LEO at 3e-5
-// N/kg with J2), 779k right-hand sides instead of 1.26M, 47 s instead of 60.
+// N/kg with J2), 695k right-hand sides instead of 1.26M. LEO at 1e-4 N/kg with J2 from August
+// sits at its noise floor: with the quadrature's derivatives in five AD slots it stalled at
+// 1.1e-6 against the goal of 1e-6; with two (averaged_dynamics.cpp) it converges.
 constexpr double kShadowCoarsestOdeTol = 1e-7;
 constexpr double kShadowTolerancePerResidual = 1e-4;
 constexpr int kMaxTrajectoriesPerSolve = 60;
