@@ -10,10 +10,12 @@
 #include <grpcpp/server_builder.h>
 #include <grpcpp/support/server_interceptor.h>
 
+#include <algorithm>
 #include <fstream>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include <google/protobuf/descriptor.h>
 
@@ -23,6 +25,15 @@
 
 namespace apsis::server {
 namespace {
+
+// After a drain, how long the connections are kept open (within the grace) before shutdown
+// returns and the process may exit. A call that finished in the drain has handed its last
+// frames to the transport, not had them read by its client, and closing the connection with
+// the client's own frames unread resets it: measured in deploy/container-test.sh's drain, a
+// sweep whose OK status was sent 4 ms before the server exited reached its client as UNAVAILABLE
+// ("Broken pipe") after 2 of its 64 rows. Clients read the rest, and close the connections the
+// server's GOAWAY asked them to, in milliseconds.
+constexpr std::chrono::milliseconds kDrainLinger{500};
 
 void install_global_plugins() {
   static std::once_flag once;
@@ -370,7 +381,9 @@ void ApsisServer::shutdown(std::chrono::milliseconds grace) {
   if (shut_down_ || server_ == nullptr) return;
   shut_down_ = true;
   if (auto* health = server_->GetHealthCheckService()) health->SetServingStatus(false);
-  server_->Shutdown(std::chrono::system_clock::now() + grace);
+  const auto deadline = std::chrono::system_clock::now() + grace;
+  server_->Shutdown(deadline);
+  std::this_thread::sleep_until(std::min(deadline, std::chrono::system_clock::now() + kDrainLinger));
 }
 
 void ApsisServer::wait() {

@@ -80,7 +80,9 @@ class ApsisServer {
   double busy_rejections() const { return call_metrics_->rejected_total(); }
 
   // Health NOT_SERVING, refuse new calls, let calls in flight finish for up to `grace`, then
-  // cancel what is left. Thread-safe, idempotent; returns when the server has stopped.
+  // cancel what is left. Thread-safe, idempotent; returns when the server has stopped and, where
+  // the calls finished within the grace, up to half a second later (still within it): the
+  // connections stay open while clients read their calls' last frames (server.cpp).
   void shutdown(std::chrono::milliseconds grace);
   // Blocks until the server has shut down.
   void wait();
