@@ -516,8 +516,8 @@ bool fly_or_reuse(Problem& problem, const State& y0, double tau_f, Sample&& samp
   const Problem::Samples& last = problem.last_flight();
   State shift = State::Zero();
   if (!problem.shadow_active()) shift[11] = y0[11] - last.y0[11];
-  if (problem.same_dynamics(last.homotopy, problem.homotopy()) && last.ok && last.tolerance == problem.precision().finest && last.tau_f == tau_f &&
-      last.y0 + shift == y0) {
+  if (problem.same_dynamics(last.homotopy, problem.homotopy()) && last.ok &&
+      last.tolerance == problem.precision().finest && last.tau_f == tau_f && last.y0 + shift == y0) {
     for (std::size_t j = 0; j < last.tau.size(); ++j) sample(last.tau[j], last.states[j] + shift);
     return true;
   }

@@ -331,6 +331,10 @@ ShootingResult shoot(Problem& problem, Eigen::VectorXd& z) {
   auto residual = [&problem](const Eigen::VectorXd& x, double, Eigen::VectorXd& out) {
     out = problem.residual(problem.fly(problem.costates_of(x), Problem::final_tau(x)));
   };
+  // Every flight at kOdeTol. Coarse flights far from the root (shooting::Precision, as the
+  // averaged solver has them) made 0.1 N/kg 5.7 times faster to the same extremal, but from the
+  // averaged optimum at 2e-3 to 7e-3 N/kg (~100 revolutions, the error there ~1000 times the
+  // tolerance) every shot stalled at 1e-5 to 2e-4, where these converge in 20–31 flights.
   constexpr shooting::Precision kPrecision{kOdeTol, kOdeTol, 1.0, kJacobianStep};
   return shooting::solve(residual, kPrecision, z, 1e-13, kMaxEvaluationsPerSolve, kShootingTol,
                          [&] { return problem.over_budget(); });

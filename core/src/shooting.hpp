@@ -2,8 +2,9 @@
 
 // What the indirect solvers (averaged_minimum_time.cpp, indirect_minimum_time.cpp) share:
 // Powell's hybrid method (Eigen's HybridNonLinearSolver, its Broyden update corrected in
-// hybrid_nonlinear_solver.hpp) on shooting residuals, with a forward-difference Jacobian,
-// stepped to a residual goal; and the cubic Hermite interpolation of their solutions' samples.
+// hybrid_nonlinear_solver.hpp) on shooting residuals, with a forward-difference Jacobian and the
+// flights' integration tolerance (Precision), stepped to a residual goal; and the cubic Hermite
+// interpolation of their solutions' samples.
 
 #include <Eigen/Core>
 #include <algorithm>
