@@ -31,8 +31,8 @@ namespace {
 // frames to the transport, not had them read by its client, and closing the connection with
 // the client's own frames unread resets it: measured in deploy/container-test.sh's drain, a
 // sweep whose OK status was sent 4 ms before the server exited reached its client as UNAVAILABLE
-// ("Broken pipe") after 2 of its 64 rows. Clients read the rest, and close the connections the
-// server's GOAWAY asked them to, in milliseconds.
+// ("Broken pipe") after 2 of its 64 rows; with this linger the same step received all 64 (the
+// server stopped 502 ms after the sweep's OK). Not reproduced on demand: the race is rare.
 constexpr std::chrono::milliseconds kDrainLinger{500};
 
 void install_global_plugins() {
