@@ -30,6 +30,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -116,6 +117,8 @@ struct Homotopy {
   double j2_scale = 0.0;
   double shadow_scale = 0.0;
   EccentricityPath eccentricity_path = EccentricityPath::kAboutSemiMajorAxis;
+  // The start's inclination while it is continued in (solve_averaged_minimum_time's last path).
+  std::optional<double> inclination_deg;
 };
 
 class Problem {
@@ -166,7 +169,7 @@ class Problem {
     }
     const double raan = start_.raan_deg * kRadPerDeg;
     const double varpi = raan + start_.argument_of_perigee_deg * kRadPerDeg;
-    const double rho = std::tan(0.5 * start_.inclination_deg * kRadPerDeg);
+    const double rho = std::tan(0.5 * homotopy_.inclination_deg.value_or(start_.inclination_deg) * kRadPerDeg);
     return {a, e * std::sin(varpi), e * std::cos(varpi), rho * std::sin(raan), rho * std::cos(raan), 0.0};
   }
 
@@ -611,7 +614,11 @@ namespace {
 bool shoot_from_warm_start(Problem& problem, const Eigen::VectorXd& warm, bool with_shadow,
                            Unknowns& z) {
   if (warm.size() != (with_shadow ? 7 : 6) || !warm.allFinite()) return false;
-  problem.set_homotopy({1.0, 1.0, 1.0});
+  Homotopy full;
+  full.eccentricity_scale = 1.0;
+  full.j2_scale = 1.0;
+  full.shadow_scale = 1.0;
+  problem.set_homotopy(full);
   z = warm;
   // At the finest tolerance from the first flight: a solved transfer's unknowns are within the
   // goal of the root, or (the shadow's, from another level) next to it.
@@ -688,15 +695,43 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
                               residual);
     }
   }
+  if (reached) {
+    homotopy.eccentricity_scale = 1.0;
+    problem.set_homotopy(homotopy);
+    if (options.j2 && homotopy.j2_scale < 1.0 &&
+        !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.j2_scale = s; }, steps, residual)) {
+      reached = false;
+      failure = not_converged(
+          problem, "in the continuation on J2 (reached " + format_number(homotopy.j2_scale) + " of it)", residual);
+    }
+  }
+  // Last, from the same start at half its inclination (J2 on, if asked), continued in the
+  // inclination. Measured over BM_StartGrid: of its 8 failures, the 6 10,000 × 35,786 km starts
+  // at 51.6° and 63.4° (stalled in e's continuation on both paths) now solve, in ~500k
+  // right-hand sides each, most of it spent on the paths that failed first; the 250 and
+  // 1,000 km perigees at 51.6°, ω = 90°, with J2 (stalled in J2's) still fail.
+  if (!reached && !problem.over_budget() && start.inclination_deg > 0.0) {
+    const double low_deg = 0.5 * start.inclination_deg;
+    homotopy = Homotopy{};
+    homotopy.j2_scale = options.j2 ? 1.0 : 0.0;
+    homotopy.inclination_deg = low_deg;
+    problem.set_homotopy(homotopy);
+    EllipticalStartOrbit low = start;
+    low.inclination_deg = low_deg;
+    if (auto low_guess = circular_guess(problem, low, options)) {
+      z = std::move(low_guess).value();
+      reached = (e_start == 0.0 || eccentricity_continuation()) &&
+                continue_to_one(
+                    problem, z, homotopy,
+                    [&](Homotopy& h, double s) { h.inclination_deg = low_deg + s * (start.inclination_deg - low_deg); },
+                    steps, residual);
+    }
+  }
   if (!reached) return failure ? *failure : over_budget(problem);
   homotopy.eccentricity_scale = 1.0;
-  problem.set_homotopy(homotopy);
-  if (options.j2 && homotopy.j2_scale < 1.0 && !continue_to_one(problem, z, homotopy, [](Homotopy& h, double s) { h.j2_scale = s; },
-                                     steps, residual)) {
-    return not_converged(problem, "in the continuation on J2 (reached " + format_number(homotopy.j2_scale) + " of it)",
-                         residual);
-  }
   homotopy.j2_scale = 1.0;
+  homotopy.inclination_deg.reset();
+  problem.set_homotopy(homotopy);
 
   if (options.earth_shadow) {
     // λ_η(0) that makes λ_η(τ_f) = 0 on the shadowless solution.

@@ -156,6 +156,28 @@ TEST(AveragedMinimumTime, CoplanarStartsConvergeRaisingAndLowering) {
   EXPECT_LT(coplanar.delta_v_mps, solve_or_fail(high, options).delta_v_mps);
 }
 
+// From 10,000 × 35,786 km altitude at 51.6° with the perigee at the ascending node (ω = 0), the
+// continuation in e stalls on both of its paths (at e = 0.20 of 0.44); the solver then solves the
+// start at half the inclination and continues in the inclination. The oracle is the start's
+// mirror image in the equator, ω = 180° (and the node turned by 180°, which two-body dynamics and
+// GEO ignore): the same transfer, which the continuation in e solves directly.
+TEST(AveragedMinimumTime, HighInclinationStartContinuesInInclination) {
+  AveragedTransferOptions options;
+  options.target_radius_km = kGeoRadiusKm;
+  const EllipticalStartOrbit ascending{kRe + 10000.0, kRe + 35786.0, 51.6, 40.0, 0.0};
+  EllipticalStartOrbit descending = ascending;
+  descending.argument_of_perigee_deg = 180.0;
+  const AveragedTransfer a = solve_or_fail(ascending, options);
+  const AveragedTransfer b = solve_or_fail(descending, options);
+  expect_on_target(a, kGeoRadiusKm);
+  // Each Δv is the integral of the thrust over τ_f, which the shooting fixes to its goal
+  // (kShootingTol, 1e-8 of the target's a, e and i) and the flight to its tolerance (1e-9 per
+  // step, over the transfer's steps): 1e-6 of the Δv bounds both with room.
+  constexpr double kSameTransferRelTol = 1e-6;
+  EXPECT_NEAR(a.delta_v_mps, b.delta_v_mps, kSameTransferRelTol * b.delta_v_mps);
+  EXPECT_NEAR(a.time_s, b.time_s, kSameTransferRelTol * b.time_s);
+}
+
 // Without shadow and J2 the Δv does not depend on the thrust level or the mass flow (the
 // dynamics in s = ∫ f dt do not contain f), and with mass flow Δv = g0 Isp ln(m0/mf) equals the
 // integral of f; the time does depend on both.

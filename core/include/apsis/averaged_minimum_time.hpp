@@ -11,6 +11,10 @@
 // also the minimum-Δv path at any specific impulse (the dynamics in the variable s = ∫ f dt do
 // not depend on f), so the Δv of a two-body transfer is independent of the thrust level and Isp.
 //
+// Continuation (solve_averaged_minimum_time): from the circular optimum at the start's a and
+// inclination, in e (about a, then from the perigee's circle), then J2, then the shadow; where
+// e's or J2's fails, from the start at half its inclination, continued in the inclination.
+//
 // Cost (bench/averaged_bench.cpp): two-body solves take 4e2 to ~1e4 averaged right-hand sides
 // (the bench's GTO 2,619 in 14–18 ms; the 270 starts of BM_StartGrid 7,100 on average). With
 // the shadow (averaged_dynamics.hpp: conical, the thrust following the Sun's
