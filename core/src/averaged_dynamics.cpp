@@ -265,40 +265,55 @@ TrigQuadratic shadow_polynomial(const Slow<double>& s, const Vector3& sun, const
   return out;
 }
 
-// Roots in [0, 2π) of S. With z = e^{iF}, z² S is a quartic in z; its roots on the unit circle
-// are the real roots. Each is polished by Newton on S itself, so a root's accuracy does not
-// depend on the eigenvalue solver's.
+// Roots in [0, 2π) of S. With F = F0 + 2 atan t, (1 + t²)² S is a real quartic in t whose real
+// roots are S's, but for a root at F0 + π (t = ∞): its leading coefficient is S(F0 + π), so F0
+// is the point of the eight multiples of π/4 opposite the largest |S| among them (S, of degree
+// 2, vanishes at no more than four, and its coefficients are recovered from the eight, so that
+// |S| is of the order of S's scale). The quartic's roots are the eigenvalues of its real
+// companion matrix (Eigen's real Schur form). It replaced the complex quartic in z = e^{iF},
+// whose leading coefficient vanishes for a circular orbit with the Sun normal to it (a branch of
+// its own): over bench/averaged_bench.cpp's GTO with shadow and J2, 11 % fewer instructions per
+// right-hand side (cachegrind). Each root is polished by Newton on S itself, so a root's
+// accuracy does not depend on the eigenvalue solver's.
 std::vector<double> trig_quadratic_roots(const TrigQuadratic& poly) {
   const double c0 = poly.c0;
   const std::array<double, 3>& ac = poly.ac;
   const std::array<double, 3>& bc = poly.bc;
-  using C = std::complex<double>;
   const double scale = std::abs(c0) + std::hypot(ac[1], bc[1]) + std::hypot(ac[2], bc[2]);
-  std::vector<double> guesses;
-  const double lead = std::hypot(ac[2], bc[2]);
-  // Below this the quartic's leading coefficient is noise and the companion matrix's roots are
-  // meaningless; the polynomial is then of degree 1 (a circular orbit with the Sun normal to it).
-  constexpr double kDegenerateLead = 1e-13;
-  if (lead > kDegenerateLead * scale) {
-    // Monic: z⁴ + c3 z³ + c2 z² + c1 z + c0.
-    const C c4 = 0.5 * C(ac[2], -bc[2]);
-    const std::array<C, 4> coeff{0.5 * C(ac[2], bc[2]) / c4, 0.5 * C(ac[1], bc[1]) / c4, C(c0) / c4,
-                                 0.5 * C(ac[1], -bc[1]) / c4};
-    Eigen::Matrix4cd companion = Eigen::Matrix4cd::Zero();
-    for (int i = 1; i < 4; ++i) companion(i, i - 1) = 1.0;
-    for (int i = 0; i < 4; ++i) companion(i, 3) = -coeff[i];
-    const Eigen::ComplexEigenSolver<Eigen::Matrix4cd> solver(companion, false);
-    for (int i = 0; i < 4; ++i) {
-      const C z = solver.eigenvalues()(i);
-      // A near-double root (a grazing arc) can sit off the circle by ~√ε; Newton decides.
-      if (std::abs(std::abs(z) - 1.0) < 1e-3) guesses.push_back(std::arg(z));
+  int largest_at = 0;  // in steps of π/4
+  double largest = -1.0;
+  for (int j = 0; j < 8; ++j) {
+    const double value = std::abs(poly(kPi / 4.0 * j));
+    if (value > largest) {
+      largest = value;
+      largest_at = j;
     }
-  } else {
-    const double amp = std::hypot(ac[1], bc[1]);
-    if (amp > std::abs(c0)) {
-      const double phase = std::atan2(bc[1], ac[1]);
-      const double half = std::acos(-c0 / amp);
-      guesses = {phase - half, phase + half};
+  }
+  const double f0 = kPi / 4.0 * ((largest_at + 4) % 8);
+  // S's coefficients in G = F − F0.
+  const double c1 = std::cos(f0);
+  const double s1 = std::sin(f0);
+  const double c2 = std::cos(2.0 * f0);
+  const double s2 = std::sin(2.0 * f0);
+  const double a1 = ac[1] * c1 + bc[1] * s1;
+  const double b1 = bc[1] * c1 - ac[1] * s1;
+  const double a2 = ac[2] * c2 + bc[2] * s2;
+  const double b2 = bc[2] * c2 - ac[2] * s2;
+  // (1 + t²)² S = q4 t⁴ + q3 t³ + q2 t² + q1 t + q0, from cos G = (1 − t²)/(1 + t²),
+  // sin G = 2t/(1 + t²), cos 2G = (1 − 6t² + t⁴)/(1 + t²)², sin 2G = 4t(1 − t²)/(1 + t²)².
+  const double q4 = c0 - a1 + a2;
+  const std::array<double, 4> q{c0 + a1 + a2, 2.0 * b1 + 4.0 * b2, 2.0 * c0 - 6.0 * a2, 2.0 * b1 - 4.0 * b2};
+  std::vector<double> guesses;
+  if (q4 != 0.0) {
+    Eigen::Matrix4d companion = Eigen::Matrix4d::Zero();
+    for (int i = 1; i < 4; ++i) companion(i, i - 1) = 1.0;
+    for (int i = 0; i < 4; ++i) companion(i, 3) = -q[i] / q4;
+    const Eigen::EigenSolver<Eigen::Matrix4d> solver(companion, false);
+    for (int i = 0; i < 4; ++i) {
+      const std::complex<double> t = solver.eigenvalues()(i);
+      // Im F = atanh(2 Im t/(1 + |t|²)). A near-double root (a grazing arc) can sit off the
+      // real axis by ~√ε; Newton decides.
+      if (std::abs(2.0 * t.imag()) < 1e-3 * (1.0 + std::norm(t))) guesses.push_back(f0 + 2.0 * std::atan(t.real()));
     }
   }
   auto eval = [&](double f) {

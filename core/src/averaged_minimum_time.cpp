@@ -92,6 +92,16 @@ constexpr double kShadowShootingTol = 1e-6;
 // 1.1e-6 against the goal of 1e-6; with two (averaged_dynamics.cpp) it converges.
 constexpr double kShadowCoarsestOdeTol = 1e-7;
 constexpr double kShadowTolerancePerResidual = 1e-4;
+// For the same reason the shadow's forward differences step 1e4 times the tolerance, not 1e3
+// (1e-5 at kOdeTol). The shadow's first Jacobian is differenced on the shadowless problem
+// (shadowless_jacobian), so this step matters only where Powell's method differences a new
+// one, after its Broyden updates stall. Measured: LEO 7000 km at 1e-4 N/kg with J2 from
+// 2021-08-15 sits at its noise floor; after the shadow's roots came from a real quartic
+// (averaged_dynamics.cpp: the same roots, the rates changed in their last bits) it stalled in
+// the shadow's continuation at residuals of 1e-5 to 1e-4 with steps of 1e-6, and with this it
+// converges at the continuation's first step, in 55k right-hand sides. Over BM_ShadowedSolves
+// the same 46 of 48 solve as before both changes, in 689.6k right-hand sides (694.8k).
+constexpr double kShadowJacobianStep = 1e-5;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure
 // only halves it), smallest step, growth after a success.
@@ -137,7 +147,7 @@ class Problem {
   // The flights' integration: the shooting's precision for the current homotopy, and the
   // tolerance the shooting has set for the flights from now on (its finest when none).
   [[nodiscard]] shooting::Precision precision() const {
-    if (shadow_active()) return {kOdeTol, kShadowCoarsestOdeTol, kShadowTolerancePerResidual, kJacobianStep};
+    if (shadow_active()) return {kOdeTol, kShadowCoarsestOdeTol, kShadowTolerancePerResidual, kShadowJacobianStep};
     return {kOdeTol, kCoarsestOdeTol, kTolerancePerResidual, kJacobianStep};
   }
   void set_tolerance(std::optional<double> tolerance) { tolerance_ = tolerance; }

@@ -270,6 +270,33 @@ TEST(AveragedDynamics, EclipseFractionMatchesAGeometricSample) {
   }
 }
 
+// A circular orbit of radius r with the Sun at β from its plane is in a cylinder of radius R
+// over the arc |L − L_antisun| < θ, cos θ = √(r² − R²)/(r cos β), while √(r² − R²) < r cos β
+// (Vallado §5.3). The boundaries are roots of a degree-2 trigonometric polynomial whose cos 2F
+// and sin 2F terms vanish with cos β: the Sun normal to the orbit, and β just inside and just
+// outside the critical angle, where the two roots merge.
+TEST(AveragedDynamics, CylinderShadowOfACircularOrbitMatchesTheClosedForm) {
+  constexpr double kArcTolerance = 1e-10;  // rad: the roots are polished by Newton on S itself
+  for (const double radius_km : {7000.0, 42164.0}) {
+    const Equinoctial el = orbit(radius_km, radius_km, 0.0, 0.0, 0.0);
+    const double critical = std::acos(std::sqrt(radius_km * radius_km - kEarthEquatorialRadiusKm * kEarthEquatorialRadiusKm) / radius_km);
+    for (const double beta : {0.0, 0.3 * critical, critical - 1e-4, critical + 1e-4, 0.5 * kPi}) {
+      const Vector3 sun(std::cos(beta), 0.0, std::sin(beta));
+      const std::vector<LongitudeArc> arcs = shadow_arcs(el, sun, kEarthEquatorialRadiusKm);
+      double length = 0.0;
+      for (const LongitudeArc& arc : arcs) length += arc.end_rad - arc.begin_rad;
+      const double cos_theta =
+          std::sqrt(radius_km * radius_km - kEarthEquatorialRadiusKm * kEarthEquatorialRadiusKm) / (radius_km * std::cos(beta));
+      const double expected = cos_theta < 1.0 ? 2.0 * std::acos(cos_theta) : 0.0;
+      EXPECT_NEAR(length, expected, kArcTolerance) << radius_km << " km, beta " << beta * kDegPerRad << " deg";
+      EXPECT_LE(arcs.size(), 1U);
+      for (const LongitudeArc& arc : arcs) {
+        EXPECT_NEAR(std::remainder(0.5 * (arc.begin_rad + arc.end_rad) - kPi, kTwoPi), 0.0, kArcTolerance);
+      }
+    }
+  }
+}
+
 // The shadow's onset at an eclipse season's edge: a GEO orbit, the Sun's declination φ lowered
 // through the angle φ0 where the orbit first grazes the penumbra, dips into it by
 // δ ≈ r cos φ0 (φ0 − φ). The thrust lost grows as δ² (the chord through the penumbra as √δ,
