@@ -3,11 +3,16 @@
 // Cases: LEO 7000 km / 28.5° → GEO at 1e-4 N/kg (two-body), GTO 250 × 35786 km / 6° → GEO at
 // 1.5e-4 N/kg two-body, and with shadow (epoch 2017-06-08) and J2. Goal (issue 9): under 100 ms each.
 // And a 64-level electric sweep through plan_transfer (BM_ElectricSweep64Levels). The other
-// strategies at 1e-4 N/kg: strategy_bench.
+// strategies at 1e-4 N/kg: strategy_bench. BM_OptimalAveragedRates: one averaged right-hand
+// side (optimal_averaged_rates) of that GTO, lit and in an eclipse season: the cost per
+// evaluation, which a solve's count of them (its Powell path) does not move.
 // Run: build/bench/apsis_averaged_bench
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 
+
+#include "apsis/averaged_dynamics.hpp"
 #include "apsis/averaged_minimum_time.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/transfer.hpp"
@@ -60,6 +65,35 @@ void BM_AveragedMinimumTime(benchmark::State& state) {
   state.counters["trajectories"] = trajectories;
 }
 BENCHMARK(BM_AveragedMinimumTime)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+
+// The GTO above (perigee 250 km, apogee 35,786 km altitude, 6°, ω = 180°, Ω = 0) under
+// costates with in-plane and normal parts (raising a, turning the apse line, lowering i: every
+// panel cut of the quadrature is used), two-body (range 0) or with shadow and J2 (range 1) at
+// the Sun of 2017-03-20, the equinox, when the apse line lies across the shadow.
+void BM_OptimalAveragedRates(benchmark::State& state) {
+  const bool shadow = state.range(0) == 1;
+  const double rp = kRe + 250.0;
+  const double ra = kRe + 35786.0;
+  const double e = (ra - rp) / (ra + rp);
+  const double varpi = apsis::kPi;
+  const double rho = std::tan(0.5 * 6.0 * apsis::kRadPerDeg);
+  const apsis::Equinoctial el{0.5 * (rp + ra), e * std::sin(varpi), e * std::cos(varpi), 0.0, rho, 0.0};
+  apsis::SlowVector costates;
+  costates << 0.55 / 42164.0, 0.1, 0.6, 0.0, -0.55;
+  apsis::AveragingOptions options;
+  options.earth_shadow = shadow;
+  options.j2 = shadow;
+  options.sun_direction = apsis::sun_direction_eme2000(apsis::days_since_j2000(2017, 3, 20, 0, 0, 0.0));
+  state.SetLabel(shadow ? "GTO in an eclipse season, shadow + J2" : "GTO, two-body");
+  double lit = 0.0;
+  for (auto _ : state) {
+    const apsis::OptimalAveragedRates rates = apsis::optimal_averaged_rates(el, costates, 1.5e-7, options);
+    lit = rates.lit_fraction;
+    benchmark::DoNotOptimize(rates);
+  }
+  state.counters["lit_fraction"] = lit;
+}
+BENCHMARK(BM_OptimalAveragedRates)->DenseRange(0, 1)->Unit(benchmark::kMicrosecond);
 
 // Issue 9's sweep: 64 thrust levels from 1e-4 N/kg up (1 % apart) from the GTO to GEO through
 // plan_transfer on one core, as the service plans each level. The first level solves cold (each

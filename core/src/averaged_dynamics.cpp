@@ -21,6 +21,7 @@
 #include <complex>
 #include <mutex>
 #include <type_traits>
+#include <utility>
 #include <boost/math/tools/toms748_solve.hpp>
 #include <optional>
 #include <unsupported/Eigen/AutoDiff>
@@ -57,6 +58,25 @@ Slow<AdEccentricity> seeded_eccentricity(const Equinoctial& el) {
           AdEccentricity(el.p, D::Zero()), AdEccentricity(el.q, D::Zero())};
 }
 
+// An eccentric longitude F with its cosine and sine: the quadrature's nodes come in pairs
+// symmetric about their panel's middle m, F = m ± d, whose cosines and sines follow from those of
+// m and d (for_each_node: one sincos per pair and one per panel, not one per node, and none for
+// the penumbral nodes' own variable). With the shadow's real quartic (trig_quadratic_roots),
+// bench/averaged_bench.cpp's BM_OptimalAveragedRates, medians alternated with a build of
+// b76de8c on one core: GTO two-body 5.5–6.0 → 5.0–5.1 µs, in an eclipse season with J2
+// 13.4–15.3 → 9.6–10.1 µs.
+struct Angle {
+  double rad, cos, sin;
+};
+
+Angle angle_of(double rad) { return {rad, std::cos(rad), std::sin(rad)}; }
+
+// m + d and m − d from m and d.
+std::pair<Angle, Angle> sum_and_difference(const Angle& m, const Angle& d) {
+  return {{m.rad + d.rad, m.cos * d.cos - m.sin * d.sin, m.sin * d.cos + m.cos * d.sin},
+          {m.rad - d.rad, m.cos * d.cos + m.sin * d.sin, m.sin * d.cos - m.cos * d.sin}};
+}
+
 // Geometry at eccentric longitude F (Broucke & Cefola): position (x, y) in the f–g plane.
 template <class T>
 struct NodeTerms {
@@ -67,16 +87,14 @@ struct NodeTerms {
   T r_over_a;  // dM/dF: the time weight
 };
 
-template <class T, class F>
-NodeTerms<T> node_terms(const Slow<T>& s, const F& f_ecc) {
-  using std::cos;
-  using std::sin;
+template <class T>
+NodeTerms<T> node_terms(const Slow<T>& s, const Angle& f_ecc) {
   using std::sqrt;
   NodeTerms<T> t;
   t.one_minus_e2 = 1.0 - s.h * s.h - s.k * s.k;
   const T beta = 1.0 / (1.0 + sqrt(t.one_minus_e2));
-  const F cf = cos(f_ecc);
-  const F sf = sin(f_ecc);
+  const double cf = f_ecc.cos;
+  const double sf = f_ecc.sin;
   t.x = s.a * ((1.0 - s.h * s.h * beta) * cf + s.h * s.k * beta * sf - s.k);
   t.y = s.a * (s.h * s.k * beta * cf + (1.0 - s.k * s.k * beta) * sf - s.h);
   t.r_over_a = 1.0 - s.k * cf - s.h * sf;
@@ -166,6 +184,8 @@ ShadowCones shadow_cones(const AveragingOptions& options) {
 // Chebyshev-like initial guesses, to machine precision).
 struct Rule {
   std::vector<double> x, w;
+  // cos πσ and sin πσ at σ = (1 + x)/2, for the penumbral arcs' variable (for_each_node).
+  std::vector<double> cos_pi_sigma, sin_pi_sigma;
 };
 
 Rule compute_rule(int n) {
@@ -192,6 +212,10 @@ Rule compute_rule(int n) {
     rule.x[i] = z;
     rule.w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
   }
+  for (const double x : rule.x) {
+    rule.cos_pi_sigma.push_back(std::cos(0.5 * kPi * (1.0 + x)));
+    rule.sin_pi_sigma.push_back(std::sin(0.5 * kPi * (1.0 + x)));
+  }
   return rule;
 }
 
@@ -216,9 +240,10 @@ struct TrigQuadratic {
     ac[2] += sign * 0.5 * (uc * uc - us * us);
     bc[2] += sign * uc * us;
   }
-  [[nodiscard]] double operator()(double f) const {
-    const double c = std::cos(f);
-    const double s = std::sin(f);
+  [[nodiscard]] double operator()(double f) const { return (*this)(angle_of(f)); }
+  [[nodiscard]] double operator()(const Angle& f) const {
+    const double c = f.cos;
+    const double s = f.sin;
     return c0 + ac[1] * c + bc[1] * s + ac[2] * (c * c - s * s) + bc[2] * 2.0 * s * c;
   }
   [[nodiscard]] double slope(double f) const {
@@ -239,8 +264,8 @@ template <class T>
 struct AxisCoefficients {
   T r0, rc, rs;
   T d0, dc, ds;
-  [[nodiscard]] T radius(double f_ecc) const { return r0 + rc * std::cos(f_ecc) + rs * std::sin(f_ecc); }
-  [[nodiscard]] T along_sun(double f_ecc) const { return d0 + dc * std::cos(f_ecc) + ds * std::sin(f_ecc); }
+  [[nodiscard]] T radius(const Angle& f_ecc) const { return r0 + rc * f_ecc.cos + rs * f_ecc.sin; }
+  [[nodiscard]] T along_sun(const Angle& f_ecc) const { return d0 + dc * f_ecc.cos + ds * f_ecc.sin; }
 };
 
 template <class T>
@@ -280,21 +305,31 @@ std::vector<double> trig_quadratic_roots(const TrigQuadratic& poly) {
   const std::array<double, 3>& ac = poly.ac;
   const std::array<double, 3>& bc = poly.bc;
   const double scale = std::abs(c0) + std::hypot(ac[1], bc[1]) + std::hypot(ac[2], bc[2]);
-  int largest_at = 0;  // in steps of π/4
+  constexpr double kHalfRoot2 = 0.70710678118654752440;
+  static constexpr std::array<Angle, 8> kEighths{{{0.0, 1.0, 0.0},
+                                                  {kPi / 4.0, kHalfRoot2, kHalfRoot2},
+                                                  {kPi / 2.0, 0.0, 1.0},
+                                                  {3.0 * kPi / 4.0, -kHalfRoot2, kHalfRoot2},
+                                                  {kPi, -1.0, 0.0},
+                                                  {5.0 * kPi / 4.0, -kHalfRoot2, -kHalfRoot2},
+                                                  {3.0 * kPi / 2.0, 0.0, -1.0},
+                                                  {7.0 * kPi / 4.0, kHalfRoot2, -kHalfRoot2}}};
+  std::size_t largest_at = 0;
   double largest = -1.0;
-  for (int j = 0; j < 8; ++j) {
-    const double value = std::abs(poly(kPi / 4.0 * j));
+  for (std::size_t j = 0; j < kEighths.size(); ++j) {
+    const double value = std::abs(poly(kEighths[j]));
     if (value > largest) {
       largest = value;
       largest_at = j;
     }
   }
-  const double f0 = kPi / 4.0 * ((largest_at + 4) % 8);
+  const Angle& origin = kEighths[(largest_at + 4) % 8];
+  const double f0 = origin.rad;
   // S's coefficients in G = F − F0.
-  const double c1 = std::cos(f0);
-  const double s1 = std::sin(f0);
-  const double c2 = std::cos(2.0 * f0);
-  const double s2 = std::sin(2.0 * f0);
+  const double c1 = origin.cos;
+  const double s1 = origin.sin;
+  const double c2 = c1 * c1 - s1 * s1;
+  const double s2 = 2.0 * s1 * c1;
   const double a1 = ac[1] * c1 + bc[1] * s1;
   const double b1 = bc[1] * c1 - ac[1] * s1;
   const double a2 = ac[2] * c2 + bc[2] * s2;
@@ -362,7 +397,7 @@ std::vector<LongitudeArc> arcs_inside(const Slow<double>& s, const Vector3& sun,
     const double begin = roots[i];
     const double end = i + 1 < roots.size() ? roots[i + 1] : roots.front() + kTwoPi;
     const double middle = 0.5 * (begin + end);
-    const double d = axis.along_sun(middle);
+    const double d = axis.along_sun(angle_of(middle));
     if (poly(middle) > 0.0 && d < 0.0 && surface.radius_km - surface.slope * d > 0.0) arcs.push_back({begin, end});
   }
   return arcs;
@@ -376,7 +411,7 @@ std::vector<LongitudeArc> arcs_inside(const Slow<double>& s, const Vector3& sun,
 // is continuous across both, and the lit fraction has no square-root onset at an eclipse
 // season's edge (see AveragingOptions).
 template <class T>
-T visible_fraction(const AxisCoefficients<T>& axis, double f_ecc, const ShadowCones& cones) {
+T visible_fraction(const AxisCoefficients<T>& axis, const Angle& f_ecc, const ShadowCones& cones) {
   using std::sqrt;
   const T r = axis.radius(f_ecc);
   const T d = axis.along_sun(f_ecc);
@@ -514,7 +549,7 @@ std::vector<double> panel_cuts(const Slow<double>& s, const SlowVector* costates
   return cuts;
 }
 
-// Calls visit(F, time weight) at every node of the firing arcs, cut into panels at `cuts`;
+// Calls visit(F as an Angle, time weight) at every node of the firing arcs, cut into panels at `cuts`;
 // weights sum to the lit fraction (up to the quadrature error). The nodes are held fixed under
 // differentiation: the cuts move the nodes, not the integral, and the thrust is continuous
 // across the shadow's boundaries (firing_arcs). A lit arc's weight is a double, a penumbral
@@ -529,10 +564,19 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
   // The same node count on every panel, whatever its length: a count that followed the length
   // would jump, and the rates with it.
   const Rule& rule = gauss_legendre(nodes);
+  // The rules' nodes are symmetric about 0 (x[n − 1 − j] = −x[j], w[n − 1 − j] = w[j]): each
+  // pair is visited from the first half's node, and an odd rule's middle node (x = 0) alone.
   auto panel = [&](double begin, double end) {
     const double half = 0.5 * (end - begin);
-    const double mid = 0.5 * (end + begin);
-    for (std::size_t j = 0; j < rule.x.size(); ++j) visit(mid + half * rule.x[j], half * (rule.w[j] / kTwoPi));
+    const Angle middle = angle_of(0.5 * (end + begin));
+    const std::size_t n = rule.x.size();
+    for (std::size_t j = 0; j < n / 2; ++j) {
+      const auto [plus, minus] = sum_and_difference(middle, angle_of(half * rule.x[j]));
+      const double w = half * (rule.w[j] / kTwoPi);
+      visit(plus, w);
+      visit(minus, w);
+    }
+    if (n % 2 == 1) visit(middle, half * (rule.w[n / 2] / kTwoPi));
   };
   // A penumbral arc's integrand is ν times the lit one, and ν's derivative (8/π)√(x(1 − x))
   // goes as the square root of the distance to either end, where x is 0 or 1: in
@@ -544,16 +588,23 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
   const Rule& penumbral_rule = gauss_legendre(std::max(2, nodes / 2));
   std::optional<AxisCoefficients<T>> axis;
   const ShadowCones cones = shadow_cones(options);
+  // σ and 1 − σ give F = mid ∓ half·cos(πσ), with the same dF/dσ.
   auto penumbral_panel = [&](double begin, double end) {
     if (!axis) axis = axis_coefficients(s, options.sun_direction);
     const double half = 0.5 * (end - begin);
-    const double mid = 0.5 * (end + begin);
-    for (std::size_t j = 0; j < penumbral_rule.x.size(); ++j) {
-      const double sigma = 0.5 * (1.0 + penumbral_rule.x[j]);
-      const double f = mid - half * std::cos(kPi * sigma);
-      const double df_dsigma = half * kPi * std::sin(kPi * sigma);
-      visit(f, T(0.5 * penumbral_rule.w[j] * df_dsigma / kTwoPi) * visible_fraction(*axis, f, cones));
+    const Angle middle = angle_of(0.5 * (end + begin));
+    const std::size_t n = penumbral_rule.x.size();
+    auto weight = [&](std::size_t j) {
+      const double df_dsigma = half * kPi * penumbral_rule.sin_pi_sigma[j];
+      return 0.5 * penumbral_rule.w[j] * df_dsigma / kTwoPi;
+    };
+    for (std::size_t j = 0; j < n / 2; ++j) {
+      const auto [plus, minus] = sum_and_difference(middle, angle_of(half * penumbral_rule.cos_pi_sigma[j]));
+      const double w = weight(j);
+      visit(minus, T(w) * visible_fraction(*axis, minus, cones));
+      visit(plus, T(w) * visible_fraction(*axis, plus, cones));
     }
+    if (n % 2 == 1) visit(middle, T(weight(n / 2)) * visible_fraction(*axis, middle, cones));
   };
   std::vector<LongitudeArc> arcs{{cuts.front(), cuts.front() + kTwoPi}};
   if (options.earth_shadow) {
@@ -586,7 +637,7 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
 
 RtnGaussMatrix rtn_gauss_matrix(const Equinoctial& el, double eccentric_longitude_rad) {
   const Slow<double> s = slow_of(el);
-  return rtn_rows(s, node_terms(s, eccentric_longitude_rad));
+  return rtn_rows(s, node_terms(s, angle_of(eccentric_longitude_rad)));
 }
 
 std::optional<Vector3> optimal_direction_rtn(const Equinoctial& el, double eccentric_longitude_rad,
@@ -615,7 +666,7 @@ double eclipse_fraction(const Equinoctial& el, const Vector3& sun_direction,
   options.shadow_radius_km = shadow_radius_km;
   double lit = 0.0;
   const Slow<double> s = slow_of(el);
-  for_each_node(s, options, nullptr, [&](double f, double w) { lit += w * node_terms(s, f).r_over_a; });
+  for_each_node(s, options, nullptr, [&](const Angle& f, double w) { lit += w * node_terms(s, f).r_over_a; });
   return 1.0 - lit;
 }
 
@@ -635,9 +686,9 @@ FiringNodes firing_nodes(const Equinoctial& el, const AveragingOptions& options)
   FiringNodes out;
   const Slow<double> s = slow_of(el);
   out.lit_fraction = 0.0;
-  for_each_node(s, options, nullptr, [&](double f, double w) {
+  for_each_node(s, options, nullptr, [&](const Angle& f, double w) {
     const NodeTerms<double> t = node_terms(s, f);
-    out.nodes.push_back({f, std::atan2(t.sin_l, t.cos_l), t.r});
+    out.nodes.push_back({f.rad, std::atan2(t.sin_l, t.cos_l), t.r});
     out.weights.push_back(w * t.r_over_a);
     out.lit_fraction += w * t.r_over_a;
   });
@@ -691,7 +742,7 @@ OptimalAveragedRates optimal_averaged_rates(const Equinoctial& el, const SlowVec
   double lit = 0.0;
   SlowVector lit_gradient = SlowVector::Zero();
   OptimalAveragedRates out;
-  for_each_node(s, options, &costates, [&](double f_ecc, const auto& w) {
+  for_each_node(s, options, &costates, [&](const Angle& f_ecc, const auto& w) {
     const NodeTerms<AdEccentricity> t = node_terms(se, f_ecc);
     const Eigen::Matrix<AdEccentricity, 5, 3> b = rtn_rows(se, t);
     Eigen::Matrix<double, 5, 3> b_value;
