@@ -11,7 +11,6 @@
 
 #include <cmath>
 
-
 #include "apsis/averaged_dynamics.hpp"
 #include "apsis/averaged_minimum_time.hpp"
 #include "apsis/constants.hpp"

@@ -549,11 +549,11 @@ std::vector<double> panel_cuts(const Slow<double>& s, const SlowVector* costates
   return cuts;
 }
 
-// Calls visit(F as an Angle, time weight) at every node of the firing arcs, cut into panels at `cuts`;
-// weights sum to the lit fraction (up to the quadrature error). The nodes are held fixed under
-// differentiation: the cuts move the nodes, not the integral, and the thrust is continuous
-// across the shadow's boundaries (firing_arcs). A lit arc's weight is a double, a penumbral
-// arc's a T (ν carries the elements' derivatives).
+// Calls visit(F as an Angle, time weight) at every node of the firing arcs, cut into panels at
+// `cuts`; weights sum to the lit fraction (up to the quadrature error). The nodes are held
+// fixed under differentiation: the cuts move the nodes, not the integral, and the thrust is
+// continuous across the shadow's boundaries (firing_arcs). A lit arc's weight is a double, a
+// penumbral arc's a T (ν carries the elements' derivatives).
 template <class T, class Visit>
 void for_each_node(const Slow<T>& s, const AveragingOptions& options, const SlowVector* costates,
                    Visit&& visit) {

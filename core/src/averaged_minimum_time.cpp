@@ -100,7 +100,8 @@ constexpr double kShadowTolerancePerResidual = 1e-4;
 // (averaged_dynamics.cpp: the same roots, the rates changed in their last bits) it stalled in
 // the shadow's continuation at residuals of 1e-5 to 1e-4 with steps of 1e-6, and with this it
 // converges at the continuation's first step, in 55k right-hand sides. Over BM_ShadowedSolves
-// the same 46 of 48 solve as before both changes, in 689.6k right-hand sides (694.8k).
+// the same 46 of 48 solve as before both changes: 694.8k right-hand sides before, 689.6k after,
+// 707k with the quadrature's nodes taken by pairs (averaged_dynamics.cpp, Angle).
 constexpr double kShadowJacobianStep = 1e-5;
 constexpr int kMaxTrajectoriesPerSolve = 60;
 // Continuation: first step (the whole way: it converges for every case tested, and a failure

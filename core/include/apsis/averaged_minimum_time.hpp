@@ -16,15 +16,16 @@
 // e's or J2's fails, from the start at half its inclination, continued in the inclination.
 //
 // Cost (bench/averaged_bench.cpp): two-body solves take 4e2 to ~1e4 averaged right-hand sides
-// (the bench's GTO 2,619 in 14–18 ms; the 270 starts of BM_StartGrid 7,100 on average). With
+// (the bench's GTO 2,619 in 14–18 ms; the 262 of BM_StartGrid's 270 starts that solve without
+// the inclination's path 7,300 on average, the 6 that need it ~500k each). With
 // the shadow (averaged_dynamics.hpp: conical, the thrust following the Sun's
 // visible fraction through the penumbra) the steps still shrink near every eclipse season's
 // end (the lit fraction goes as the square root of the umbra's depth there, smoothed over the
 // penumbra's width) and to ~1e-6 of the transfer where the umbra or the penumbra first touches
 // the orbit, and each right-hand side costs ~2 times a shadowless one: the bench's GTO at
-// 1.5e-4 N/kg with shadow and J2 (162 days) takes 9,256 right-hand sides, 77–82 ms here (medians of 5, four runs), the shadow's
-// first Jacobian differenced on the shadowless problem, the flights far from the root
-// integrated coarsely (shooting.hpp, Precision).
+// 1.5e-4 N/kg with shadow and J2 (162 days) takes 9,256 right-hand sides, 77–82 ms here
+// (medians of 5, four runs), the shadow's first Jacobian differenced on the shadowless problem,
+// the flights far from the root integrated coarsely (shooting.hpp, Precision).
 
 #include <Eigen/Core>
 #include <optional>
