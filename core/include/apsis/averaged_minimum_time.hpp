@@ -23,9 +23,10 @@
 // end (the lit fraction goes as the square root of the umbra's depth there, smoothed over the
 // penumbra's width) and to ~1e-6 of the transfer where the umbra or the penumbra first touches
 // the orbit, and each right-hand side costs ~2 times a shadowless one: the bench's GTO at
-// 1.5e-4 N/kg with shadow and J2 (162 days) takes 9,256 right-hand sides, 77–82 ms here
-// (medians of 5, four runs), the shadow's first Jacobian differenced on the shadowless problem,
-// the flights far from the root integrated coarsely (shooting.hpp, Precision).
+// 1.5e-4 N/kg with shadow and J2 (162 days) takes 9,256 right-hand sides, 79.6–82.1 ms
+// here (medians of 5 repetitions, three runs), the shadow's first Jacobian differenced on the
+// shadowless problem, the flights far from the root integrated coarsely (shooting.hpp,
+// Precision).
 
 #include <Eigen/Core>
 #include <optional>
