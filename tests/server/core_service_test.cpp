@@ -7,6 +7,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <thread>
 
 #include "apsis/constants.hpp"
 #include "apsis/server/validation.hpp"
@@ -176,16 +177,30 @@ TEST(RealPlanner, AnElectricSweepCostsTheSameDeltaVAtEveryLevel) {
   }
 }
 
-// A shadowed electric transfer takes seconds of averaged solving: the deadline stops it, and
-// the solve returns as cancelled after at most one poll past the deadline (the averaged solver
-// polls every 16 integrator steps, milliseconds of work).
+// The deadline stops a real shadowed electric solve in the middle: the test holds the solver at
+// its kHeldPoll-th poll of the stop signal (inside the averaged integration, whatever the
+// machine's speed) until the deadline has passed, and the solver must then unwind as cancelled
+// without polling again. Holding, not a slow input, makes this independent of how fast the
+// solve is (a 2e-5 N/kg shadowed solve took longer than 200 ms until it got faster, then
+// finished inside the deadline in CI).
 TEST(RealPlanner, AShadowedElectricTransferStopsAtTheDeadline) {
+  constexpr int kHeldPoll = 8;
   std::mutex mutex;
   std::optional<ErrorCode> outcome;
+  int polls_after_release = 0;
   ServiceOptions options;
   const std::shared_ptr<WorkCounters> work = options.work;
   options.planner = [&](const TransferRequest& r, const CancelCheck& cancelled) {
-    auto result = plan_transfer(r, cancelled);
+    int polls = 0;
+    bool released = false;
+    const CancelCheck held = [&] {
+      if (released) ++polls_after_release;
+      if (++polls < kHeldPoll) return cancelled();
+      while (!cancelled()) std::this_thread::yield();
+      released = true;
+      return true;
+    };
+    auto result = plan_transfer(r, held);
     std::lock_guard lock(mutex);
     if (!result.ok()) outcome = result.error().code;
     return result;
@@ -204,7 +219,8 @@ TEST(RealPlanner, AShadowedElectricTransferStopsAtTheDeadline) {
   t.server->shutdown(milliseconds(0));  // joins the handler: the computation has returned
   std::lock_guard lock(mutex);
   EXPECT_EQ(outcome, ErrorCode::kCancelled);
-  EXPECT_LE(work->cancel_polls_after_stop.load(), 1);
+  EXPECT_EQ(polls_after_release, 0);
+  EXPECT_EQ(work->cancel_polls_after_stop.load(), 1);  // the held poll's last
 }
 
 // Issue 9: the engine-off arcs in the shadow reach the caller as ARC_KIND_ECLIPSE, adding up to
