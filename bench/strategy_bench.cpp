@@ -1,7 +1,9 @@
-// Time per plan for each strategy at 1e5, 10, 1, 0.1, 0.01, 1e-3 and 1e-4 N/kg (the paper's
-// orbits), on one core, with the plan's Δv and transfer time as counters (README, "Which
+// Time per plan for each strategy at 1e5, 10, 1, 0.1, 0.01, 1e-3, 1e-4 and 1e-5 N/kg (the
+// paper's orbits), on one core, with the plan's Δv and transfer time as counters (README, "Which
 // strategy"). At 1e-4 N/kg the paper's strategy and minimum propellant fly every one of
-// ~13,000 revolutions; minimum time is the averaged model.
+// ~13,000 revolutions; minimum time is the averaged model, and at 1e-5 N/kg every strategy.
+// BM_PapersStrategyAveraged: the paper's strategy averaged at 1e-3 and 1e-4 N/kg, against its
+// osculating flights in BM_Plan.
 // Goals (issue 8): minimum time under 50 ms, minimum propellant under 1 s at every level.
 // BM_MinimumPropellantGrid: minimum propellant with no time limit at 30 levels from 100 down to
 // 0.025 N/kg, the range of its apsidal burns (README, "Which strategy"), with the gap to the
@@ -16,7 +18,7 @@
 
 namespace {
 
-constexpr double kLevelsNPerKg[] = {1e5, 10.0, 1.0, 0.1, 0.01, 1e-3, 1e-4};
+constexpr double kLevelsNPerKg[] = {1e5, 10.0, 1.0, 0.1, 0.01, 1e-3, 1e-4, 1e-5};
 constexpr apsis::Strategy kStrategies[] = {apsis::Strategy::kSpencerCulp,
                                            apsis::Strategy::kMinimumTime,
                                            apsis::Strategy::kMinimumPropellant};
@@ -53,9 +55,17 @@ void BM_Plan(benchmark::State& state) {
   plan_each_iteration(state, request);
 }
 BENCHMARK(BM_Plan)
-    ->ArgsProduct({{0, 1, 2}, {0, 1, 2, 3, 4, 5, 6}})
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2, 3, 4, 5, 6, 7}})
     ->ArgNames({"strategy", "level"})
     ->Unit(benchmark::kMillisecond);
+
+void BM_PapersStrategyAveraged(benchmark::State& state) {
+  apsis::TransferRequest request;
+  request.thrust_to_mass_n_per_kg = kLevelsNPerKg[state.range(0)];
+  request.fidelity = apsis::Fidelity::kAveraged;
+  plan_each_iteration(state, request);
+}
+BENCHMARK(BM_PapersStrategyAveraged)->Arg(5)->Arg(6)->ArgName("level")->Unit(benchmark::kMillisecond);
 
 constexpr double kGridLevelsNPerKg[] = {100.0, 30.0, 10.0, 7.0,  5.0,  4.0,  3.0,  2.5,  2.0,
                                         1.5,   1.2,  1.0,  0.7,  0.5,  0.4,  0.3,  0.25, 0.2,

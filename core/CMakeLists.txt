@@ -22,6 +22,7 @@ add_library(apsis_core
   src/averaged_dynamics.cpp
   src/averaged_minimum_time.cpp
   src/averaged_transfer.cpp
+  src/averaged_spencer_culp.cpp
   src/sun.cpp
   src/time_scales.cpp
   src/frames.cpp

@@ -549,6 +549,24 @@ std::vector<double> panel_cuts(const Slow<double>& s, const SlowVector* costates
   return cuts;
 }
 
+// The parts of `arcs` (each at most a revolution long) inside `window`, whichever turn of 2π the
+// window is written in.
+std::vector<LongitudeArc> intersection(const std::vector<LongitudeArc>& arcs,
+                                       const LongitudeArc& window) {
+  std::vector<LongitudeArc> out;
+  for (const LongitudeArc& arc : arcs) {
+    // The window's turns that can overlap the arc: the one beginning in (arc.begin − 2π,
+    // arc.begin] and the next.
+    const double shift = kTwoPi * std::floor((arc.begin_rad - window.begin_rad) / kTwoPi);
+    for (int turn = 0; turn < 2; ++turn) {
+      const double begin = std::max(arc.begin_rad, window.begin_rad + shift + turn * kTwoPi);
+      const double end = std::min(arc.end_rad, window.end_rad + shift + turn * kTwoPi);
+      if (end > begin) out.push_back({begin, end});
+    }
+  }
+  return out;
+}
+
 // Calls visit(F as an Angle, time weight) at every node of the firing arcs, cut into panels at
 // `cuts`; weights sum to the lit fraction (up to the quadrature error). The nodes are held
 // fixed under differentiation: the cuts move the nodes, not the integral, and the thrust is
@@ -610,10 +628,14 @@ void for_each_node(const Slow<T>& s, const AveragingOptions& options, const Slow
   if (options.earth_shadow) {
     FiringArcs firing = firing_arcs(v, options);
     if (!firing.penumbral.empty()) {
-      for (const LongitudeArc& arc : firing.penumbral) penumbral_panel(arc.begin_rad, arc.end_rad);
+      const std::vector<LongitudeArc> penumbral =
+          options.firing_window ? intersection(firing.penumbral, *options.firing_window)
+                                : std::move(firing.penumbral);
+      for (const LongitudeArc& arc : penumbral) penumbral_panel(arc.begin_rad, arc.end_rad);
       arcs = std::move(firing.lit);
     }
   }
+  if (options.firing_window) arcs = intersection(arcs, *options.firing_window);
   for (const LongitudeArc& arc : arcs) {
     const double begin = arc.begin_rad;
     const double end = arc.end_rad;
@@ -651,6 +673,11 @@ std::optional<Vector3> optimal_direction_rtn(const Equinoctial& el, double eccen
 Vector3 rtn_to_fgw(const Vector3& u_rtn, double true_longitude_rad) {
   const LocalFrame frame = local_frame_fgw(true_longitude_rad);
   return u_rtn.x() * frame.radial + u_rtn.y() * frame.transverse + u_rtn.z() * frame.normal;
+}
+
+Vector3 fgw_to_rtn(const Vector3& u_fgw, double true_longitude_rad) {
+  const LocalFrame frame = local_frame_fgw(true_longitude_rad);
+  return {u_fgw.dot(frame.radial), u_fgw.dot(frame.transverse), u_fgw.dot(frame.normal)};
 }
 
 std::vector<LongitudeArc> shadow_arcs(const Equinoctial& el, const Vector3& sun_direction,

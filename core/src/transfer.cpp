@@ -11,6 +11,7 @@
 #include "apsis/constants.hpp"
 #include "apsis/phase_engine.hpp"
 #include "apsis/strategy.hpp"
+#include "apsis/averaged_spencer_culp.hpp"
 #include "apsis/averaged_transfer.hpp"
 #include "format_number.hpp"
 
@@ -166,6 +167,12 @@ Fidelity resolved_fidelity(const TransferRequest& request) {
       (many_revolutions || averaged_only || request.initial_elliptical_orbit)) {
     return Fidelity::kAveraged;
   }
+  // The paper's strategy below the thrust its osculating flight is planned at (over the
+  // revolution budget there): the same phases averaged (averaged_spencer_culp.hpp).
+  if (request.strategy == Strategy::kSpencerCulp &&
+      initial_thrust_to_mass_n_per_kg(request) < kMinPaperThrustToMassNPerKg) {
+    return Fidelity::kAveraged;
+  }
   // Many revolutions to an equatorial target: minimum propellant's families there are the
   // paper's schedule and the minimum-time spiral, and the spiral (the averaged optimum) is the
   // cheaper by ~10 % (5636 against 6234 m/s LEO to GEO at 1e-4 N/kg); its open-loop osculating
@@ -207,29 +214,51 @@ Expected<TransferPlan> checked(const TransferRequest& request, TransferPlan plan
 
 namespace {
 
+// An averaged plan without its history, and the path its history is sampled from.
+struct AveragedAnswer {
+  AveragedTransfer path;
+  TransferPlan plan;
+};
+
+Expected<AveragedAnswer> averaged_answer(const TransferRequest& request,
+                                         const CancelCheck& cancelled) {
+  TransferRequest summary_request = request;
+  summary_request.history_step_s.reset();
+  if (request.strategy == Strategy::kSpencerCulp) {
+    auto solved = solve_averaged_spencer_culp(request, cancelled);
+    if (!solved) return solved.error();
+    auto plan = averaged_spencer_culp_plan(summary_request, *solved);
+    if (!plan) return plan.error();
+    return AveragedAnswer{std::move(solved->path), std::move(plan).value()};
+  }
+  auto solution = solve_averaged(request, cancelled);
+  if (!solution) return solution.error();
+  auto plan = averaged_plan(summary_request, *solution);
+  if (!plan) return plan.error();
+  return AveragedAnswer{std::move(solution).value(), std::move(plan).value()};
+}
+
 // The plan of an averaged solution; with a sink, its history goes there after begin().
 Expected<TransferPlan> plan_averaged(const TransferRequest& request, const CancelCheck& cancelled,
                                      HistorySink* sink) {
-  auto solution = solve_averaged(request, cancelled);
-  if (!solution) return solution.error();
-  if (sink == nullptr) {
-    auto plan = averaged_plan(request, *solution);
-    if (!plan) return plan.error();
-    return checked(request, std::move(plan).value());
-  }
-  TransferRequest summary_request = request;
-  summary_request.history_step_s.reset();
-  auto plan = averaged_plan(summary_request, *solution);
-  if (!plan) return plan.error();
-  auto answer = checked(request, std::move(plan).value());
-  if (!answer) return answer;
+  auto solved = averaged_answer(request, cancelled);
+  if (!solved) return solved.error();
+  auto answer = checked(request, std::move(solved->plan));
+  if (!answer || !request.history_step_s) return answer;
   const double step_s = *request.history_step_s;
-  const std::int64_t samples = averaged_history_sample_count(*solution, step_s);
-  if (samples > kMaxStreamedHistorySamples) {
-    return history_too_long(samples, kMaxStreamedHistorySamples);
+  const std::int64_t samples = averaged_history_sample_count(solved->path, step_s);
+  const std::int64_t max_samples = sink != nullptr ? kMaxStreamedHistorySamples : kMaxHistorySamples;
+  if (samples > max_samples) return history_too_long(samples, max_samples);
+  if (sink == nullptr) {
+    answer->history.reserve(static_cast<std::size_t>(samples));
+    for_each_averaged_sample(solved->path, answer->arcs, step_s, [&](const HistorySample& s) {
+      answer->history.push_back(s);
+      return true;
+    });
+    return answer;
   }
   if (!sink->begin(*answer, samples) ||
-      !for_each_averaged_sample(*solution, answer->arcs, step_s,
+      !for_each_averaged_sample(solved->path, answer->arcs, step_s,
                                 [&](const HistorySample& s) { return sink->add(s); })) {
     return engine::history_receiver_stopped();
   }

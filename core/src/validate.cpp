@@ -107,13 +107,30 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
       return;
   }
   const bool averaged = resolved_fidelity(request) == Fidelity::kAveraged;
-  if (averaged && request.strategy != Strategy::kMinimumTime &&
+  const bool averaged_paper = averaged && request.strategy == Strategy::kSpencerCulp;
+  if (averaged && !averaged_paper && request.strategy != Strategy::kMinimumTime &&
       !(request.strategy == Strategy::kMinimumPropellant && request.fidelity == Fidelity::kAutomatic)) {
-    check.fail("fidelity", "the averaged model plans STRATEGY_MINIMUM_TIME only (and minimum "
-                           "propellant's many-revolution spiral when the planner chooses)");
+    check.fail("fidelity", "the averaged model plans STRATEGY_MINIMUM_TIME and the paper's "
+                           "strategy (and minimum propellant's many-revolution spiral when the "
+                           "planner chooses)");
   }
-  if (averaged && request.target_orbit.inclination_deg != 0.0) {
+  // The paper's averaged plane change ends on any inclination (averaged_spencer_culp.hpp).
+  if (averaged && !averaged_paper && request.target_orbit.inclination_deg != 0.0) {
     check.fail("target_orbit.inclination_deg", "the averaged model plans to an equatorial target (0) only");
+  }
+  // Above it the osculating first burn ends on its forced eccentricity (~3f/(n²a), 0.014 at
+  // 1e-3 N/kg) where the averaged one ends on a circle: 0.4 % apart in Δv at 1e-3 N/kg, 5 % at
+  // 1e-2 (averaged_spencer_culp_test).
+  if (averaged_paper &&
+      initial_thrust_to_mass_n_per_kg(request) > kMaxAveragedPaperThrustToMassNPerKg) {
+    check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg",
+               "the paper's strategy is planned averaged at T/m0 up to " +
+                   format_number(kMaxAveragedPaperThrustToMassNPerKg) + " N/kg");
+  }
+  if (averaged_paper && request.earth_shadow) {
+    check.fail("earth_shadow",
+               "is modelled for STRATEGY_MINIMUM_TIME only (the paper's strategy places its "
+               "burns without it)");
   }
   // The osculating flight has J2 for every strategy. The shadow only interrupts a phase that
   // fires throughout (engine::fire_outside_shadow) and is steered knowing it: the averaged
@@ -144,12 +161,14 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
   const bool averaged_minimum_propellant =
       request.strategy == Strategy::kMinimumPropellant && averaged;
   if (request.strategy != Strategy::kMinimumTime && !averaged_minimum_propellant &&
+      !(request.strategy == Strategy::kSpencerCulp && averaged) &&
       ratio >= kMinThrustToMassNPerKg && ratio < kMinPaperThrustToMassNPerKg) {
     check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg",
                "below " + format_number(kMinPaperThrustToMassNPerKg) +
-                   " N/kg only STRATEGY_MINIMUM_TIME, and STRATEGY_MINIMUM_PROPELLANT to an "
-                   "equatorial target with the fidelity the planner's, are planned (the other "
-                   "strategies fly every revolution: over the 20,000 of the revolution budget)");
+                   " N/kg the paper's strategy is planned averaged (not FIDELITY_OSCULATING), "
+                   "and STRATEGY_MINIMUM_PROPELLANT only to an equatorial target with the "
+                   "fidelity the planner's (an osculating flight there is over the 20,000 of "
+                   "the revolution budget)");
   }
 }
 

@@ -87,6 +87,60 @@ TEST(AveragedDynamics, AveragedRatesMatchAFineSumInTime) {
   }
 }
 
+// A firing window (its ends are panel ends) against a fine midpoint sum of the osculating
+// rates over the same arc of eccentric longitude, weighted by dt ∝ (r/a) dF (the sum's error
+// goes as its step squared: ~1e-11 of the rates), and its lit fraction against the closed form
+// Δλ/2π (λ = F + h cos F − k sin F, so dλ = (r/a) dF). The second window straddles F = 0.
+TEST(AveragedDynamics, FiringWindowMatchesAFineSumOverItsArc) {
+  constexpr int kSamples = 200000;
+  constexpr double kF = 1e-7;  // km/s²
+  for (const Equinoctial& el : {kGto, kSuperSync}) {
+    for (const LongitudeArc& window : {LongitudeArc{1.0, 2.5}, LongitudeArc{-0.7, 0.9}}) {
+      const double width = window.end_rad - window.begin_rad;
+      Eigen::Matrix<double, 6, 1> sum = Eigen::Matrix<double, 6, 1>::Zero();
+      for (int j = 0; j < kSamples; ++j) {
+        const double f_ecc = window.begin_rad + (j + 0.5) * width / kSamples;
+        const double lambda = mean_longitude_from_eccentric_rad(el.h, el.k, f_ecc);
+        sum += osculating_rates(el, lambda, kF) * (radius_km(el, f_ecc) / el.a_km);
+      }
+      sum *= width / kSamples / kTwoPi;
+      AveragingOptions options;
+      options.firing_window = window;
+      const AveragedRates avg = averaged_rates(el, kF, test_law, options);
+      const double a_scale = 2.0 * kF * std::pow(el.a_km, 1.5) / std::sqrt(kMuEarthKm3PerS2);
+      const double angle_scale = kF / std::sqrt(kMuEarthKm3PerS2 / el.a_km);
+      EXPECT_NEAR(avg.elements_per_s(0), sum(0), 1e-9 * a_scale);
+      for (int i = 1; i < 5; ++i) EXPECT_NEAR(avg.elements_per_s(i), sum(i), 1e-9 * angle_scale) << i;
+      const double lit = (mean_longitude_from_eccentric_rad(el.h, el.k, window.end_rad) -
+                          mean_longitude_from_eccentric_rad(el.h, el.k, window.begin_rad)) /
+                         kTwoPi;
+      EXPECT_NEAR(avg.lit_fraction, lit, 1e-13);
+    }
+  }
+}
+
+// Normal thrust in a window of half-width w about the descending node of a circular orbit (the
+// paper's averaged plane change): Gauss's di/dt = f r cos u / h with dt = du / n gives
+// Δi = −2 f sin w / (n² a) a revolution, a mean rate of −f sin w / (π n a).
+TEST(AveragedDynamics, NodeWindowChangesTheInclinationAtTheClosedFormRate) {
+  constexpr double kF = 1e-7;  // km/s²
+  const Equinoctial el = orbit(42241.0, 42241.0, 28.5, 40.0, 0.0);
+  const double node_rad = 40.0 * kRadPerDeg + kPi;  // the descending node's true longitude
+  const double n = mean_motion_rad_per_s(el.a_km);
+  for (const double w : {0.3, 1.0, 1.5}) {
+    AveragingOptions options;
+    options.firing_window = LongitudeArc{node_rad - w, node_rad + w};
+    const AveragedRates avg = averaged_rates(
+        el, kF, [](const Equinoctial&, const OrbitNode&) { return Vector3(0.0, 0.0, 1.0); }, options);
+    const double rho = std::hypot(el.p, el.q);
+    const double di_dt = 2.0 / (1.0 + rho * rho) *
+                         (el.p * avg.elements_per_s(3) + el.q * avg.elements_per_s(4)) / rho;
+    const double expected = -kF * std::sin(w) / (kPi * n * el.a_km);
+    EXPECT_NEAR(di_dt, expected, 1e-12 * std::abs(expected)) << w;
+    EXPECT_NEAR(avg.lit_fraction, w / kPi, 1e-14) << w;
+  }
+}
+
 // Quadrature convergence under the costate-optimal steering (the law the solver uses), for a
 // costate near the GTO → GEO optimum (the solver's initial costate for the 6° GTO, unscaled;
 // for the super-synchronous orbit it is just another costate) and an arbitrary one.

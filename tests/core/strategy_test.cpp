@@ -213,8 +213,9 @@ TEST(Strategies, ThePaperStrategyFliesDownTo1e4NPerKg) {
 
 // Issue 9: below kMinPaperThrustToMassNPerKg (down to 1e-5 N/kg), minimum propellant to an
 // equatorial target is the averaged many-revolution spiral (the averaged optimum, whose Δv does
-// not depend on the thrust level); the paper's strategy is refused naming the thrust, and so is
-// minimum propellant to an inclined target (no averaged family there).
+// not depend on the thrust level), no dearer and no slower than the paper's strategy there (its
+// averaged phases); minimum propellant to an inclined target is refused naming the thrust (no
+// averaged family there).
 TEST(Strategies, MinimumPropellantBelow1e4NPerKgIsTheAveragedSpiral) {
   TransferRequest r;
   r.thrust_to_mass_n_per_kg = 1e-5;
@@ -231,17 +232,21 @@ TEST(Strategies, MinimumPropellantBelow1e4NPerKgIsTheAveragedSpiral) {
   // the optimum's Δv unchanged to well under 1 m/s.
   EXPECT_NEAR(plan->effective_delta_v.total_mps, averaged->delta_v_mps, 1.0);
 
-  for (const auto& [strategy, inclination_deg] :
-       {std::pair{Strategy::kSpencerCulp, 0.0}, std::pair{Strategy::kMinimumPropellant, 5.0}}) {
-    TransferRequest refused = r;
-    refused.strategy = strategy;
-    refused.target_orbit.inclination_deg = inclination_deg;
-    const auto error = plan_transfer(refused);
-    ASSERT_FALSE(error.ok());
-    EXPECT_EQ(error.error().code, ErrorCode::kInvalidArgument);
-    ASSERT_FALSE(error.error().violations.empty());
-    EXPECT_EQ(error.error().violations[0].field, "thrust_to_mass_n_per_kg") << error.error().message;
-  }
+  TransferRequest paper_request = r;
+  paper_request.strategy = Strategy::kSpencerCulp;
+  const auto paper = plan_transfer(paper_request);
+  ASSERT_TRUE(paper.ok()) << paper.error().message;
+  EXPECT_EQ(paper->fidelity, Fidelity::kAveraged);
+  EXPECT_LE(plan->effective_delta_v.total_mps, paper->effective_delta_v.total_mps);
+  EXPECT_LE(plan->transfer_time_s, paper->transfer_time_s);
+
+  TransferRequest refused = r;
+  refused.target_orbit.inclination_deg = 5.0;
+  const auto error = plan_transfer(refused);
+  ASSERT_FALSE(error.ok());
+  EXPECT_EQ(error.error().code, ErrorCode::kInvalidArgument);
+  ASSERT_FALSE(error.error().violations.empty());
+  EXPECT_EQ(error.error().violations[0].field, "thrust_to_mass_n_per_kg") << error.error().message;
 }
 
 }  // namespace

@@ -26,17 +26,24 @@ v1::PlanTransferResponse plan(TestServer& t, v1::PlanTransferRequest request) {
   return response;
 }
 
+// Every level of a sweep that must succeed, in the order streamed.
+std::vector<v1::SweepThrustLevelsResponse> sweep(TestServer& t,
+                                                 const v1::SweepThrustLevelsRequest& request) {
+  grpc::ClientContext context;
+  auto reader = t.stub->SweepThrustLevels(&context, request);
+  std::vector<v1::SweepThrustLevelsResponse> levels;
+  v1::SweepThrustLevelsResponse response;
+  while (reader->Read(&response)) levels.push_back(response);
+  const grpc::Status status = reader->Finish();
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  return levels;
+}
+
 TEST(RealPlanner, SweepLevelsEqualTheSinglePlansAtTheSameLevels) {
   TestServer t(ServiceOptions{});
   v1::SweepThrustLevelsRequest request;
   for (const double level : {1e5, 10.0}) request.add_thrust_to_mass_n_per_kg(level);
-  grpc::ClientContext context;
-  auto reader = t.stub->SweepThrustLevels(&context, request);
-  std::vector<v1::SweepThrustLevelsResponse> responses;
-  v1::SweepThrustLevelsResponse response;
-  while (reader->Read(&response)) responses.push_back(response);
-  const grpc::Status status = reader->Finish();
-  ASSERT_TRUE(status.ok()) << status.error_message();
+  const std::vector<v1::SweepThrustLevelsResponse> responses = sweep(t, request);
   ASSERT_EQ(responses.size(), 2u);
   for (const auto& level : responses) {
     const v1::PlanTransferResponse single =
@@ -157,13 +164,7 @@ TEST(RealPlanner, AnElectricSweepCostsTheSameDeltaVAtEveryLevel) {
   request.set_final_eccentricity_tolerance(gto.final_eccentricity_tolerance());
   request.set_specific_impulse_s(1500.0);
   for (const double level : {5e-5, 1e-4, 2e-4, 4e-4}) request.add_thrust_to_mass_n_per_kg(level);
-  grpc::ClientContext context;
-  auto reader = t.stub->SweepThrustLevels(&context, request);
-  std::vector<v1::SweepThrustLevelsResponse> levels;
-  v1::SweepThrustLevelsResponse response;
-  while (reader->Read(&response)) levels.push_back(response);
-  const grpc::Status status = reader->Finish();
-  ASSERT_TRUE(status.ok()) << status.error_message();
+  const std::vector<v1::SweepThrustLevelsResponse> levels = sweep(t, request);
   ASSERT_EQ(levels.size(), 4u);
   const double dv_mps = levels.front().plan().effective_delta_v().total_mps();
   const double c_mps = 1500.0 * kStandardGravityMps2;
@@ -260,6 +261,32 @@ TEST(RealPlanner, PapersStrategyPlanNamesItselfAndCarriesConsistentBounds) {
               1e-6);
   // UNSPECIFIED is the same plan.
   EXPECT_EQ(plan(t, paper_plan_request(10.0)).SerializeAsString(), response.SerializeAsString());
+}
+
+// Issue 9: the paper's strategy below its osculating floor (1e-4 N/kg) is planned averaged, and
+// a sweep across the floor says per level which model answered.
+TEST(RealPlanner, PapersStrategyBelowItsOsculatingFloorIsPlannedAveraged) {
+  TestServer t(ServiceOptions{});
+  const v1::PlanTransferResponse low = plan(t, paper_plan_request(2e-5));
+  EXPECT_EQ(low.fidelity(), v1::FIDELITY_AVERAGED);
+  EXPECT_EQ(low.strategy(), v1::STRATEGY_SPENCER_CULP);
+  ASSERT_GT(low.plane_change().window_count(), 0);
+  EXPECT_EQ(low.arcs_size(), 1 + 2 * low.plane_change().window_count());
+  EXPECT_EQ(low.arcs(0).kind(), v1::ARC_KIND_RAISE_APOGEE);
+  EXPECT_EQ(low.arcs(2).kind(), v1::ARC_KIND_PLANE_CHANGE);
+  EXPECT_LT(low.final_orbit().inclination_deg(), kTargetInclinationToleranceDeg);
+
+  v1::SweepThrustLevelsRequest request;
+  request.add_thrust_to_mass_n_per_kg(2e-5);
+  request.add_thrust_to_mass_n_per_kg(1e-3);
+  const std::vector<v1::SweepThrustLevelsResponse> levels = sweep(t, request);
+  ASSERT_EQ(levels.size(), 2u);
+  for (const auto& level : levels) {
+    EXPECT_EQ(level.plan().fidelity(), level.thrust_to_mass_n_per_kg() < kMinPaperThrustToMassNPerKg
+                                           ? v1::FIDELITY_AVERAGED
+                                           : v1::FIDELITY_OSCULATING);
+  }
+  EXPECT_EQ(levels.front().plan().SerializeAsString(), low.SerializeAsString());
 }
 
 TEST(RealPlanner, TradeReferenceIsThePapersPlanAndEveryPointIsAPlanOrAReason) {

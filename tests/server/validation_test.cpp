@@ -206,9 +206,19 @@ INSTANTIATE_TEST_SUITE_P(
                  "initial_elliptical_orbit"},
         PlanCase{"FidelityUnknown", [](auto& r) { r.set_fidelity(static_cast<v1::Fidelity>(9)); },
                  "fidelity"},
-        PlanCase{"ElectricThrustForThePapersStrategy",
-                 [](auto& r) { r.set_thrust_to_mass_n_per_kg(5e-5); },
+        PlanCase{"ElectricThrustForThePapersStrategyOsculating",
+                 [](auto& r) {
+                   r.set_thrust_to_mass_n_per_kg(5e-5);
+                   r.set_fidelity(v1::FIDELITY_OSCULATING);
+                 },
                  "thrust_to_mass_n_per_kg"},
+        PlanCase{"ShadowForThePapersStrategyAveraged",
+                 [](auto& r) {
+                   r.set_thrust_to_mass_n_per_kg(5e-5);
+                   r.set_earth_shadow(true);
+                   r.set_epoch("2017-06-08T00:00:00Z");
+                 },
+                 "earth_shadow"},
         PlanCase{
             "FirstBurnPlacementUnknown",
             [](auto& r) { r.set_first_burn_placement(static_cast<v1::FirstBurnPlacement>(9)); },

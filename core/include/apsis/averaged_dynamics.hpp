@@ -65,6 +65,12 @@ concept RtnSteeringLaw = requires(const Law& law, const Equinoctial& el, const O
   { law(el, node) } -> std::convertible_to<Vector3>;
 };
 
+// An arc of eccentric longitude, begin < end ≤ begin + 2π (end may exceed 2π).
+struct LongitudeArc {
+  double begin_rad = 0.0;
+  double end_rad = 0.0;
+};
+
 struct AveragingOptions {
   int quadrature_nodes = kDefaultQuadratureNodes;  // per panel, 1 … kMaxQuadratureNodes
   // The Earth's shadow, conical with its penumbra: the thrust is the Sun's disk's visible
@@ -90,6 +96,10 @@ struct AveragingOptions {
   double j2_scale = 1.0;
   // Mass flow while firing, (dm/dt)/m = −f/(g0 Isp); none when empty (infinite Isp).
   std::optional<double> specific_impulse_s;
+  // The engine fires only on this arc of eccentric longitude (a burn window, e.g. about a node),
+  // intersected with the lit arcs; the whole revolution when empty. Its ends are panel ends, so
+  // the quadrature stays exact to its order; they are held fixed under differentiation.
+  std::optional<LongitudeArc> firing_window;
 };
 
 struct AveragedRates {
@@ -128,14 +138,11 @@ RtnGaussMatrix rtn_gauss_matrix(const Equinoctial& el, double eccentric_longitud
 // u* = Bᵀλ/|Bᵀλ| at F; empty when Bᵀλ vanishes (no preferred direction).
 std::optional<Vector3> optimal_direction_rtn(const Equinoctial& el, double eccentric_longitude_rad,
                                              const SlowVector& costates);
-// RTN components to f, g, w components at true longitude L (the frame of `gauss_matrix`).
+// RTN components to f, g, w components at true longitude L (the frame of `gauss_matrix`), and
+// back.
 Vector3 rtn_to_fgw(const Vector3& u_rtn, double true_longitude_rad);
+Vector3 fgw_to_rtn(const Vector3& u_fgw, double true_longitude_rad);
 
-// An arc of eccentric longitude, begin < end ≤ begin + 2π (end may exceed 2π).
-struct LongitudeArc {
-  double begin_rad = 0.0;
-  double end_rad = 0.0;
-};
 // The arcs of the orbit inside the cylindrical shadow, entry to exit, sorted by entry in
 // [0, 2π): where the osculating flight coasts (shadow_depth_km). Perigee above the cylinder
 // radius required (then r·ŝ < 0 on every arc inside it).

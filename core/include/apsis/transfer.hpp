@@ -42,6 +42,8 @@ inline constexpr double kMinPaperThrustToMassNPerKg = 1e-4;
 inline constexpr double kAutomaticAveragedThrustToMassNPerKg = 1e-3;
 // The averaged model's upper limit: above it a LEO-to-GEO transfer is tens of revolutions.
 inline constexpr double kMaxAveragedThrustToMassNPerKg = 1e-2;
+// The paper's strategy averaged (automatic below kMinPaperThrustToMassNPerKg), up to this.
+inline constexpr double kMaxAveragedPaperThrustToMassNPerKg = 1e-3;
 // Initial mass and thrust when given in kilograms and newtons.
 inline constexpr double kMaxInitialMassKg = 1.0e7;
 inline constexpr double kMaxThrustN = 1.0e8;
@@ -98,7 +100,7 @@ const char* to_string(Strategy strategy);
 // How the transfer's dynamics are integrated.
 enum class Fidelity {
   kAutomatic,   // the planner chooses: averaged for the many-revolution regime (see below)
-  kAveraged,    // Gauss equations averaged over each revolution (minimum time only)
+  kAveraged,    // Gauss equations averaged over each revolution (not minimum propellant's flights)
   kOsculating,  // the full osculating propagation
 };
 const char* to_string(Fidelity fidelity);

@@ -1,0 +1,47 @@
+#pragma once
+
+// Spencer & Culp's strategy in the orbit-averaged model (averaged_dynamics.hpp), for thrust
+// levels whose osculating flight is over the revolution budget (below
+// kMinPaperThrustToMassNPerKg: 130,000 revolutions LEO to GEO at 1e-5 N/kg). The same phases and
+// steering laws as the osculating strategy (spencer_culp.hpp), each averaged over the
+// revolution by quadrature with the law evaluated at the nodes:
+//   1. first burn: the flight direction (eq. 21) on the whole revolution, until the apogee
+//      radius of the mean orbit reaches the target radius;
+//   2. plane change: thrust normal to the plane in one window of eccentric-longitude
+//      half-width w per revolution, centred on the descending node (where the osculating
+//      strategy places the apogee, kApsidesOnNodes), for `count` revolutions, w solved so that
+//      the last one ends on the target inclination (the osculating strategy's count windows).
+// Recircularization has nothing to do here: from a circular start the flight direction leaves
+// the mean eccentricity at zero (the osculating e at the first burn's end, ~3f/(n²a), is that
+// thrust's forced oscillation, 1.4e-3 at 1e-4 N/kg), so the plan ends on a circle. A plane
+// change ending above the request's eccentricity tolerance fails with kNotConverged.
+//
+// The windows follow the node: it is carried as a state (its J2 regression integrated), so it
+// is defined through i = 0 and the plane change's end is a sign change of the pole's component
+// along it. No Earth shadow (the strategy places its burns without it), circular starts only.
+
+#include "apsis/averaged_minimum_time.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis {
+
+struct AveragedSpencerCulp {
+  // The path (its costates zero), its Δv, time, revolutions and final orbit.
+  AveragedTransfer path;
+  double first_burn_end_s = 0.0;
+  PlaneChangeSolution plane_change;  // windows: the plane change's revolutions
+};
+
+// `cancelled` is polled every 16 integrator steps.
+Expected<AveragedSpencerCulp> solve_averaged_spencer_culp(const TransferRequest& request,
+                                                          const CancelCheck& cancelled);
+
+// The plan: the first burn as one arc, then per revolution of the plane change a coast and a
+// burn window at its end (the averaged model carries no position along the orbit: the windows
+// are placed by the revolution count, each a window's share of its revolution long). A window's
+// arc carries its whole revolution's Δv (the averaged mass falls through the revolution).
+// Without its history; kBudgetExceeded when the arcs are more than options.max_arcs.
+Expected<TransferPlan> averaged_spencer_culp_plan(const TransferRequest& request,
+                                                  const AveragedSpencerCulp& solved);
+
+}  // namespace apsis

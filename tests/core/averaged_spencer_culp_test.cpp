@@ -1,0 +1,178 @@
+// The paper's strategy in the averaged model (apsis/averaged_spencer_culp.hpp) against its
+// osculating flight at the lowest level that one is planned at, the averaged model's own
+// invariants (its first burn is the same path in Δv at every level; secular J2 leaves a, e and
+// i alone), and the plan's arcs.
+#include "apsis/averaged_spencer_culp.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "apsis/constants.hpp"
+#include "apsis/transfer.hpp"
+
+namespace apsis {
+namespace {
+
+TransferRequest paper_request(double thrust_to_mass_n_per_kg, Fidelity fidelity) {
+  TransferRequest r;
+  r.thrust_to_mass_n_per_kg = thrust_to_mass_n_per_kg;
+  r.fidelity = fidelity;
+  return r;
+}
+
+TransferPlan planned(const TransferRequest& r) {
+  auto plan = plan_transfer(r);
+  EXPECT_TRUE(plan.ok()) << plan.error().message;
+  return plan.ok() ? std::move(plan).value() : TransferPlan{};
+}
+
+// The issue's agreement between the averaged model and the osculating flight (issue 9).
+constexpr double kAveragedAgreement = 5e-3;
+
+// At 1e-4 N/kg (the osculating flight's floor, 13,309 revolutions with its trial flights) the
+// two fly the same phases: measured 6237.446 against 6233.821 m/s (+0.06 %) over 71.09e6 against
+// 70.95e6 s (+0.20 %), 407 windows each. What separates them: the osculating first burn stops
+// when its osculating apogee, raised by the thrust's forced eccentricity (1.4e-3), reaches the
+// target (a = 42182 km, 2 m/s early); the averaged plane change is 407 whole revolutions where
+// the osculating one ends with its last window (half a revolution earlier). The second pair
+// raises the inclination, 0° to 10° (measured +0.05 % and +0.19 %).
+TEST(AveragedSpencerCulp, AgreesWithTheOsculatingFlightAtItsFloor) {
+  struct Inclinations {
+    double initial_deg;
+    double target_deg;
+  };
+  for (const Inclinations inclinations : {Inclinations{28.5, 0.0}, Inclinations{0.0, 10.0}}) {
+    TransferRequest averaged = paper_request(kMinPaperThrustToMassNPerKg, Fidelity::kAveraged);
+    averaged.initial_orbit.inclination_deg = inclinations.initial_deg;
+    averaged.target_orbit.inclination_deg = inclinations.target_deg;
+    TransferRequest osculating = averaged;
+    osculating.fidelity = Fidelity::kOsculating;
+    const TransferPlan a = planned(averaged);
+    const TransferPlan o = planned(osculating);
+    EXPECT_EQ(a.fidelity, Fidelity::kAveraged);
+    EXPECT_EQ(o.fidelity, Fidelity::kOsculating);
+    std::printf("paper's strategy at 1e-4 N/kg, %g to %g deg: averaged %.3f m/s %.0f s %d "
+                "windows, osculating %.3f m/s %.0f s %d windows\n",
+                inclinations.initial_deg, inclinations.target_deg, a.effective_delta_v.total_mps, a.transfer_time_s,
+                a.plane_change.windows, o.effective_delta_v.total_mps, o.transfer_time_s,
+                o.plane_change.windows);
+    EXPECT_NEAR(a.effective_delta_v.total_mps, o.effective_delta_v.total_mps,
+                kAveragedAgreement * o.effective_delta_v.total_mps);
+    EXPECT_NEAR(a.transfer_time_s, o.transfer_time_s, kAveragedAgreement * o.transfer_time_s);
+    EXPECT_EQ(a.plane_change.windows, o.plane_change.windows);
+    EXPECT_NEAR(a.final_orbit.inclination_deg, averaged.target_orbit.inclination_deg,
+                kTargetInclinationToleranceDeg);
+  }
+}
+
+// In the averaged two-body model the path in s = ∫ f dt does not depend on the thrust level
+// (the rates are f times functions of the elements, with f = f0/η and dη/ds = −1/c), so the
+// first burn ends at the same Δv, and in time t = ∫ η ds / f0 ten times later at a tenth of
+// the thrust: to the integrator's tolerance (1e-10 per step, a few hundred steps). The plane
+// change's only dependence on the level is its whole number of windows N: N sin w is what the
+// count fixes, so one window more or less moves w by δw/w = tan w / (N w), and the plane
+// change's Δv, which goes as w / sin w, by (1 − w cot w) δw/w of itself.
+TEST(AveragedSpencerCulp, TheLevelChangesOnlyTheWindowCount) {
+  constexpr double kIntegrationRelTol = 1e-8;
+  const TransferPlan high = planned(paper_request(1e-4, Fidelity::kAveraged));
+  const TransferPlan low = planned(paper_request(1e-5, Fidelity::kAutomatic));
+  ASSERT_EQ(low.fidelity, Fidelity::kAveraged);
+  ASSERT_FALSE(high.arcs.empty());
+  ASSERT_FALSE(low.arcs.empty());
+  EXPECT_NEAR(low.effective_delta_v.first_burn_mps, high.effective_delta_v.first_burn_mps,
+              kIntegrationRelTol * high.effective_delta_v.first_burn_mps);
+  EXPECT_NEAR(low.arcs.front().duration_s, 10.0 * high.arcs.front().duration_s,
+              kIntegrationRelTol * low.arcs.front().duration_s);
+  const double w = high.plane_change.half_window_deg * kRadPerDeg;
+  const double n = high.plane_change.windows;
+  const double rounding_mps = high.effective_delta_v.plane_change_mps * (1.0 - w / std::tan(w)) *
+                              std::tan(w) / (n * w);
+  std::printf("plane change: %.3f m/s (%d windows) at 1e-4, %.3f m/s (%d) at 1e-5 N/kg; one "
+              "window's rounding %.3f m/s\n",
+              high.effective_delta_v.plane_change_mps, high.plane_change.windows,
+              low.effective_delta_v.plane_change_mps, low.plane_change.windows, rounding_mps);
+  EXPECT_NEAR(low.effective_delta_v.plane_change_mps, high.effective_delta_v.plane_change_mps,
+              rounding_mps);
+  EXPECT_NEAR(low.plane_change.windows, 10 * high.plane_change.windows, 10);
+}
+
+// The arcs tile the transfer: the first burn, then per window a coast and a burn of the
+// window's share of its revolution (w/π on a circle), the Δv adding up to the plan's; the
+// history's samples thrust on the burns and coast between them.
+TEST(AveragedSpencerCulp, ArcsTileTheTransferAndCarryItsDeltaV) {
+  TransferRequest r = paper_request(3e-5, Fidelity::kAutomatic);
+  r.history_step_s = 20000.0;
+  const TransferPlan plan = planned(r);
+  ASSERT_EQ(plan.arcs.size(), 1u + 2u * static_cast<std::size_t>(plan.plane_change.windows));
+  EXPECT_EQ(plan.arcs.front().kind, ArcKind::kRaiseApogee);
+  const double window_fraction = plan.plane_change.half_window_deg * kRadPerDeg / kPi;
+  double t_s = 0.0;
+  double delta_v_mps = 0.0;
+  for (std::size_t i = 0; i < plan.arcs.size(); ++i) {
+    const Arc& arc = plan.arcs[i];
+    EXPECT_NEAR(arc.start_time_s, t_s, 1e-9 * plan.transfer_time_s) << i;
+    t_s = arc.start_time_s + arc.duration_s;
+    delta_v_mps += arc.delta_v_mps;
+    if (i == 0) continue;
+    EXPECT_EQ(arc.kind, i % 2 == 1 ? ArcKind::kCoast : ArcKind::kPlaneChange) << i;
+    if (arc.kind == ArcKind::kPlaneChange) {
+      const double revolution_s = arc.duration_s + plan.arcs[i - 1].duration_s;
+      EXPECT_NEAR(arc.duration_s, window_fraction * revolution_s, 1e-9 * revolution_s) << i;
+      EXPECT_GT(arc.delta_v_mps, 0.0);
+    } else {
+      EXPECT_EQ(arc.delta_v_mps, 0.0);
+    }
+  }
+  EXPECT_NEAR(t_s, plan.transfer_time_s, 1e-9 * plan.transfer_time_s);
+  EXPECT_NEAR(delta_v_mps, plan.effective_delta_v.total_mps, 1e-9 * delta_v_mps);
+  ASSERT_FALSE(plan.history.empty());
+  for (const HistorySample& s : plan.history) {
+    ASSERT_LT(static_cast<std::size_t>(s.arc_index), plan.arcs.size());
+    EXPECT_EQ(s.thrusting, fires(plan.arcs[static_cast<std::size_t>(s.arc_index)].kind));
+  }
+  EXPECT_LE(plan.final_orbit.eccentricity, r.final_eccentricity_tolerance);
+  EXPECT_NEAR(plan.final_orbit.semi_major_axis_km, r.target_orbit.radius_km,
+              kTargetSemiMajorAxisMargin * r.target_orbit.radius_km);
+}
+
+// Secular J2 turns the node and the perigee but leaves a, e and i alone, and the windows follow
+// the regressing node (a state of the averaged model): the same Δv and time as two-body, to the
+// integrator's tolerance, and the plane change still ends on the target.
+TEST(AveragedSpencerCulp, WithJ2TheWindowsFollowTheRegressingNode) {
+  constexpr double kIntegrationRelTol = 1e-8;
+  TransferRequest r = paper_request(5e-5, Fidelity::kAutomatic);
+  const TransferPlan two_body = planned(r);
+  r.j2 = true;
+  const TransferPlan j2 = planned(r);
+  EXPECT_NEAR(j2.effective_delta_v.total_mps, two_body.effective_delta_v.total_mps,
+              kIntegrationRelTol * two_body.effective_delta_v.total_mps);
+  EXPECT_NEAR(j2.transfer_time_s, two_body.transfer_time_s,
+              kIntegrationRelTol * two_body.transfer_time_s);
+  EXPECT_LT(j2.final_orbit.inclination_deg, kTargetInclinationToleranceDeg);
+}
+
+// The strategies issue's coplanar rule: no plane change costs no more than 0.001° of one, plus
+// 1 m/s; the coplanar plan is its first burn alone.
+TEST(AveragedSpencerCulp, CoplanarCostsNoMoreThanATinyPlaneChange) {
+  TransferRequest r = paper_request(5e-5, Fidelity::kAutomatic);
+  r.initial_orbit.inclination_deg = 0.0;
+  const TransferPlan coplanar = planned(r);
+  r.initial_orbit.inclination_deg = 0.001;
+  const TransferPlan tiny = planned(r);
+  EXPECT_EQ(coplanar.arcs.size(), 1u);
+  EXPECT_EQ(tiny.plane_change.windows, 1);
+  EXPECT_LE(coplanar.effective_delta_v.total_mps, tiny.effective_delta_v.total_mps + 1.0);
+}
+
+TEST(AveragedSpencerCulp, StopsWhenCancelled) {
+  int polls = 0;
+  auto plan = plan_transfer(paper_request(1e-5, Fidelity::kAutomatic), [&] { return ++polls > 3; });
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, ErrorCode::kCancelled);
+  EXPECT_EQ(polls, 4);
+}
+
+}  // namespace
+}  // namespace apsis
