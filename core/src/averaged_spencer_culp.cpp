@@ -378,8 +378,10 @@ Expected<TransferPlan> averaged_spencer_culp_plan(const TransferRequest& request
   const std::size_t arc_count = 1 + 2 * static_cast<std::size_t>(windows);
   if (arc_count > static_cast<std::size_t>(request.options.max_arcs)) {
     return Error{ErrorCode::kBudgetExceeded,
-                 "the plan's " + std::to_string(arc_count) + " arcs are over max_arcs " +
-                     std::to_string(request.options.max_arcs),
+                 "the paper's averaged plan needs " + std::to_string(arc_count) +
+                     " arcs (a coast and a window in each of its " + std::to_string(windows) +
+                     " plane-change revolutions), over the planner's budget of " +
+                     std::to_string(request.options.max_arcs) + " arcs",
                  {}};
   }
   TransferPlan plan;

@@ -168,9 +168,13 @@ Fidelity resolved_fidelity(const TransferRequest& request) {
     return Fidelity::kAveraged;
   }
   // The paper's strategy below the thrust its osculating flight is planned at (over the
-  // revolution budget there): the same phases averaged (averaged_spencer_culp.hpp).
+  // revolution budget there), and with J2 up to 1e-3 N/kg (there, over months, J2 turns the
+  // osculating apsides off the line of nodes, where its windows are placed): the same phases
+  // averaged (averaged_spencer_culp.hpp), the windows following the node.
+  const double ratio = initial_thrust_to_mass_n_per_kg(request);
   if (request.strategy == Strategy::kSpencerCulp &&
-      initial_thrust_to_mass_n_per_kg(request) < kMinPaperThrustToMassNPerKg) {
+      (ratio < kMinPaperThrustToMassNPerKg ||
+       (request.j2 && ratio <= kMaxAveragedPaperThrustToMassNPerKg))) {
     return Fidelity::kAveraged;
   }
   // Many revolutions to an equatorial target: minimum propellant's families there are the

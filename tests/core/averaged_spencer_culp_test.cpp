@@ -127,6 +127,11 @@ TEST(AveragedSpencerCulp, ArcsTileTheTransferAndCarryItsDeltaV) {
   }
   EXPECT_NEAR(t_s, plan.transfer_time_s, 1e-9 * plan.transfer_time_s);
   EXPECT_NEAR(delta_v_mps, plan.effective_delta_v.total_mps, 1e-9 * delta_v_mps);
+  // The arcs' Δv is the rocket equation's, from the mass; the path integrates ∫ f dt on its own:
+  // the averaged mass flow's consistency, to the integrator's tolerance.
+  auto solved = solve_averaged_spencer_culp(r, {});
+  ASSERT_TRUE(solved.ok()) << solved.error().message;
+  EXPECT_NEAR(solved->path.delta_v_mps, delta_v_mps, 1e-8 * delta_v_mps);
   ASSERT_FALSE(plan.history.empty());
   for (const HistorySample& s : plan.history) {
     ASSERT_LT(static_cast<std::size_t>(s.arc_index), plan.arcs.size());

@@ -607,22 +607,29 @@ TEST(OsculatingJ2, ThePaperStrategyLandsAndItsNodeRegresses) {
 }
 
 
-// The paper's strategy with J2 plans 0.01 N/kg (9 days) and above; from 1e-3 N/kg (81 days)
-// down, J2 turns the apsides off the line of nodes, where its plane-change windows are placed,
-// and the plan is refused with the reason rather than flown off its target.
+// The paper's strategy with J2 flies osculating at 0.01 N/kg (9 days) and above; from 1e-3 N/kg
+// (81 days) down, J2 turns the apsides off the line of nodes, where its plane-change windows
+// are placed, and the osculating plan is refused with the reason rather than flown off its
+// target. There the planner's choice is the averaged strategy, whose windows follow the node.
 TEST(OsculatingJ2, ThePaperStrategyWithJ2PlansDownTo1e2NPerKg) {
   TransferRequest r;
   r.j2 = true;
   for (const double level : {0.1, 0.01}) {
     r.thrust_to_mass_n_per_kg = level;
     const TransferPlan plan = plan_or_fail(r);
+    EXPECT_EQ(plan.fidelity, Fidelity::kOsculating);
     EXPECT_GT(plan.transfer_time_s, 0.0) << level;
   }
   r.thrust_to_mass_n_per_kg = 1e-3;
+  r.fidelity = Fidelity::kOsculating;
   const auto refused = plan_transfer(r);
   ASSERT_FALSE(refused.ok());
   std::printf("1e-3 N/kg with J2: %s\n", refused.error().message.c_str());
   EXPECT_NE(refused.error().message.find("line of nodes"), std::string::npos);
+  r.fidelity = Fidelity::kAutomatic;
+  const TransferPlan averaged = plan_or_fail(r);
+  EXPECT_EQ(averaged.fidelity, Fidelity::kAveraged);
+  EXPECT_LT(averaged.final_orbit.inclination_deg, kTargetInclinationToleranceDeg);
 }
 
 }  // namespace

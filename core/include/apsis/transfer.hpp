@@ -34,7 +34,7 @@ inline constexpr double kMinOsculatingThrustToMassNPerKg = 1e-3;
 // The paper's strategy and minimum propellant are flown osculating down to this: LEO to GEO at
 // 1e-4 N/kg the paper's planner integrates 13,309 revolutions (measured, its trial flights
 // included), 2/3 of the engine's default 20,000-revolution budget, and the count grows as 1/T
-// below it.
+// below it. Below it the paper's strategy is planned averaged (averaged_spencer_culp.hpp).
 inline constexpr double kMinPaperThrustToMassNPerKg = 1e-4;
 // Below this T/m0 the planner's automatic choice of fidelity for minimum time is the averaged
 // model (over 300 revolutions LEO to GEO); at and above it the osculating spiral, as before the
