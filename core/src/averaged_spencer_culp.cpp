@@ -389,16 +389,19 @@ Expected<TransferPlan> averaged_spencer_culp_plan(const TransferRequest& request
   plan.fidelity = Fidelity::kAveraged;
   plan.plane_change = solved.plane_change;
   plan.arcs.reserve(arc_count);
+  // An arc from `from_s` to `to_s` whose states are the path's at `state_from_s` and
+  // `state_to_s`.
   const auto add_arc = [&](ArcKind kind, Phase phase, double from_s, double to_s,
-                           double delta_v_mps) {
-    const AveragedPoint start = path.at(from_s);
-    const AveragedPoint end = path.at(to_s);
+                           double state_from_s, double state_to_s) {
+    const AveragedPoint start = path.at(state_from_s);
+    const AveragedPoint end = path.at(state_to_s);
+    const double delta_v_mps =
+        fires(kind) ? propulsion.delta_v_mps(start.mass_ratio, end.mass_ratio) : 0.0;
     plan.arcs.push_back(
         {kind, phase, from_s, to_s - from_s, delta_v_mps, arc_state(start), arc_state(end)});
   };
   const double t1 = solved.first_burn_end_s;
-  add_arc(ArcKind::kRaiseApogee, Phase::kFirstBurn, 0.0, t1,
-          propulsion.delta_v_mps(1.0, path.at(t1).mass_ratio));
+  add_arc(ArcKind::kRaiseApogee, Phase::kFirstBurn, 0.0, t1, 0.0, t1);
   if (windows > 0) {
     const double t2 = solved.path.time_s;
     const double revs1 = path.at(t1).revolutions;
@@ -409,10 +412,11 @@ Expected<TransferPlan> averaged_spencer_culp_plan(const TransferRequest& request
       const double slice_end =
           k == windows ? t2 : time_at_revolutions(path, revs1 + k * per_window, slice_start, t2);
       const double burn_start = slice_end - window_fraction * (slice_end - slice_start);
-      add_arc(ArcKind::kCoast, Phase::kPlaneChange, slice_start, burn_start, 0.0);
-      add_arc(ArcKind::kPlaneChange, Phase::kPlaneChange, burn_start, slice_end,
-              propulsion.delta_v_mps(path.at(slice_start).mass_ratio,
-                                     path.at(slice_end).mass_ratio));
+      // The coast holds the revolution's starting state; the window takes it to the next.
+      add_arc(ArcKind::kCoast, Phase::kPlaneChange, slice_start, burn_start, slice_start,
+              slice_start);
+      add_arc(ArcKind::kPlaneChange, Phase::kPlaneChange, burn_start, slice_end, slice_start,
+              slice_end);
       slice_start = slice_end;
     }
   }

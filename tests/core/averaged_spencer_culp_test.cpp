@@ -98,9 +98,9 @@ TEST(AveragedSpencerCulp, TheLevelChangesOnlyTheWindowCount) {
   EXPECT_NEAR(low.plane_change.windows, 10 * high.plane_change.windows, 10);
 }
 
-// The arcs tile the transfer: the first burn, then per window a coast and a burn of the
-// window's share of its revolution (w/π on a circle), the Δv adding up to the plan's; the
-// history's samples thrust on the burns and coast between them.
+// The arcs tile the transfer: the first burn, then per window a coast (the state held) and a
+// burn of the window's share of its revolution (w/π on a circle), the Δv adding up to the
+// plan's; the history's samples thrust on the burns and coast between them.
 TEST(AveragedSpencerCulp, ArcsTileTheTransferAndCarryItsDeltaV) {
   TransferRequest r = paper_request(3e-5, Fidelity::kAutomatic);
   r.history_step_s = 20000.0;
@@ -121,8 +121,11 @@ TEST(AveragedSpencerCulp, ArcsTileTheTransferAndCarryItsDeltaV) {
       const double revolution_s = arc.duration_s + plan.arcs[i - 1].duration_s;
       EXPECT_NEAR(arc.duration_s, window_fraction * revolution_s, 1e-9 * revolution_s) << i;
       EXPECT_GT(arc.delta_v_mps, 0.0);
+      EXPECT_EQ(arc.start.mass_ratio, plan.arcs[i - 1].end.mass_ratio) << i;
     } else {
       EXPECT_EQ(arc.delta_v_mps, 0.0);
+      EXPECT_EQ(arc.end.elements.q, arc.start.elements.q) << i;
+      EXPECT_EQ(arc.end.mass_ratio, arc.start.mass_ratio) << i;
     }
   }
   EXPECT_NEAR(t_s, plan.transfer_time_s, 1e-9 * plan.transfer_time_s);

@@ -38,8 +38,9 @@ Expected<AveragedSpencerCulp> solve_averaged_spencer_culp(const TransferRequest&
 
 // The plan: the first burn as one arc, then per revolution of the plane change a coast and a
 // burn window at its end (the averaged model carries no position along the orbit: the windows
-// are placed by the revolution count, each a window's share of its revolution long). A window's
-// arc carries its whole revolution's Δv (the averaged mass falls through the revolution).
+// are placed by the revolution count, each a window's share of its revolution long). A coast
+// holds its revolution's starting state and the window's arc takes it to the next revolution's,
+// with the revolution's whole Δv (the averaged state moves through the whole revolution).
 // Without its history; kBudgetExceeded when the arcs are more than options.max_arcs.
 Expected<TransferPlan> averaged_spencer_culp_plan(const TransferRequest& request,
                                                   const AveragedSpencerCulp& solved);
