@@ -36,9 +36,7 @@ enum Slot : std::size_t { kA, kH, kK, kP, kQ, kEta, kDeltaV, kRevolutions, kNode
 
 Equinoctial elements_of(const OdeState& y) { return {y[kA], y[kH], y[kK], y[kP], y[kQ], 0.0}; }
 
-// Per component, absolute and relative (odeint's test: |err| ≤ tol (1 + |y| + dt |ẏ|)): a to
-// ~4e-6 km at GEO, the inclination to ~1e-8°, the revolutions to ~1e-6 of a window.
-constexpr double kTolerance = 1e-10;
+constexpr double kTolerance = kAveragedSpencerCulpTolerance;
 constexpr int kCancelPollSteps = 16;
 // Work budget in averaged right-hand sides: the first burn takes ~10², each trial of the
 // plane-change window ~10², and the window's solve ~15 trials (measured: solve_averaged_

@@ -5,6 +5,7 @@
 #include <iterator>
 
 #include "apsis/averaged_dynamics.hpp"
+#include "apsis/averaged_spencer_culp.hpp"
 #include "apsis/constants.hpp"
 #include "apsis/dynamics.hpp"
 #include "apsis/frames.hpp"
@@ -372,7 +373,12 @@ std::vector<std::string> reproducibility_stamp(const TransferPlan& plan) {
                     : "");
   lines.emplace_back(model);
   char integrator[200];
-  if (plan.fidelity == Fidelity::kAveraged) {
+  if (plan.fidelity == Fidelity::kAveraged && plan.strategy == Strategy::kSpencerCulp) {
+    std::snprintf(integrator, sizeof integrator,
+                  "integrator: Gauss equations averaged by %d-node Gauss-Legendre quadrature, "
+                  "Dormand-Prince 5(4) at tol %.3g, plane-change window by TOMS 748",
+                  kDefaultQuadratureNodes, kAveragedSpencerCulpTolerance);
+  } else if (plan.fidelity == Fidelity::kAveraged) {
     std::snprintf(integrator, sizeof integrator,
                   "integrator: Gauss equations averaged by %d-node Gauss-Legendre quadrature, "
                   "Dormand-Prince 5(4) at tol 1e-9, shooting residual 1e-8",

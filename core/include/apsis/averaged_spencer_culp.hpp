@@ -25,6 +25,11 @@
 
 namespace apsis {
 
+// The integrator's tolerance per component, absolute and relative (odeint's test: |err| ≤
+// tol (1 + |y| + dt |ẏ|)): a to ~4e-6 km at GEO, the inclination to ~1e-8°, the revolution
+// count to ~1e-6 of a window.
+inline constexpr double kAveragedSpencerCulpTolerance = 1e-10;
+
 struct AveragedSpencerCulp {
   // The path (its costates zero), its Δv, time, revolutions and final orbit.
   AveragedTransfer path;
