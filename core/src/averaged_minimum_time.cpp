@@ -729,13 +729,22 @@ Expected<AveragedTransfer> solve_averaged_minimum_time(const EllipticalStartOrbi
     problem.set_homotopy(homotopy);
     EllipticalStartOrbit low = start;
     low.inclination_deg = low_deg;
+    std::string outcome = "no circular guess there";
     if (auto low_guess = circular_guess(problem, low, options)) {
       z = std::move(low_guess).value();
-      reached = (e_start == 0.0 || eccentricity_continuation()) &&
+      const bool low_solved = e_start == 0.0 || eccentricity_continuation();
+      reached = low_solved &&
                 continue_to_one(
                     problem, z, homotopy,
                     [&](Homotopy& h, double s) { h.inclination_deg = low_deg + s * (start.inclination_deg - low_deg); },
                     steps, residual);
+      outcome = low_solved ? "reached " + format_number(homotopy.inclination_deg.value_or(low_deg)) + " deg"
+                           : "its continuation in e reached e = " +
+                                 format_number(homotopy.eccentricity_scale * e_start);
+    }
+    if (!reached && failure) {
+      failure->message += "; nor from the start at " + format_number(low_deg) +
+                          " deg continued in the inclination (" + outcome + ")";
     }
   }
   if (!reached) return failure ? *failure : over_budget(problem);

@@ -161,7 +161,7 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
   const bool averaged_minimum_propellant =
       request.strategy == Strategy::kMinimumPropellant && averaged;
   if (request.strategy != Strategy::kMinimumTime && !averaged_minimum_propellant &&
-      !(request.strategy == Strategy::kSpencerCulp && averaged) &&
+      !averaged_paper &&
       ratio >= kMinThrustToMassNPerKg && ratio < kMinPaperThrustToMassNPerKg) {
     check.fail(request.thrust_n ? "thrust_n" : "thrust_to_mass_n_per_kg",
                "below " + format_number(kMinPaperThrustToMassNPerKg) +
