@@ -38,14 +38,15 @@ Equinoctial elements_of(const OdeState& y) { return {y[kA], y[kH], y[kK], y[kP],
 
 constexpr double kTolerance = kAveragedSpencerCulpTolerance;
 constexpr int kCancelPollSteps = 16;
-// Work budget in averaged right-hand sides: the first burn takes ~10², each trial of the
-// plane-change window ~10², and the window's solve ~15 trials (measured: solve_averaged_
-// spencer_culp's rhs_evaluations); this is a hundred times that.
+// Work budget in averaged right-hand sides. A whole solve takes 1,082 to 1,893 of them (its
+// window solved in 9 or 10 trial flights; AveragedTransfer::rhs_evaluations, LEO to GEO from
+// 28.5° and 70° at 1e-5, 1e-4 and 1e-3 N/kg): this is over 150 times that.
 constexpr long kMaxRhsEvaluations = 300'000;
 // The window's solve: TOMS 748 on the half-width to this relative width, which puts the
 // plane change's revolution count within ~1e-9 of its integer.
 constexpr double kWindowRelTol = 1e-12;
-constexpr std::uintmax_t kMaxWindowIterations = 100;
+// Every TOMS 748 here: the window, the phases' ends, the arcs' revolution boundaries.
+constexpr std::uintmax_t kMaxRootIterations = 100;
 // The narrowest trial window is the widest halved at most this often (2⁻⁶⁰ of 60°, far below
 // any window that ends a plane change of 1e-10 rad in one revolution at 1e-5 N/kg).
 constexpr int kMaxWindowHalvings = 60;
@@ -84,7 +85,6 @@ struct Recording {
 struct Flight {
   double t_s = 0.0;
   OdeState y{};
-  bool ended = false;  // the phase's end event, not the revolution cap
 };
 
 class Model {
@@ -114,7 +114,7 @@ class Model {
                        double max_revolutions, Recording* recording) {
     ++flights_;
     auto rhs = [&](const OdeState& x, OdeState& dx, double) { rates(phase, x, dx); };
-    if (!(phase.end(y0) > 0.0)) return Flight{t0_s, y0, true};
+    if (!(phase.end(y0) > 0.0)) return Flight{t0_s, y0};
     auto record = [&](double t, const OdeState& x) {
       if (recording == nullptr) return;
       OdeState dx{};
@@ -152,7 +152,7 @@ class Model {
           stepper.calc_state(t, at);
           return phase.end(at);
         };
-        std::uintmax_t iterations = kMaxWindowIterations;
+        std::uintmax_t iterations = kMaxRootIterations;
         // The bracket's upper end: the first time at which the phase has ended.
         const double t_end = boost::math::tools::toms748_solve(
                                  gap, stepper.previous_time(), stepper.current_time(),
@@ -161,11 +161,11 @@ class Model {
                                  .second;
         stepper.calc_state(t_end, at);
         record(t_end, at);
-        return Flight{t_end, at, true};
+        return Flight{t_end, at};
       }
       record(stepper.current_time(), x);
       if (x[kRevolutions] - y0[kRevolutions] > max_revolutions) {
-        return Flight{stepper.current_time(), x, false};
+        return Flight{stepper.current_time(), x};
       }
     }
   }
@@ -271,7 +271,7 @@ Expected<WindowSolution> solve_window(Model& model, const TransferRequest& reque
       if (failure) return *failure;
     }
     if (!(at_narrowest > 0.0)) break;
-    std::uintmax_t iterations = kMaxWindowIterations;
+    std::uintmax_t iterations = kMaxRootIterations;
     const auto [lo, hi] = boost::math::tools::toms748_solve(
         excess, narrowest, widest_rad, at_narrowest, at_widest,
         [](double a, double b) { return b - a <= kWindowRelTol * b; }, iterations);
@@ -292,7 +292,7 @@ double time_at_revolutions(const AveragedTrajectory& path, double revolutions, d
   const auto gap = [&](double t) { return path.at(t).revolutions - revolutions; };
   if (gap(to_s) <= 0.0) return to_s;
   if (gap(from_s) >= 0.0) return from_s;
-  std::uintmax_t iterations = kMaxWindowIterations;
+  std::uintmax_t iterations = kMaxRootIterations;
   const auto [lo, hi] = boost::math::tools::toms748_solve(
       gap, from_s, to_s, [](double a, double b) { return b - a <= kArcTimeToleranceS; },
       iterations);

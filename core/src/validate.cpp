@@ -118,7 +118,7 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
   if (averaged && !averaged_paper && request.target_orbit.inclination_deg != 0.0) {
     check.fail("target_orbit.inclination_deg", "the averaged model plans to an equatorial target (0) only");
   }
-  // Above it the osculating first burn ends on its forced eccentricity (~3f/(n²a), 0.014 at
+  // Above it the osculating first burn ends on its forced eccentricity (~2f/(n²a), 0.014 at
   // 1e-3 N/kg) where the averaged one ends on a circle: 0.4 % apart in Δv at 1e-3 N/kg, 5 % at
   // 1e-2 (averaged_spencer_culp_test).
   if (averaged_paper &&

@@ -95,7 +95,10 @@ TEST(AveragedSpencerCulp, TheLevelChangesOnlyTheWindowCount) {
               low.effective_delta_v.plane_change_mps, low.plane_change.windows, rounding_mps);
   EXPECT_NEAR(low.effective_delta_v.plane_change_mps, high.effective_delta_v.plane_change_mps,
               rounding_mps);
-  EXPECT_NEAR(low.plane_change.windows, 10 * high.plane_change.windows, 10);
+  // The count is ceil(Δi/δi) with δi, one widest window's change, proportional to the
+  // thrust at the first burn's end: ceil(10x) is within (10 ceil(x) − 10, 10 ceil(x)].
+  EXPECT_LE(low.plane_change.windows, 10 * high.plane_change.windows);
+  EXPECT_GT(low.plane_change.windows, 10 * high.plane_change.windows - 10);
 }
 
 // The arcs tile the transfer: the first burn, then per window a coast (the state held) and a

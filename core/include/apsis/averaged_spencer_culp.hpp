@@ -2,7 +2,8 @@
 
 // Spencer & Culp's strategy in the orbit-averaged model (averaged_dynamics.hpp), for thrust
 // levels whose osculating flight is over the revolution budget (below
-// kMinPaperThrustToMassNPerKg: 130,000 revolutions LEO to GEO at 1e-5 N/kg). The same phases and
+// kMinPaperThrustToMassNPerKg: its planner integrates 13,309 revolutions LEO to GEO at 1e-4
+// N/kg, trial flights included, and the count grows as 1/T). The same phases and
 // steering laws as the osculating strategy (spencer_culp.hpp), each averaged over the
 // revolution by quadrature with the law evaluated at the nodes:
 //   1. first burn: the flight direction (eq. 21) on the whole revolution, until the apogee
@@ -12,7 +13,7 @@
 //      strategy places the apogee, kApsidesOnNodes), for `count` revolutions, w solved so that
 //      the last one ends on the target inclination (the osculating strategy's count windows).
 // Recircularization has nothing to do here: from a circular start the flight direction leaves
-// the mean eccentricity at zero (the osculating e at the first burn's end, ~3f/(n²a), is that
+// the mean eccentricity at zero (the osculating e at the first burn's end, ~2f/(n²a), is that
 // thrust's forced oscillation, 1.4e-3 at 1e-4 N/kg), so the plan ends on a circle. A plane
 // change ending above the request's eccentricity tolerance fails with kNotConverged.
 //
