@@ -3,7 +3,8 @@
 // strategy"). At 1e-4 N/kg the paper's strategy and minimum propellant fly every one of
 // ~13,000 revolutions; minimum time is the averaged model, and at 1e-5 N/kg every strategy.
 // BM_PapersStrategyAveraged: the paper's strategy averaged at 1e-3 and 1e-4 N/kg, against its
-// osculating flights in BM_Plan.
+// osculating flights in BM_Plan. BM_ShadowAndJ2: each strategy at 1e-4 N/kg with the shadow and
+// J2 (issue 9's goal: under 100 ms on one core).
 // Goals (issue 8): minimum time under 50 ms, minimum propellant under 1 s at every level.
 // BM_MinimumPropellantGrid: minimum propellant with no time limit at 30 levels from 100 down to
 // 0.025 N/kg, the range of its apsidal burns (README, "Which strategy"), with the gap to the
@@ -66,6 +67,20 @@ void BM_PapersStrategyAveraged(benchmark::State& state) {
   plan_each_iteration(state, request);
 }
 BENCHMARK(BM_PapersStrategyAveraged)->Arg(5)->Arg(6)->ArgName("level")->Unit(benchmark::kMillisecond);
+
+// Issue 9's case per strategy: LEO to GEO at 1e-4 N/kg with the Earth's shadow from
+// 2017-06-08 and J2 (the paper's strategy averaged, minimum time and minimum propellant the
+// averaged spiral).
+void BM_ShadowAndJ2(benchmark::State& state) {
+  apsis::TransferRequest request;
+  request.strategy = kStrategies[state.range(0)];
+  request.thrust_to_mass_n_per_kg = 1e-4;
+  request.earth_shadow = true;
+  request.j2 = true;
+  request.epoch_days_since_j2000_tt = 6368.5;
+  plan_each_iteration(state, request);
+}
+BENCHMARK(BM_ShadowAndJ2)->DenseRange(0, 2)->ArgName("strategy")->Unit(benchmark::kMillisecond);
 
 constexpr double kGridLevelsNPerKg[] = {100.0, 30.0, 10.0, 7.0,  5.0,  4.0,  3.0,  2.5,  2.0,
                                         1.5,   1.2,  1.0,  0.7,  0.5,  0.4,  0.3,  0.25, 0.2,

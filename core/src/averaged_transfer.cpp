@@ -293,9 +293,8 @@ class MeanLongitudeClock {
     return lambda0_rad_ + kTwoPi * (trajectory_.at(t_s).revolutions - revolutions0_);
   }
 
-  // The time at or after t_from when λ reaches `lambda_rad`; empty past the end.
-  std::optional<double> time_of(double lambda_rad, double t_from_s) const {
-    const double end_s = trajectory_.duration_s();
+  // The time in [t_from, end] when λ reaches `lambda_rad`; empty past `end_s`.
+  std::optional<double> time_of(double lambda_rad, double t_from_s, double end_s) const {
     const auto gap = [&](double t) { return lambda_at(t) - lambda_rad; };
     if (gap(t_from_s) >= 0.0) return t_from_s;
     if (gap(end_s) < 0.0) return std::nullopt;
@@ -347,13 +346,13 @@ std::optional<std::pair<double, double>> next_shadow(const Equinoctial& el, cons
 
 // An arc of the trajectory from `from_s` to `to_s`, with the effective Δv c·ln(η_from/η_to) of
 // its mass flow (the trajectory's own ∫ f dt leaves the mass flow out).
-Arc arc_between(const AveragedTrajectory& trajectory, double exhaust_mps, ArcKind kind,
+Arc arc_between(const AveragedTrajectory& trajectory, double exhaust_mps, ArcKind kind, Phase phase,
                 double from_s, double to_s) {
   const AveragedPoint a = trajectory.at(from_s);
   const AveragedPoint b = trajectory.at(to_s);
   Arc arc;
   arc.kind = kind;
-  arc.phase = Phase::kSpiral;
+  arc.phase = phase;
   arc.start_time_s = from_s;
   arc.duration_s = to_s - from_s;
   arc.delta_v_mps = exhaust_mps * std::log(a.mass_ratio / b.mass_ratio);
@@ -364,72 +363,78 @@ Arc arc_between(const AveragedTrajectory& trajectory, double exhaust_mps, ArcKin
 
 }  // namespace
 
-std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTransfer& solution) {
-  const AveragedTrajectory& trajectory = solution.trajectory;
-  const double end_s = solution.time_s;
-  const Equinoctial start = engine::elements_of(start_state_of(request));
+std::vector<Arc> eclipse_cut_arcs(const TransferRequest& request, const AveragedTrajectory& trajectory,
+                                  double start_mean_longitude_rad, const FiringStretch& stretch) {
   const double exhaust_mps = kStandardGravityMps2 * request.specific_impulse_s;
   const auto arc = [&](ArcKind kind, double from_s, double to_s) {
-    return arc_between(trajectory, exhaust_mps, kind, from_s, to_s);
+    return arc_between(trajectory, exhaust_mps, kind, stretch.phase, from_s, to_s);
   };
+  const double end_s = stretch.to_s;
   std::vector<Arc> arcs;
-  if (request.earth_shadow) {
-    const MeanLongitudeClock clock(trajectory, solution.start_mean_longitude_rad);
-    const double epoch_days = request.epoch_days_since_j2000_tt.value_or(0.0);
-    double lit_from_s = 0.0;
-    double t_s = 0.0;
-    while (t_s < end_s) {
-      const double lambda = clock.lambda_at(t_s);
-      const InShadow in_shadow = t_s == 0.0 ? InShadow::kCounts : InShadow::kSkipped;
-      // The shadow of the orbit and the Sun at the entry itself, which is up to a revolution
-      // after t: from those at t, then at each entry found, until the entry moves by less than
-      // kEclipseTimeToleranceS (or the orbit misses the shadow there: no eclipse this time).
-      std::optional<std::pair<double, double>> shadow;
-      std::optional<double> entry_s;
-      double at_s = t_s;
-      for (int pass = 0; pass < kMaxEclipseRefinements; ++pass) {
-        shadow = next_shadow(trajectory.at(at_s).elements,
-                             sun_direction_eme2000(epoch_days + at_s / kSecondsPerDay), lambda,
-                             in_shadow);
-        if (!shadow) break;
-        entry_s = clock.time_of(shadow->first, t_s);
-        if (!entry_s || std::abs(*entry_s - at_s) < kEclipseTimeToleranceS) break;
-        at_s = *entry_s;
-      }
-      if (shadow && !entry_s) break;  // the next entry lies past the end
-      const double exit_s =
-          shadow ? clock.time_of(shadow->second, *entry_s).value_or(end_s) : t_s;
-      // No shadow on this revolution, or an eclipse shorter than the boundaries' tolerance:
-      // look again one revolution on (so the search always moves forward).
-      if (!shadow || exit_s - *entry_s < kEclipseTimeToleranceS) {
-        const auto next = clock.time_of(lambda + kTwoPi, t_s);
-        if (!next) break;
-        t_s = *next;
-        continue;
-      }
-      if (*entry_s > lit_from_s) arcs.push_back(arc(ArcKind::kSpiral, lit_from_s, *entry_s));
-      arcs.push_back(arc(ArcKind::kEclipse, *entry_s, exit_s));
-      lit_from_s = exit_s;
-      t_s = exit_s;
-    }
-    if (lit_from_s < end_s) arcs.push_back(arc(ArcKind::kSpiral, lit_from_s, end_s));
-    // The averaged mass flows at its revolution's mean rate, eclipses included: an eclipse's
-    // share goes to the spiral arc before it (after it, for one at the start), so that
-    // eclipses fire nothing and the arcs' Δv add up to the plan's.
-    for (std::size_t i = 0; i < arcs.size(); ++i) {
-      if (arcs[i].kind != ArcKind::kEclipse) continue;
-      if (i > 0) {
-        arcs[i - 1].delta_v_mps += arcs[i].delta_v_mps;
-      } else if (arcs.size() > 1) {
-        arcs[1].delta_v_mps += arcs[i].delta_v_mps;
-      }
-      arcs[i].delta_v_mps = 0.0;
-    }
-  } else {
-    arcs.push_back(arc(ArcKind::kSpiral, 0.0, end_s));
+  if (!request.earth_shadow) {
+    arcs.push_back(arc(stretch.kind, stretch.from_s, end_s));
+    return arcs;
   }
+  const MeanLongitudeClock clock(trajectory, start_mean_longitude_rad);
+  const double epoch_days = request.epoch_days_since_j2000_tt.value_or(0.0);
+  double lit_from_s = stretch.from_s;
+  double t_s = stretch.from_s;
+  while (t_s < end_s) {
+    const double lambda = clock.lambda_at(t_s);
+    const InShadow in_shadow = t_s == stretch.from_s ? InShadow::kCounts : InShadow::kSkipped;
+    // The shadow of the orbit and the Sun at the entry itself, which is up to a revolution
+    // after t: from those at t, then at each entry found, until the entry moves by less than
+    // kEclipseTimeToleranceS (or the orbit misses the shadow there: no eclipse this time).
+    std::optional<std::pair<double, double>> shadow;
+    std::optional<double> entry_s;
+    double at_s = t_s;
+    for (int pass = 0; pass < kMaxEclipseRefinements; ++pass) {
+      shadow = next_shadow(trajectory.at(at_s).elements,
+                           sun_direction_eme2000(epoch_days + at_s / kSecondsPerDay), lambda,
+                           in_shadow);
+      if (!shadow) break;
+      entry_s = clock.time_of(shadow->first, t_s, end_s);
+      if (!entry_s || std::abs(*entry_s - at_s) < kEclipseTimeToleranceS) break;
+      at_s = *entry_s;
+    }
+    if (shadow && !entry_s) break;  // the next entry lies past the end
+    const double exit_s =
+        shadow ? clock.time_of(shadow->second, *entry_s, end_s).value_or(end_s) : t_s;
+    // No shadow on this revolution, or an eclipse shorter than the boundaries' tolerance:
+    // look again one revolution on (so the search always moves forward).
+    if (!shadow || exit_s - *entry_s < kEclipseTimeToleranceS) {
+      const auto next = clock.time_of(lambda + kTwoPi, t_s, end_s);
+      if (!next) break;
+      t_s = *next;
+      continue;
+    }
+    if (*entry_s > lit_from_s) arcs.push_back(arc(stretch.kind, lit_from_s, *entry_s));
+    arcs.push_back(arc(ArcKind::kEclipse, *entry_s, exit_s));
+    lit_from_s = exit_s;
+    t_s = exit_s;
+  }
+  if (lit_from_s < end_s) arcs.push_back(arc(stretch.kind, lit_from_s, end_s));
+  // The averaged mass flows at its revolution's mean rate, eclipses included: an eclipse's
+  // share goes to the firing arc before it (after it, for one at the start), so that
+  // eclipses fire nothing and the arcs' Δv add up to the stretch's.
+  for (std::size_t i = 0; i < arcs.size(); ++i) {
+    if (arcs[i].kind != ArcKind::kEclipse) continue;
+    if (i > 0) {
+      arcs[i - 1].delta_v_mps += arcs[i].delta_v_mps;
+    } else if (arcs.size() > 1) {
+      arcs[1].delta_v_mps += arcs[i].delta_v_mps;
+    }
+    arcs[i].delta_v_mps = 0.0;
+  }
+  return arcs;
+}
+
+std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTransfer& solution) {
+  std::vector<Arc> arcs =
+      eclipse_cut_arcs(request, solution.trajectory, solution.start_mean_longitude_rad,
+                       {ArcKind::kSpiral, Phase::kSpiral, 0.0, solution.time_s});
   // The plan's own ends: the request's start (osculating λ) and the solution's final state.
-  arcs.front().start = {start, 1.0};
+  arcs.front().start = {engine::elements_of(start_state_of(request)), 1.0};
   arcs.back().end = {solution.final_elements, solution.final_mass_ratio};
   return arcs;
 }

@@ -81,8 +81,6 @@ OrbitSummary summarize(const Equinoctial& el) {
           perigee_radius_km(el)};
 }
 
-namespace {
-
 PhaseDeltaV phase_totals(const std::vector<Arc>& arcs) {
   PhaseDeltaV dv;
   for (const Arc& arc : arcs) {
@@ -106,6 +104,7 @@ PhaseDeltaV phase_totals(const std::vector<Arc>& arcs) {
   return dv;
 }
 
+namespace {
 
 // Rule: a plan that ends off its target orbit is never an answer. The target is the circular
 // orbit within the request's eccentricity tolerance: e ≤ tolerance, a within (tolerance +
@@ -169,12 +168,13 @@ Fidelity resolved_fidelity(const TransferRequest& request) {
   }
   // The paper's strategy below the thrust its osculating flight is planned at (over the
   // revolution budget there), and with J2 up to 1e-3 N/kg (there, over months, J2 turns the
-  // osculating apsides off the line of nodes, where its windows are placed): the same phases
-  // averaged (averaged_spencer_culp.hpp), the windows following the node.
+  // osculating apsides off the line of nodes, where its windows are placed), and with the
+  // shadow up to 1e-3 N/kg (the osculating schedule places its burns without it): the same
+  // phases averaged (averaged_spencer_culp.hpp), the windows following the node.
   const double ratio = initial_thrust_to_mass_n_per_kg(request);
   if (request.strategy == Strategy::kSpencerCulp &&
       (ratio < kMinPaperThrustToMassNPerKg ||
-       (request.j2 && ratio <= kMaxAveragedPaperThrustToMassNPerKg))) {
+       ((request.j2 || request.earth_shadow) && ratio <= kMaxAveragedPaperThrustToMassNPerKg))) {
     return Fidelity::kAveraged;
   }
   // Many revolutions to an equatorial target: minimum propellant's families there are the

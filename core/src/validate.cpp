@@ -127,17 +127,16 @@ void validate_force_model(const TransferRequest& request, Checker& check) {
                "the paper's strategy is planned averaged at T/m0 up to " +
                    format_number(kMaxAveragedPaperThrustToMassNPerKg) + " N/kg");
   }
-  if (averaged_paper && request.earth_shadow) {
-    check.fail("earth_shadow",
-               "is modelled for STRATEGY_MINIMUM_TIME only (the paper's strategy places its "
-               "burns without it)");
-  }
   // The osculating flight has J2 for every strategy. The shadow only interrupts a phase that
   // fires throughout (engine::fire_outside_shadow) and is steered knowing it: the averaged
   // optimum's own steering (from an elliptical start, or below
   // kMinOsculatingThrustToMassNPerKg). The circular spiral's yaw law is solved without it.
   if (!averaged && request.earth_shadow) {
-    if (request.strategy != Strategy::kMinimumTime) {
+    if (request.strategy == Strategy::kSpencerCulp) {
+      check.fail("earth_shadow",
+                 "the paper's strategy is planned with the shadow averaged only (FIDELITY_AVERAGED, "
+                 "T/m0 up to " + format_number(kMaxAveragedPaperThrustToMassNPerKg) + " N/kg)");
+    } else if (request.strategy != Strategy::kMinimumTime) {
       check.fail("earth_shadow",
                  "is modelled for STRATEGY_MINIMUM_TIME only (the other strategies place their "
                  "burns without it)");

@@ -177,6 +177,58 @@ TEST(AveragedSpencerCulp, CoplanarCostsNoMoreThanATinyPlaneChange) {
   EXPECT_LE(coplanar.effective_delta_v.total_mps, tiny.effective_delta_v.total_mps + 1.0);
 }
 
+// The Earth's shadow (issue 9), LEO to GEO at 1e-4 N/kg from 2017-06-08. The first burn is cut
+// at every eclipse and the windows lose their eclipsed share. The flight direction's thrust,
+// off on the night side of every revolution, leaves an eccentricity (0.038 at the plane
+// change's end), which the osculating strategy's recircularization and trim remove, here
+// averaged. The eclipse arcs against the integrated eclipse time: the first burn's are placed
+// by the mean longitude from the shadow's cylinder, the integrated time is the penumbra's lost
+// thrust (averaged_transfer_test: within kEclipseTotalAgreementRel); the windows' are the
+// integrated time's own share. The firing arcs' time, at the thrust they fire with, is the
+// plan's Δv within the same disagreement.
+TEST(AveragedSpencerCulp, WithTheShadowItTakesLongerAndEndsOnTheTarget) {
+  constexpr double kEclipseTotalAgreementRel = 5e-3;
+  TransferRequest r = paper_request(kMinPaperThrustToMassNPerKg, Fidelity::kAveraged);
+  const TransferPlan lit = planned(r);
+  r.earth_shadow = true;
+  r.epoch_days_since_j2000_tt = 6368.5;  // 2017-06-08
+  const TransferPlan plan = planned(r);
+  EXPECT_EQ(plan.fidelity, Fidelity::kAveraged);
+  EXPECT_GT(plan.transfer_time_s, lit.transfer_time_s);
+  EXPECT_GT(plan.eclipse_time_s, 0.0);
+  EXPECT_GT(plan.effective_delta_v.recircularization_mps, 0.0);
+  EXPECT_LE(plan.final_orbit.eccentricity, r.final_eccentricity_tolerance);
+  EXPECT_LT(plan.final_orbit.inclination_deg, kTargetInclinationToleranceDeg);
+  EXPECT_NEAR(plan.final_orbit.apogee_radius_km, r.target_orbit.radius_km,
+              kTargetSemiMajorAxisMargin * r.target_orbit.radius_km);
+  double t_s = 0.0;
+  double eclipses_s = 0.0;
+  double thrust_time_delta_v_mps = 0.0;
+  int first_burn_eclipses = 0;
+  const double accel_mps2 = r.thrust_to_mass_n_per_kg;
+  for (const Arc& arc : plan.arcs) {
+    EXPECT_NEAR(arc.start_time_s, t_s, 1e-9 * plan.transfer_time_s);
+    t_s = arc.start_time_s + arc.duration_s;
+    if (arc.kind == ArcKind::kEclipse) {
+      EXPECT_EQ(arc.delta_v_mps, 0.0);
+      eclipses_s += arc.duration_s;
+      if (arc.phase == Phase::kFirstBurn) ++first_burn_eclipses;
+    } else if (fires(arc.kind)) {
+      thrust_time_delta_v_mps +=
+          accel_mps2 * arc.duration_s / std::sqrt(arc.start.mass_ratio * arc.end.mass_ratio);
+    }
+  }
+  std::printf("with the shadow: %.3f m/s (%.3f without) over %.0f s (%.0f), eclipses %.0f s in "
+              "the arcs against %.0f s integrated, %d in the first burn\n",
+              plan.effective_delta_v.total_mps, lit.effective_delta_v.total_mps, plan.transfer_time_s,
+              lit.transfer_time_s, eclipses_s, plan.eclipse_time_s, first_burn_eclipses);
+  EXPECT_NEAR(t_s, plan.transfer_time_s, 1e-9 * plan.transfer_time_s);
+  EXPECT_GT(first_burn_eclipses, 0);
+  EXPECT_NEAR(eclipses_s, plan.eclipse_time_s, kEclipseTotalAgreementRel * plan.eclipse_time_s);
+  EXPECT_NEAR(thrust_time_delta_v_mps, plan.effective_delta_v.total_mps,
+              kEclipseTotalAgreementRel * plan.eclipse_time_s * accel_mps2 / plan.final_mass_ratio);
+}
+
 TEST(AveragedSpencerCulp, StopsWhenCancelled) {
   int polls = 0;
   auto plan = plan_transfer(paper_request(1e-5, Fidelity::kAutomatic), [&] { return ++polls > 3; });

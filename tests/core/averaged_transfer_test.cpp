@@ -545,11 +545,15 @@ TEST(AveragedTransfer, BadInputNamesTheField) {
   TransferRequest low;
   low.thrust_to_mass_n_per_kg = 5e-5;  // the paper's strategy at 5e-5 N/kg: averaged
   EXPECT_EQ(field_of(low), "");
-  low.earth_shadow = true;
+  low.earth_shadow = true;  // averaged, with its shadow
   low.epoch_days_since_j2000_tt = 6368.5;
+  EXPECT_EQ(field_of(low), "");
+  low.thrust_to_mass_n_per_kg = 5e-4;
+  EXPECT_EQ(field_of(low), "");  // averaged, for the shadow
+  low.fidelity = Fidelity::kOsculating;
   EXPECT_EQ(field_of(low), "earth_shadow");
   low.earth_shadow = false;
-  low.fidelity = Fidelity::kOsculating;
+  low.thrust_to_mass_n_per_kg = 5e-5;
   EXPECT_EQ(field_of(low), "thrust_to_mass_n_per_kg");
   low.fidelity = Fidelity::kAveraged;
   low.thrust_to_mass_n_per_kg = 2e-3;  // beyond the averaged paper's range

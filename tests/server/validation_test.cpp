@@ -212,9 +212,10 @@ INSTANTIATE_TEST_SUITE_P(
                    r.set_fidelity(v1::FIDELITY_OSCULATING);
                  },
                  "thrust_to_mass_n_per_kg"},
-        PlanCase{"ShadowForThePapersStrategyAveraged",
+        PlanCase{"ShadowForThePapersStrategyOsculating",
                  [](auto& r) {
-                   r.set_thrust_to_mass_n_per_kg(5e-5);
+                   r.set_thrust_to_mass_n_per_kg(5e-4);
+                   r.set_fidelity(v1::FIDELITY_OSCULATING);
                    r.set_earth_shadow(true);
                    r.set_epoch("2017-06-08T00:00:00Z");
                  },

@@ -48,6 +48,21 @@ Expected<TransferPlan> averaged_plan(const TransferRequest& request, const Avera
 // revolution an eclipse falls but not its length.
 std::vector<Arc> averaged_arcs(const TransferRequest& request, const AveragedTransfer& solution);
 
+// A stretch of an averaged trajectory on which the engine fires wherever the orbit is lit.
+struct FiringStretch {
+  ArcKind kind = ArcKind::kSpiral;
+  Phase phase = Phase::kSpiral;
+  double from_s = 0.0;
+  double to_s = 0.0;
+};
+
+// The stretch as `kind` arcs cut by an eclipse arc (ArcKind::kEclipse, no Δv) wherever the
+// orbit crosses the shadow, placed as averaged_arcs says, λ(0) = `start_mean_longitude_rad`;
+// one arc without request.earth_shadow. The arcs' Δv, from the trajectory's mass, add up to
+// the stretch's.
+std::vector<Arc> eclipse_cut_arcs(const TransferRequest& request, const AveragedTrajectory& trajectory,
+                                  double start_mean_longitude_rad, const FiringStretch& stretch);
+
 // The history of an averaged solution sampled every `step_s`: t = n·step_s < duration, then the
 // end itself. for_each_averaged_sample hands each sample to `sink` in time order and returns
 // false as soon as the sink does.

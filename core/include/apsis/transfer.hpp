@@ -314,6 +314,9 @@ using CancelCheck = std::function<bool()>;
 // Checks every input against the documented ranges; returns every violation found.
 std::vector<FieldViolation> validate(const TransferRequest& request);
 
+// The Δv of each phase, summed over `arcs`, and their total.
+PhaseDeltaV phase_totals(const std::vector<Arc>& arcs);
+
 Expected<TransferPlan> plan_transfer(const TransferRequest& request,
                                      const CancelCheck& cancelled = {});
 
