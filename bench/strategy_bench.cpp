@@ -15,6 +15,7 @@
 #include <iterator>
 #include <string>
 
+#include "apsis/constants.hpp"
 #include "apsis/transfer.hpp"
 
 namespace {
@@ -24,16 +25,32 @@ constexpr apsis::Strategy kStrategies[] = {apsis::Strategy::kSpencerCulp,
                                            apsis::Strategy::kMinimumTime,
                                            apsis::Strategy::kMinimumPropellant};
 
+// What each iteration plans: the same request (an averaged minimum-time solve then starts from
+// the last one's unknowns, the planner's cache of recent solves of the same start), or one
+// whose epoch is a microsecond later than the last's, which the cache does not know (a cold
+// solve; the Sun moves by 1e-11 rad).
+enum class Repeat { kSameRequest, kColdStart };
+constexpr double kEpochNudgeDays = 1e-6 / 86400.0;
+
 // Plans `request` once per iteration; the last plan's Δv, transfer time and gap to the impulsive
 // optimum as counters. A strategy that does not apply at a level (minimum time at impulsive
 // thrust) says so as the benchmark's error.
-void plan_each_iteration(benchmark::State& state, const apsis::TransferRequest& request) {
+void plan_each_iteration(benchmark::State& state, apsis::TransferRequest request,
+                         Repeat repeat = Repeat::kSameRequest) {
   state.SetLabel(std::string(apsis::to_string(request.strategy)) +
-                 " T/m0=" + std::to_string(request.thrust_to_mass_n_per_kg) + " N/kg");
+                 " T/m0=" + std::to_string(request.thrust_to_mass_n_per_kg) + " N/kg" +
+                 (repeat == Repeat::kColdStart ? ", cold" : ""));
   double delta_v_mps = 0.0;
   double transfer_time_h = 0.0;
   double gap_percent = 0.0;
+  // Past every epoch an earlier run of this process may have planned.
+  static double nudges = 0.0;
+  const double epoch_days = request.epoch_days_since_j2000_tt.value_or(0.0);
   for (auto _ : state) {
+    if (repeat == Repeat::kColdStart) {
+      nudges += 1.0;
+      request.epoch_days_since_j2000_tt = epoch_days + nudges * kEpochNudgeDays;
+    }
     auto plan = apsis::plan_transfer(request);
     if (!plan) {
       state.SkipWithError(plan.error().message.c_str());
@@ -68,19 +85,31 @@ void BM_PapersStrategyAveraged(benchmark::State& state) {
 }
 BENCHMARK(BM_PapersStrategyAveraged)->Arg(5)->Arg(6)->ArgName("level")->Unit(benchmark::kMillisecond);
 
-// Issue 9's case per strategy: LEO to GEO at 1e-4 N/kg with the Earth's shadow from
-// 2017-06-08 and J2 (the paper's strategy averaged, minimum time and minimum propellant the
-// averaged spiral).
+// Issue 9's cases per strategy, with the Earth's shadow from 2017-06-08 and J2: LEO 7000 km at
+// 28.5° to GEO at 1e-4 N/kg (start 0), and the Ariane GTO, 250 × 35786 km altitude at 6°,
+// argument of perigee 180°, at 1.5e-4 N/kg (start 1). The paper's strategy averaged (from LEO
+// only: it starts from a circle), minimum time, and minimum propellant as the averaged spiral.
+// Cold solves (Repeat::kColdStart): a new transfer's cost, not a repeated plan's.
 void BM_ShadowAndJ2(benchmark::State& state) {
   apsis::TransferRequest request;
   request.strategy = kStrategies[state.range(0)];
   request.thrust_to_mass_n_per_kg = 1e-4;
+  if (state.range(1) == 1) {
+    constexpr double kRe = apsis::kEarthEquatorialRadiusKm;
+    request.initial_elliptical_orbit =
+        apsis::EllipticalStartOrbit{kRe + 250.0, kRe + 35786.0, 6.0, 0.0, 180.0, 0.0};
+    request.target_orbit = {42164.0, 0.0};
+    request.thrust_to_mass_n_per_kg = 1.5e-4;
+  }
   request.earth_shadow = true;
   request.j2 = true;
   request.epoch_days_since_j2000_tt = 6368.5;
-  plan_each_iteration(state, request);
+  plan_each_iteration(state, request, Repeat::kColdStart);
 }
-BENCHMARK(BM_ShadowAndJ2)->DenseRange(0, 2)->ArgName("strategy")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ShadowAndJ2)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->ArgNames({"strategy", "start"})
+    ->Unit(benchmark::kMillisecond);
 
 constexpr double kGridLevelsNPerKg[] = {100.0, 30.0, 10.0, 7.0,  5.0,  4.0,  3.0,  2.5,  2.0,
                                         1.5,   1.2,  1.0,  0.7,  0.5,  0.4,  0.3,  0.25, 0.2,

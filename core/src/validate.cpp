@@ -84,8 +84,17 @@ void validate_elliptical_start(const TransferRequest& request, Checker& check) {
   check.in_range(f + "raan_deg", o.raan_deg, -360.0, 360.0, "deg");
   check.in_range(f + "argument_of_perigee_deg", o.argument_of_perigee_deg, -360.0, 360.0, "deg");
   check.in_range(f + "true_anomaly_deg", o.true_anomaly_deg, -360.0, 360.0, "deg");
-  if (request.strategy != Strategy::kMinimumTime) {
-    check.fail("initial_elliptical_orbit", "an elliptical start is planned by STRATEGY_MINIMUM_TIME only");
+  // Minimum propellant where it is the averaged spiral (resolved_fidelity): the minimum-time
+  // solve from the same start. The paper's strategy starts from a circle.
+  const bool averaged_minimum_propellant = request.strategy == Strategy::kMinimumPropellant &&
+                                           resolved_fidelity(request) == Fidelity::kAveraged;
+  if (request.strategy != Strategy::kMinimumTime && !averaged_minimum_propellant) {
+    check.fail("initial_elliptical_orbit",
+               "an elliptical start is planned by STRATEGY_MINIMUM_TIME, and by "
+               "STRATEGY_MINIMUM_PROPELLANT below " +
+                   format_number(kAutomaticAveragedThrustToMassNPerKg) +
+                   " N/kg to an equatorial target with the fidelity the planner's (its "
+                   "many-revolution spiral)");
   }
 }
 

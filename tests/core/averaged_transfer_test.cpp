@@ -518,6 +518,27 @@ TEST(AveragedTransfer, ReplannedOsculatingFlightWithShadowAndJ2LandsFromGto) {
   expect_replanned_flight_lands(r);
 }
 
+// Minimum propellant from an elliptical start, many revolutions to an equatorial target: the
+// averaged spiral, the minimum-time plan itself (as from a circular start, resolved_fidelity),
+// reported as minimum propellant.
+TEST(AveragedTransfer, MinimumPropellantFromGtoIsTheSpiral) {
+  TransferRequest r = electric(gto(27.0), 1e-4);
+  auto fastest = plan_transfer(r);
+  ASSERT_TRUE(fastest.ok()) << fastest.error().message;
+  r.strategy = Strategy::kMinimumPropellant;
+  auto cheapest = plan_transfer(r);
+  ASSERT_TRUE(cheapest.ok()) << cheapest.error().message;
+  EXPECT_EQ(cheapest->strategy, Strategy::kMinimumPropellant);
+  EXPECT_EQ(cheapest->fidelity, Fidelity::kAveraged);
+  // The second solve may start from the first's unknowns (a recent solve of the same start):
+  // two roots each within the shooting's goal, 1e-8 of the final state.
+  constexpr double kSameRootRel = 1e-7;
+  EXPECT_NEAR(cheapest->effective_delta_v.total_mps, fastest->effective_delta_v.total_mps,
+              kSameRootRel * fastest->effective_delta_v.total_mps);
+  EXPECT_NEAR(cheapest->transfer_time_s, fastest->transfer_time_s,
+              kSameRootRel * fastest->transfer_time_s);
+}
+
 TEST(AveragedTransfer, BadInputNamesTheField) {
   auto field_of = [](const TransferRequest& r) -> std::string {
     const auto violations = validate(r);
@@ -541,6 +562,13 @@ TEST(AveragedTransfer, BadInputNamesTheField) {
   EXPECT_EQ(field_of(r), "epoch");
   r = electric(gto(6.0), 1e-4);
   r.strategy = Strategy::kSpencerCulp;
+  EXPECT_EQ(field_of(r), "initial_elliptical_orbit");
+  r.strategy = Strategy::kMinimumPropellant;  // the averaged spiral
+  EXPECT_EQ(field_of(r), "");
+  r.thrust_to_mass_n_per_kg = 5e-3;  // not many-revolution: no spiral
+  EXPECT_EQ(field_of(r), "initial_elliptical_orbit");
+  r.thrust_to_mass_n_per_kg = 1e-4;
+  r.fidelity = Fidelity::kOsculating;
   EXPECT_EQ(field_of(r), "initial_elliptical_orbit");
   TransferRequest low;
   low.thrust_to_mass_n_per_kg = 5e-5;  // the paper's strategy at 5e-5 N/kg: averaged
