@@ -529,8 +529,8 @@ Expected<TransferPlan> averaged_spencer_culp_plan(const TransferRequest& request
   plan.strategy = request.strategy;
   plan.fidelity = Fidelity::kAveraged;
   plan.plane_change = solved.plane_change;
-  plan.arcs.reserve(arc_count);
   plan.arcs = std::move(first_burn);
+  plan.arcs.reserve(arc_count);
   // An arc from `from_s` to `to_s` whose states are the path's at `state_from_s` and
   // `state_to_s`.
   const auto add_arc = [&](ArcKind kind, Phase phase, double from_s, double to_s,
