@@ -53,8 +53,8 @@ constexpr long kMaxRhsEvaluations = 300'000;
 constexpr double kWindowRelTol = 1e-12;
 // Every TOMS 748 here: the window, the phases' ends, the arcs' revolution boundaries.
 constexpr std::uintmax_t kMaxRootIterations = 100;
-// The narrowest trial window is the widest halved at most this often (2⁻⁶⁰ of 60°, far below
-// any window that ends a plane change of 1e-10 rad in one revolution at 1e-5 N/kg).
+// The narrowest trial window is its sin w estimate halved at most this often (2⁻⁶⁰ of it, far
+// below any window that ends a plane change of 1e-10 rad in one revolution at 1e-5 N/kg).
 constexpr int kMaxWindowHalvings = 60;
 // The bracket's lower end as a fraction of the sin w estimate of the window (solve_window):
 // below it by more than the estimate's error (the mass ratio's and the shadow's change of the
@@ -331,9 +331,11 @@ Expected<WindowSolution> solve_window(Model& model, const TransferRequest& reque
   const double di_needed = std::abs(inclination_rad(el) - target_rad);
   const double accel = model.thrust_to_mass_kmps2() / y1[kEta];
   const double widest_rad = request.options.plane_change_max_half_window_deg * kRadPerDeg;
-  // The count without the shadow, from the window's rate at the start; the shadow only adds.
+  // The count the widest window needs at the start's rate (as the osculating strategy), without
+  // the shadow, which only adds to it.
   const double di_widest = engine::window_inclination_change_rad(el, accel, widest_rad);
-  const double cap = kTrialRevolutionFactor * std::max(1.0, std::ceil(di_needed / di_widest));
+  const int first_count = std::max(1, static_cast<int>(std::ceil(di_needed / di_widest)));
+  const double cap = kTrialRevolutionFactor * first_count;
   std::optional<Error> failure;
   int trials = 0;
   // Revolutions to the end, or past the cap for a window that has not ended there.
@@ -348,9 +350,6 @@ Expected<WindowSolution> solve_window(Model& model, const TransferRequest& reque
   };
   const double at_widest_revolutions = revolutions(widest_rad);
   if (failure) return *failure;
-  // The count the widest window needs at the start's rate (as the osculating strategy), or,
-  // where the shadow makes it need more, that count.
-  const int first_count = std::max(1, static_cast<int>(std::ceil(di_needed / di_widest)));
   if (at_widest_revolutions > cap) {
     return Error{ErrorCode::kNotConverged,
                  "averaged plane change: windows of half-width " +
@@ -358,6 +357,7 @@ Expected<WindowSolution> solve_window(Model& model, const TransferRequest& reque
                      " deg do not remove the inclination in " + format_number(cap) + " revolutions",
                  {}};
   }
+  // Or, where the shadow makes the widest window need more, its own revolutions rounded up.
   const int count = std::max(first_count, static_cast<int>(std::ceil(at_widest_revolutions)));
   // Revolutions to the end minus count: positive for too narrow a window.
   const auto excess = [&](double w) {
