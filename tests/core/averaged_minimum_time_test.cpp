@@ -341,6 +341,34 @@ TEST(AveragedMinimumTime, ShadowAndJ2) {
               both.final_raan_deg);
 }
 
+// J2 on a circular start: the equatorial target makes the problem symmetric about the pole, and
+// on the two-body extremal J2's secular terms in the Hamiltonian vanish with their derivatives
+// in a and i (averaged_minimum_time.cpp), so the two-body unknowns are the J2 solve's too, found
+// in as many flights (one where the circular optimum is the start's, 28.5°; at 51.6° the shot
+// from it takes 8 either way). J2 turns the node (the final RAAN) and changes the revolutions,
+// not the Δv or the transfer time. Work counted: flights.
+TEST(AveragedMinimumTime, CircularStartsJ2OptimumIsItsTwoBodyOne) {
+  // Both solves meet the shooting goal (kShootingTol, 1e-8) on unknowns that are O(1).
+  constexpr double kUnknownsTolerance = 1e-7;
+  AveragedTransferOptions options;
+  options.specific_impulse_s = 1000.0;
+  for (const double i_deg : {28.5, 51.6}) {
+    SCOPED_TRACE(i_deg);
+    options.j2 = false;
+    const AveragedTransfer two_body = solve_or_fail(circular(7000.0, i_deg), options);
+    options.j2 = true;
+    const AveragedTransfer j2 = solve_or_fail(circular(7000.0, i_deg), options);
+    EXPECT_EQ(j2.trajectories, two_body.trajectories);
+    ASSERT_EQ(j2.shooting_unknowns.size(), two_body.shooting_unknowns.size());
+    EXPECT_LT((j2.shooting_unknowns - two_body.shooting_unknowns).cwiseAbs().maxCoeff(), kUnknownsTolerance);
+    EXPECT_NEAR(j2.delta_v_mps, two_body.delta_v_mps, 1e-6 * two_body.delta_v_mps);
+    EXPECT_NEAR(j2.time_s, two_body.time_s, 1e-6 * two_body.time_s);
+    expect_on_target(j2, kGeoRadiusKm);
+    EXPECT_GT(std::abs(j2.final_raan_deg - two_body.final_raan_deg), 1.0);
+    EXPECT_NE(j2.revolutions, two_body.revolutions);
+  }
+}
+
 // A warm start from a solved transfer's own unknowns is within the shooting's goal at once: one
 // trajectory, sampled for the answer rather than flown again (solve and finish share it), so
 // the same transfer to the last bit. Without the shadow it was shot with λ_η(0) = 0 and the
