@@ -44,12 +44,22 @@ Equinoctial elements_of(const OdeState& y) { return {y[kA], y[kH], y[kK], y[kP],
 
 constexpr double kTolerance = kAveragedSpencerCulpTolerance;
 constexpr int kCancelPollSteps = 16;
-// Work budget in averaged right-hand sides. A whole solve takes 1,082 to 1,893 of them (its
-// window solved in 9 or 10 trial flights; AveragedTransfer::rhs_evaluations, LEO to GEO from
-// 28.5° and 70° at 1e-5, 1e-4 and 1e-3 N/kg): this is over 150 times that.
+// Work budget in averaged right-hand sides. A whole solve takes 886 to 1,477 of them (its
+// window solved in 5 or 6 trial flights; AveragedTransfer::rhs_evaluations, LEO to GEO from
+// 28.5° and 70° at 1e-5, 1e-4 and 1e-3 N/kg), with the shadow and J2 from 2017-06-08 5,189
+// to 135,635 (5 to 27 trials): this is over twice the most.
 constexpr long kMaxRhsEvaluations = 300'000;
-// The window's solve: TOMS 748 on the half-width to this relative width, which puts the
-// plane change's revolution count within ~1e-9 of its integer.
+// The window's solve: TOMS 748 on the half-width until the plane change's revolutions are within
+// kWindowRevolutionTolerance of their integer count (a trial within it is taken as the root), or
+// the bracket within kWindowRelTol. The trial flights' revolutions carry integration noise of
+// ~1e-7 (measured on BM_ShadowAndJ2's LEO at 1e-4 N/kg: windows 1e-12 rad apart differ by 8e-8
+// revolutions, of either sign), and TOMS 748 spent 6 of its 10 trials inside it; at GEO the
+// tolerance is 0.09 s of the last window. Measured: there 4 trials instead of 10 (154-166 ms
+// instead of 270-300); from LEO at 28.5° and 70°, 1e-5 to 1e-3 N/kg, 5 or 6 instead of 7 to 9,
+// and with the shadow and J2 at 1e-4 N/kg 8 instead of 19 and 20, the same Δv to 1e-4 m/s.
+// (With the shadow at 1e-5 N/kg the revolutions jump by up to ~20 where the plane change's end
+// crosses an eclipse season: 10 and 27 trials, either way.)
+constexpr double kWindowRevolutionTolerance = 1e-6;
 constexpr double kWindowRelTol = 1e-12;
 // Every TOMS 748 here: the window, the phases' ends, the arcs' revolution boundaries.
 constexpr std::uintmax_t kMaxRootIterations = 100;
@@ -359,10 +369,12 @@ Expected<WindowSolution> solve_window(Model& model, const TransferRequest& reque
   }
   // Or, where the shadow makes the widest window need more, its own revolutions rounded up.
   const int count = std::max(first_count, static_cast<int>(std::ceil(at_widest_revolutions)));
-  // Revolutions to the end minus count: positive for too narrow a window.
+  // Revolutions to the end minus count: positive for too narrow a window, zero within the
+  // tolerance (TOMS 748 returns at a zero).
   const auto excess = [&](double w) {
     const double revs = revolutions(w);
-    return failure ? -1.0 : revs - count;  // a failure ends the solve; it is returned below
+    if (failure) return -1.0;  // ends the solve; the failure is returned below
+    return std::abs(revs - count) <= kWindowRevolutionTolerance ? 0.0 : revs - count;
   };
   const double at_widest = at_widest_revolutions - count;
   // A window narrow enough to need more than count revolutions. A window's inclination change
@@ -375,19 +387,20 @@ Expected<WindowSolution> solve_window(Model& model, const TransferRequest& reque
       std::asin(std::min(1.0, std::sin(widest_rad) * at_widest_revolutions / count));
   double at_narrowest = excess(narrowest);
   if (failure) return *failure;
-  for (int halving = 0; halving < kMaxWindowHalvings && !(at_narrowest > 0.0); ++halving) {
+  for (int halving = 0; halving < kMaxWindowHalvings && at_narrowest < 0.0; ++halving) {
     narrowest *= 0.5;
     at_narrowest = excess(narrowest);
     if (failure) return *failure;
   }
-  if (!(at_narrowest > 0.0)) {
+  if (!(at_narrowest >= 0.0)) {
     return Error{ErrorCode::kNotConverged,
                  "averaged plane change: no window narrower than " +
                      format_number(request.options.plane_change_max_half_window_deg) +
                      " deg needs more than " + std::to_string(count) + " revolutions",
                  {}};
   }
-  if (at_widest == 0.0) return WindowSolution{count, widest_rad, trials};
+  if (at_narrowest == 0.0) return WindowSolution{count, narrowest, trials};
+  if (std::abs(at_widest) <= kWindowRevolutionTolerance) return WindowSolution{count, widest_rad, trials};
   std::uintmax_t iterations = kMaxRootIterations;
   const auto [lo, hi] = boost::math::tools::toms748_solve(
       excess, narrowest, widest_rad, at_narrowest, at_widest,
