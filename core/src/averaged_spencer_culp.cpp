@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -180,8 +181,18 @@ class Model {
                      {}};
       }
       const OdeState& x = stepper.current_state();
+      // As the osculating engine's kPropellantExhausted: rather than integrate towards η = 0,
+      // where the acceleration diverges and the step collapses (a specific impulse of a few s).
+      if (!(x[kEta] > engine::kMinimumMassRatio)) {
+        return Error{ErrorCode::kBudgetExceeded,
+                     std::string("propellant exhausted in phase ") + to_string(phase.phase) +
+                         " (averaged): the mass ratio fell to " + format_number(engine::kMinimumMassRatio) +
+                         " by t = " + format_number(stepper.current_time()) +
+                         " s; a higher specific_impulse_s is needed",
+                     {}};
+      }
       const double e = std::hypot(x[kH], x[kK]);
-      if (!(x[kA] > 0.0 && e < 1.0 && x[kEta] > 0.0)) {
+      if (!(x[kA] > 0.0 && e < 1.0)) {
         return Error{ErrorCode::kNotConverged,
                      std::string("averaged ") + to_string(phase.phase) +
                          " left the elliptical orbits (a " + format_number(x[kA]) + " km, e " +
@@ -426,8 +437,9 @@ ArcState arc_state(const AveragedPoint& pt) { return {pt.elements, pt.mass_ratio
 
 }  // namespace
 
-Expected<AveragedSpencerCulp> solve_averaged_spencer_culp(const TransferRequest& request,
-                                                          const CancelCheck& cancelled) {
+namespace {
+
+Expected<AveragedSpencerCulp> solve(const TransferRequest& request, const CancelCheck& cancelled) {
   Model model(request, cancelled);
   OdeState y0{};
   y0[kA] = request.initial_orbit.radius_km;
@@ -496,6 +508,21 @@ Expected<AveragedSpencerCulp> solve_averaged_spencer_culp(const TransferRequest&
                                        std::move(recording.states), std::move(recording.rates));
   solved.firing = std::move(recording.firing);
   return solved;
+}
+
+}  // namespace
+
+Expected<AveragedSpencerCulp> solve_averaged_spencer_culp(const TransferRequest& request,
+                                                          const CancelCheck& cancelled) {
+  // Boost.Odeint and Boost.Math report a collapsed step or a root they cannot bracket by
+  // throwing; to the caller that is a plan that did not converge, with the reason (as
+  // engine::run_phase).
+  try {
+    return solve(request, cancelled);
+  } catch (const std::exception& e) {
+    return Error{ErrorCode::kNotConverged,
+                 std::string("the paper's strategy, averaged: integration failed: ") + e.what(), {}};
+  }
 }
 
 double FiringTime::at(double time_s) const {

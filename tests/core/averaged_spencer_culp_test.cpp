@@ -237,5 +237,18 @@ TEST(AveragedSpencerCulp, StopsWhenCancelled) {
   EXPECT_EQ(polls, 4);
 }
 
+// A specific impulse of 2 s (the fuzzer's find, tests/fuzz/corpus): the mass ratio falls to
+// the floor the osculating engine stops at (kMinimumMassRatio) within the first burn. The
+// averaged flight stops there too, with the same error, instead of integrating on towards
+// η = 0, where its step collapsed and TOMS 748 threw out of plan_transfer.
+TEST(AveragedSpencerCulp, ExhaustedPropellantIsAnErrorNotAThrow) {
+  TransferRequest request = paper_request(3.05175801714689e-05, Fidelity::kAutomatic);
+  request.specific_impulse_s = 2.03564453125;
+  const auto plan = plan_transfer(request, {});
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, ErrorCode::kBudgetExceeded);
+  EXPECT_NE(plan.error().message.find("propellant exhausted"), std::string::npos) << plan.error().message;
+}
+
 }  // namespace
 }  // namespace apsis
