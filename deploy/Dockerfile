@@ -13,6 +13,9 @@ FROM ${DEBIAN_IMAGE} AS build
 ARG APSIS_JOBS=2
 # Extra arguments for ctest, e.g. "-LE slow" to run the fast subset (deploy/ci.sh decides).
 ARG APSIS_CTEST_ARGS=""
+# OFF builds the programs only, without the test suite (for CI, whose host build of the same
+# sources at the same -O2 has just run it; see .ci/run).
+ARG APSIS_IMAGE_TESTS=ON
 
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
@@ -39,10 +42,12 @@ COPY tests/ tests/
 ENV CCACHE_DIR=/ccache CCACHE_MAXSIZE=2G CCACHE_COMPILERCHECK=content
 RUN --mount=type=cache,target=/ccache,id=apsis-ccache \
     cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
-      -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DAPSIS_BUILD_BENCH=OFF \
+      -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DAPSIS_BUILD_BENCH=OFF -DAPSIS_BUILD_TESTS="${APSIS_IMAGE_TESTS}" \
  && cmake --build /build -j "${APSIS_JOBS}" \
  && { ccache --show-stats || true; }
-RUN cd /build && ctest --output-on-failure --no-tests=error -j "${APSIS_JOBS}" ${APSIS_CTEST_ARGS}
+RUN if [ "${APSIS_IMAGE_TESTS}" = ON ]; then \
+      cd /build && ctest --output-on-failure --no-tests=error -j "${APSIS_JOBS}" ${APSIS_CTEST_ARGS}; \
+    else echo "APSIS_IMAGE_TESTS=${APSIS_IMAGE_TESTS}: the test suite is not built in this image"; fi
 
 # The two programs, stripped, and the Debian packages that provide the shared libraries they
 # load: the runtime stage installs exactly these (nothing from the toolchain).

@@ -25,6 +25,8 @@
 #   APSIS_IMAGE        tag to build (default localhost/apsis:test)
 #   APSIS_CONTEXT      build context (default: the repository root)
 #   APSIS_IMAGE_CTEST_ARGS  extra ctest arguments for the image build stage (default: all tests)
+#   APSIS_IMAGE_TESTS  OFF: the image build stage builds the programs only, without the tests
+#                      (default ON)
 #   APSIS_SKIP_BUILD=1 reuse an existing APSIS_IMAGE
 #   APSIS_BUILD_TIMEOUT_S (default 3000), APSIS_HEALTH_TIMEOUT_S (default 60)
 set -euo pipefail
@@ -101,6 +103,7 @@ else
   if ! timeout "$build_timeout_s" podman --runtime runc build --network host "${ulimits[@]}" \
     --format docker --layers --force-rm \
     --build-arg APSIS_JOBS=2 --build-arg "APSIS_CTEST_ARGS=${APSIS_IMAGE_CTEST_ARGS:-}" \
+    --build-arg "APSIS_IMAGE_TESTS=${APSIS_IMAGE_TESTS:-ON}" \
     -f "$here/Dockerfile" -t "$image" "$context" >"$build_log" 2>&1; then
     tail -n 60 "$build_log" >&2
     fail "image build failed (or exceeded ${build_timeout_s} s)"
