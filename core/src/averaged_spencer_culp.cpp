@@ -54,10 +54,11 @@ constexpr long kMaxRhsEvaluations = 300'000;
 // kWindowRevolutionTolerance of their integer count (a trial within it is taken as the root), or
 // the bracket within kWindowRelTol. The trial flights' revolutions carry integration noise of
 // ~1e-7 (measured on BM_ShadowAndJ2's LEO at 1e-4 N/kg: windows 1e-12 rad apart differ by 8e-8
-// revolutions, of either sign), and TOMS 748 spent 6 of its 10 trials inside it; at GEO the
-// tolerance is 0.09 s of the last window. Measured: there 4 trials instead of 10 (154-166 ms
-// instead of 270-300); from LEO at 28.5° and 70°, 1e-5 to 1e-3 N/kg, 5 or 6 instead of 7 to 9,
-// and with the shadow and J2 at 1e-4 N/kg 8 instead of 19 and 20, the same Δv to 1e-4 m/s.
+// revolutions, of either sign), and TOMS 748 spent 6 of its 11 trials inside it; at GEO the
+// tolerance is 0.09 s of the last window. Measured: there 5 trials instead of 11 (154-166 ms
+// instead of 270-300); to 42164 km from LEO at 28.5° and 70°, 1e-5 to 1e-3 N/kg, 5 or 6
+// instead of 7 to 9, and with the shadow and J2 at 1e-4 N/kg 8 instead of 19 and 20, the same
+// Δv to 1e-4 m/s.
 // (With the shadow at 1e-5 N/kg the revolutions jump by up to ~20 where the plane change's end
 // crosses an eclipse season: 10 and 27 trials, either way.)
 constexpr double kWindowRevolutionTolerance = 1e-6;
