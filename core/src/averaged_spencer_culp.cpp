@@ -10,7 +10,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <exception>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -438,9 +437,8 @@ ArcState arc_state(const AveragedPoint& pt) { return {pt.elements, pt.mass_ratio
 
 }  // namespace
 
-namespace {
-
-Expected<AveragedSpencerCulp> solve(const TransferRequest& request, const CancelCheck& cancelled) {
+Expected<AveragedSpencerCulp> solve_averaged_spencer_culp(const TransferRequest& request,
+                                                          const CancelCheck& cancelled) {
   Model model(request, cancelled);
   OdeState y0{};
   y0[kA] = request.initial_orbit.radius_km;
@@ -509,21 +507,6 @@ Expected<AveragedSpencerCulp> solve(const TransferRequest& request, const Cancel
                                        std::move(recording.states), std::move(recording.rates));
   solved.firing = std::move(recording.firing);
   return solved;
-}
-
-}  // namespace
-
-Expected<AveragedSpencerCulp> solve_averaged_spencer_culp(const TransferRequest& request,
-                                                          const CancelCheck& cancelled) {
-  // Boost.Odeint and Boost.Math report a collapsed step or a root they cannot bracket by
-  // throwing; to the caller that is a plan that did not converge, with the reason (as
-  // engine::run_phase).
-  try {
-    return solve(request, cancelled);
-  } catch (const std::exception& e) {
-    return Error{ErrorCode::kNotConverged,
-                 std::string("the paper's strategy, averaged: integration failed: ") + e.what(), {}};
-  }
 }
 
 double FiringTime::at(double time_s) const {

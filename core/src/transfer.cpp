@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -224,8 +225,8 @@ struct AveragedAnswer {
   TransferPlan plan;
 };
 
-Expected<AveragedAnswer> averaged_answer(const TransferRequest& request,
-                                         const CancelCheck& cancelled) {
+Expected<AveragedAnswer> averaged_answer_of(const TransferRequest& request,
+                                            const CancelCheck& cancelled) {
   TransferRequest summary_request = request;
   summary_request.history_step_s.reset();
   if (request.strategy == Strategy::kSpencerCulp) {
@@ -240,6 +241,19 @@ Expected<AveragedAnswer> averaged_answer(const TransferRequest& request,
   auto plan = averaged_plan(summary_request, *solution);
   if (!plan) return plan.error();
   return AveragedAnswer{std::move(solution).value(), std::move(plan).value()};
+}
+
+// Every averaged solve and plan (both families) goes through here. Boost.Odeint and Boost.Math
+// report a collapsed step or a root they cannot bracket by throwing; to the caller that is a
+// plan that did not converge, with the reason (as engine::run_phase for the osculating flights).
+Expected<AveragedAnswer> averaged_answer(const TransferRequest& request,
+                                         const CancelCheck& cancelled) {
+  try {
+    return averaged_answer_of(request, cancelled);
+  } catch (const std::exception& e) {
+    return Error{ErrorCode::kNotConverged,
+                 std::string(to_string(request.strategy)) + ", averaged: integration failed: " + e.what(), {}};
+  }
 }
 
 // The plan of an averaged solution; with a sink, its history goes there after begin().
