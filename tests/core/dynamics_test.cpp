@@ -89,8 +89,9 @@ TEST(EquinoctialConversion, KeplerSolutionSatisfiesKeplersEquation) {
 // Against an independent solution: bisection in long double on g(F) = F + h cos F − k sin F − λ,
 // increasing (g' ≥ 1 − e) with its root within e of λ. Eccentricities from 0 to 0.95 (the
 // spirals' 1e-6 to the GTO's 0.73) and mean longitudes up to 2e4 rad (3,000 revolutions of a
-// transfer): within 4 units of rounding of max(1, |F|) of the bisection's root. A solver that
-// stops one Newton step early on a 1e4-times-loose test misses it in 728 of the 2000.
+// transfer): within 4 units of rounding of max(1, |F|) of the bisection's root. Measured once
+// against a mutant whose Newton iteration stops on its quadratic error bound taken 1e4 times too
+// loosely: 728 of the 2000 miss.
 TEST(EquinoctialConversion, KeplerSolutionMatchesBisection) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
